@@ -1,0 +1,110 @@
+# sf — tools for dense-suspension flow.
+#   make            build bin/ (libsf + every tool)
+#   make check      install missing build/test packages (as root), build, run all tests
+#   make demo       install missing packages, build, run the default pipeline end to end
+#   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
+#   make validate   slow physics checks (tests/validate/)
+#   make fuzz       coverage-guided fuzzing of the parsers for FUZZ_SECONDS each
+#   make install    PREFIX=/usr/local DESTDIR=
+include config.mk
+
+VERSION := 0.1.0
+CPPFLAGS += -DSF_VERSION='"$(VERSION)"'
+
+LIB_SRC   := $(sort $(wildcard common/*.c common/effects/*.c))
+LIB_OBJ   := $(LIB_SRC:%.c=build/%.o)
+TOOL_SRC  := $(sort $(wildcard tools/*.c))
+TOOL_DIRS := $(sort $(patsubst %/,%,$(dir $(wildcard tools/*/*.c))))
+TOOLS     := $(TOOL_SRC:tools/%.c=bin/%) $(TOOL_DIRS:tools/%=bin/%)
+UNIT_SRC  := $(sort $(wildcard tests/unit/test_*.c))
+UNIT_BIN  := $(UNIT_SRC:tests/unit/%.c=build/tests/%)
+ASAN_BIN  := $(UNIT_SRC:tests/unit/%.c=build/asan/tests/%)
+ASAN_OBJ  := $(LIB_SRC:%.c=build/asan/%.o)
+ASAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+
+.PHONY: all deps test-deps check unit asan regress demo bench validate fuzz install clean figures accuracy
+all: $(TOOLS)
+
+deps:
+	@sh .ci/deps build
+test-deps:
+	@sh .ci/deps test
+
+build/%.o: %.c $(wildcard common/*.h common/effects/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+build/libsf.a: $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+bin/%: tools/%.c build/libsf.a
+	@mkdir -p bin
+	$(CC) $(CPPFLAGS) $(CFLAGS) $< build/libsf.a $(LDLIBS) -o $@
+
+.SECONDEXPANSION:
+bin/%: $$(wildcard tools/%/*.c) $$(wildcard tools/%/*.h) build/libsf.a
+	@mkdir -p bin
+	$(CC) $(CPPFLAGS) -Itools/$* $(CFLAGS) $(filter %.c,$^) build/libsf.a $(LDLIBS) -o $@
+
+build/tests/%: tests/unit/%.c tests/unit/check.h build/libsf.a
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Itests/unit $(CFLAGS) $< build/libsf.a $(LDLIBS) -o $@
+
+build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -O1 $(ASAN_FLAGS) -c $< -o $@
+
+build/asan/libsf.a: $(ASAN_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+build/asan/tests/%: tests/unit/%.c tests/unit/check.h build/asan/libsf.a
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Itests/unit $(CFLAGS) -O1 $(ASAN_FLAGS) $< build/asan/libsf.a $(LDLIBS) -o $@
+
+# The test suite: unit tests, the same under ASan/UBSan, then tool regression
+# scripts. tests/run prints one line per test and the closing "N passed, N failed".
+check: test-deps
+	@$(MAKE) --no-print-directory all $(UNIT_BIN) $(ASAN_BIN)
+	@sh tests/run
+
+unit: $(UNIT_BIN)
+	@SF_ONLY=unit sh tests/run
+asan: $(ASAN_BIN)
+	@SF_ONLY=asan sh tests/run
+regress: all
+	@SF_ONLY=regress sh tests/run
+
+demo: deps
+	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -f pipelines/demo.mk
+
+figures: all
+	@$(MAKE) --no-print-directory -f pipelines/paper.mk figures
+
+accuracy: deps
+	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -f pipelines/accuracy.mk
+
+bench: deps
+	@$(MAKE) --no-print-directory all
+	@sh tests/bench/run
+
+validate: test-deps
+	@$(MAKE) --no-print-directory all
+	@sh tests/validate/run
+
+FUZZ_SECONDS ?= 60
+fuzz: all
+	@sh tests/fuzz/run $(FUZZ_SECONDS)
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man5 $(DESTDIR)$(PREFIX)/share/man/man7
+	install -m 755 $(TOOLS) $(DESTDIR)$(PREFIX)/bin
+	for m in man/*.1; do [ -f "$$m" ] && install -m 644 "$$m" $(DESTDIR)$(PREFIX)/share/man/man1; done; true
+	for m in man/*.5; do [ -f "$$m" ] && install -m 644 "$$m" $(DESTDIR)$(PREFIX)/share/man/man5; done; true
+	for m in man/*.7; do [ -f "$$m" ] && install -m 644 "$$m" $(DESTDIR)$(PREFIX)/share/man/man7; done; true
+
+clean:
+	rm -rf build bin

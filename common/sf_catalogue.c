@@ -1,0 +1,92 @@
+/* The catalogue: every flow, integrator and effect a scene may name, with its
+ * parameter table. man/sf-effects.7 and `sf-run --list-effects` are generated
+ * from / checked against this list. Adding a component = one table + one line
+ * in `catalogue[]`. */
+#include "sf_scene.h"
+
+#include <math.h>
+#include <string.h>
+
+#define N(a) (sizeof(a) / sizeof *(a))
+#define INF HUGE_VAL
+
+static const struct sf_param_desc scene_params[] = {
+    {"viscosity", SF_PARAM_NUMBER, "eta", "1", 0, 1e-300, INF, NULL, "fluid viscosity eta"},
+    {"density", SF_PARAM_NUMBER, "rho", "1", 0, 1e-300, INF, NULL, "particle (= fluid) density rho"},
+    {"overlap_warn", SF_PARAM_NUMBER, "a", "0.05", 0, 0, INF, NULL, "warn when the largest overlap exceeds this"},
+    {"overlap_abort", SF_PARAM_NUMBER, "a", "0.2", 0, 0, INF, NULL, "stop with an error when the largest overlap exceeds this"},
+};
+
+static const struct sf_param_desc shear_params[] = {
+    {"shear_rate", SF_PARAM_NUMBER, "1/time", NULL, 1, -INF, INF, NULL, "imposed shear rate; u_inf = shear_rate (y - Ly/2) x"},
+};
+static const struct sf_param_desc kolmogorov_params[] = {
+    {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sin(2 pi y / Ly) x"},
+};
+static const struct sf_param_desc sin3_params[] = {
+    {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sin^3(2 pi y / Ly) x"},
+};
+static const struct sf_param_desc table_params[] = {
+    {"file", SF_PARAM_PATH, "", NULL, 1, 0, 0, NULL, "two columns y [a] and u_x [a/time], periodic in y, linearly interpolated"},
+    {"scale", SF_PARAM_NUMBER, "", "1", 0, -INF, INF, NULL, "factor applied to the tabulated velocity"},
+};
+
+static const struct sf_param_desc verlet_params[] = {
+    {"dt", SF_PARAM_NUMBER, "time", NULL, 0, 1e-300, INF, NULL, "timestep; when unset, dt = dt_over_tau_lub * tau_lub"},
+    {"dt_over_tau_lub", SF_PARAM_NUMBER, "", "0.2", 0, 1e-6, 100, NULL, "timestep as a fraction of the small-small lubrication time"},
+    {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
+};
+static const struct sf_param_desc overdamped_params[] = {
+    {"method", SF_PARAM_CHOICE, "", "heun", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
+    {"disp_max", SF_PARAM_NUMBER, "a", "0.002", 0, 1e-9, 1, NULL, "largest particle displacement per step (adaptive dt)"},
+    {"dt_max", SF_PARAM_NUMBER, "time", "0.1", 0, 1e-300, INF, NULL, "upper bound on the adaptive timestep"},
+    {"tolerance", SF_PARAM_NUMBER, "", "1e-6", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
+    {"max_iterations", SF_PARAM_INTEGER, "", "2000", 0, 1, 1e9, NULL, "conjugate-gradient iterations before the solve fails"},
+    {"preconditioner", SF_PARAM_CHOICE, "", "block", 0, 0, 0, "jacobi|block", "diagonal or 3x3/6x6 block-diagonal preconditioner"},
+    {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
+};
+
+static const struct sf_param_desc contact_params[] = {
+    {"stiffness", SF_PARAM_NUMBER, "eta*a/time", "1e4", 0, 1e-300, INF, NULL, "Hookean normal stiffness k"},
+};
+static const struct sf_param_desc lubrication_params[] = {
+    {"h_c", SF_PARAM_NUMBER, "a", "0.001", 0, 1e-12, 1, NULL, "gap below which the resistance saturates (h_eff = max(h, h_c))"},
+    {"h_max", SF_PARAM_NUMBER, "a", "0.05", 0, 1e-12, 10, NULL, "gap beyond which no lubrication force acts"},
+    {"cutoff", SF_PARAM_CHOICE, "", "hard", 0, 0, 0, "hard|smooth", "hard: paper-literal 1/h_eff; smooth: 1/h_eff - 1/h_max"},
+};
+static const struct sf_param_desc tangential_params[] = {
+    {"pump", SF_PARAM_BOOL, "", "off", 0, 0, 0, NULL, "also apply the rotational pump (Y^C) log term"},
+};
+static const struct sf_param_desc drag_params[] = {
+    {"radius", SF_PARAM_CHOICE, "", "own", 0, 0, 0, "own|small", "drag radius: the particle's own (Ness) or the small radius (paper text)"},
+};
+
+static const struct sf_component_desc catalogue[] = {
+    {"scene", "scene", NULL, NULL, "global physical constants and run guards", scene_params, N(scene_params)},
+    {"flow", "shear", NULL, NULL, "simple shear with Lees-Edwards boundaries", shear_params, N(shear_params)},
+    {"flow", "kolmogorov", NULL, NULL, "Kolmogorov flow kappa sin(2 pi y/Ly), periodic", kolmogorov_params, N(kolmogorov_params)},
+    {"flow", "sin3", NULL, NULL, "Kolmogorov-type flow kappa sin^3(2 pi y/Ly), periodic", sin3_params, N(sin3_params)},
+    {"flow", "table", NULL, NULL, "u_x(y) from a two-column table, periodic", table_params, N(table_params)},
+    {"flow", "rest", NULL, NULL, "quiescent fluid, u_inf = 0", NULL, 0},
+    {"integrator", "verlet", NULL, NULL, "velocity Verlet with particle inertia (LAMMPS nve/sphere order)", verlet_params, N(verlet_params)},
+    {"integrator", "overdamped", NULL, NULL, "inertia-free: solve the resistance problem each step", overdamped_params, N(overdamped_params)},
+    {"effect", "contact", "contact", NULL, "frictionless Hookean normal contact", contact_params, N(contact_params)},
+    {"effect", "lubrication", "lubrication", NULL, "squeeze lubrication 6 pi eta a*^2 / h_eff", lubrication_params, N(lubrication_params)},
+    {"effect", "lubrication_tangential", "lubrication_tangential", "lubrication",
+     "log-singular shear lubrication with torques; turns on rotation and rotational drag", tangential_params, N(tangential_params)},
+    {"effect", "drag", "drag", NULL, "Stokes drag -6 pi eta a_i (u_i - u_inf(y_i)) toward the flow", drag_params, N(drag_params)},
+};
+
+size_t sf_catalogue_count(void) { return N(catalogue); }
+
+const struct sf_component_desc *sf_catalogue_get(size_t i)
+{
+    return i < N(catalogue) ? &catalogue[i] : NULL;
+}
+
+const struct sf_component_desc *sf_catalogue_find(const char *kind, const char *name)
+{
+    for (size_t i = 0; i < N(catalogue); i++)
+        if (!strcmp(catalogue[i].kind, kind) && !strcmp(catalogue[i].name, name)) return &catalogue[i];
+    return NULL;
+}

@@ -1,0 +1,268 @@
+#include "sf_frame.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+void sf_frame_init(struct sf_frame *f)
+{
+    memset(f, 0, sizeof *f);
+}
+
+void sf_frame_free(struct sf_frame *f)
+{
+    for (size_t i = 0; i < f->n_fields; i++) free(f->fields[i].data);
+    for (size_t i = 0; i < f->n_meta; i++) { free(f->meta[i].key); free(f->meta[i].value); }
+    free(f->fields);
+    free(f->meta);
+    free(f->scene);
+    free(f->history);
+    sf_frame_init(f);
+}
+
+static char *dup_or_null(const char *s)
+{
+    return s ? strdup(s) : NULL;
+}
+
+size_t sf_dtype_size(enum sf_dtype t)
+{
+    return t == SF_DTYPE_I32 ? 4 : 8;
+}
+
+const char *sf_dtype_name(enum sf_dtype t)
+{
+    switch (t) {
+    case SF_DTYPE_F64: return "f64";
+    case SF_DTYPE_I32: return "i32";
+    case SF_DTYPE_I64: return "i64";
+    }
+    return "?";
+}
+
+enum sf_err sf_dtype_parse(const char *name, enum sf_dtype *t)
+{
+    static const enum sf_dtype all[] = {SF_DTYPE_F64, SF_DTYPE_I32, SF_DTYPE_I64};
+    for (int i = 0; i < 3; i++)
+        if (!strcmp(name, sf_dtype_name(all[i]))) { *t = all[i]; return SF_OK; }
+    return sf_err_set(SF_ERR_FORMAT, "unknown field type '%s' (expected f64, i32 or i64)", name);
+}
+
+static size_t field_bytes(const struct sf_field *fl, size_t n)
+{
+    return n * (size_t)fl->n_components * sf_dtype_size(fl->dtype);
+}
+
+enum sf_err sf_frame_copy(struct sf_frame *dst, const struct sf_frame *src)
+{
+    struct sf_frame f = *src;
+    f.scene = dup_or_null(src->scene);
+    f.history = dup_or_null(src->history);
+    f.fields = calloc(src->n_fields ? src->n_fields : 1, sizeof *f.fields);
+    f.meta = calloc(src->n_meta ? src->n_meta : 1, sizeof *f.meta);
+    if (!f.fields || !f.meta) goto nomem;
+    f.n_fields = 0;
+    f.n_meta = 0;
+    for (size_t i = 0; i < src->n_fields; i++) {
+        struct sf_field *d = &f.fields[i];
+        *d = src->fields[i];
+        size_t b = field_bytes(d, src->n_particles);
+        d->data = malloc(b ? b : 1);
+        if (!d->data) goto nomem;
+        if (b) memcpy(d->data, src->fields[i].data, b);
+        f.n_fields++;
+    }
+    for (size_t i = 0; i < src->n_meta; i++) {
+        f.meta[i].key = strdup(src->meta[i].key);
+        f.meta[i].value = strdup(src->meta[i].value);
+        f.n_meta++;
+        if (!f.meta[i].key || !f.meta[i].value) goto nomem;
+    }
+    *dst = f;
+    return SF_OK;
+nomem:
+    sf_frame_free(&f);
+    return sf_err_set(SF_ERR_NOMEM, "out of memory copying a frame");
+}
+
+enum sf_err sf_frame_resize(struct sf_frame *f, size_t n)
+{
+    for (size_t i = 0; i < f->n_fields; i++) {
+        struct sf_field *fl = &f->fields[i];
+        size_t b = field_bytes(fl, n), old = field_bytes(fl, f->n_particles);
+        void *p = realloc(fl->data, b ? b : 1);
+        if (!p) return sf_err_set(SF_ERR_NOMEM, "out of memory for %zu particles", n);
+        if (b > old) memset((char *)p + old, 0, b - old);
+        fl->data = p;
+    }
+    f->n_particles = n;
+    return SF_OK;
+}
+
+struct sf_field *sf_frame_field(const struct sf_frame *f, const char *name)
+{
+    for (size_t i = 0; i < f->n_fields; i++)
+        if (!strcmp(f->fields[i].name, name)) return &f->fields[i];
+    return NULL;
+}
+
+enum sf_err sf_frame_add_field(struct sf_frame *f, const char *name, enum sf_dtype dtype,
+                               int n_components, const char *unit, struct sf_field **out)
+{
+    struct sf_field *fl = sf_frame_field(f, name);
+    if (fl) {
+        if (fl->dtype != dtype || fl->n_components != n_components)
+            return sf_err_set(SF_ERR_FORMAT, "field '%s' exists as %s x%d, wanted %s x%d", name,
+                              sf_dtype_name(fl->dtype), fl->n_components, sf_dtype_name(dtype), n_components);
+        if (out) *out = fl;
+        return SF_OK;
+    }
+    if (strlen(name) >= SF_NAME_MAX || strlen(unit ? unit : "") >= SF_UNIT_MAX || n_components < 1)
+        return sf_err_set(SF_ERR_FORMAT, "field '%.80s': name or unit too long, or no components", name);
+    struct sf_field *grown = realloc(f->fields, (f->n_fields + 1) * sizeof *grown);
+    if (!grown) return sf_err_set(SF_ERR_NOMEM, "out of memory adding field '%s'", name);
+    f->fields = grown;
+    fl = &f->fields[f->n_fields];
+    memset(fl, 0, sizeof *fl);
+    snprintf(fl->name, sizeof fl->name, "%s", name);
+    snprintf(fl->unit, sizeof fl->unit, "%s", unit ? unit : "");
+    fl->dtype = dtype;
+    fl->n_components = n_components;
+    size_t b = field_bytes(fl, f->n_particles);
+    fl->data = calloc(b ? b : 1, 1);
+    if (!fl->data) return sf_err_set(SF_ERR_NOMEM, "out of memory adding field '%s'", name);
+    f->n_fields++;
+    if (out) *out = fl;
+    return SF_OK;
+}
+
+void sf_frame_remove_field(struct sf_frame *f, const char *name)
+{
+    struct sf_field *fl = sf_frame_field(f, name);
+    if (!fl) return;
+    free(fl->data);
+    size_t i = (size_t)(fl - f->fields);
+    memmove(fl, fl + 1, (f->n_fields - i - 1) * sizeof *fl);
+    f->n_fields--;
+}
+
+double *sf_frame_f64(const struct sf_frame *f, const char *name, int n_components)
+{
+    struct sf_field *fl = sf_frame_field(f, name);
+    if (!fl || fl->dtype != SF_DTYPE_F64 || fl->n_components != n_components) return NULL;
+    return fl->data;
+}
+
+enum sf_err sf_frame_add_standard(struct sf_frame *f)
+{
+    enum sf_err e;
+    if ((e = sf_frame_add_field(f, SF_FIELD_ID, SF_DTYPE_I64, 1, "", NULL))) return e;
+    if ((e = sf_frame_add_field(f, SF_FIELD_SPECIES, SF_DTYPE_I32, 1, "", NULL))) return e;
+    if ((e = sf_frame_add_field(f, SF_FIELD_RADIUS, SF_DTYPE_F64, 1, "a", NULL))) return e;
+    if ((e = sf_frame_add_field(f, SF_FIELD_POSITION, SF_DTYPE_F64, 3, "a", NULL))) return e;
+    return sf_frame_add_field(f, SF_FIELD_VELOCITY, SF_DTYPE_F64, 3, "a/time", NULL);
+}
+
+const char *sf_frame_meta_get(const struct sf_frame *f, const char *key)
+{
+    for (size_t i = 0; i < f->n_meta; i++)
+        if (!strcmp(f->meta[i].key, key)) return f->meta[i].value;
+    return NULL;
+}
+
+enum sf_err sf_frame_meta_set(struct sf_frame *f, const char *key, const char *value)
+{
+    for (size_t i = 0; i < f->n_meta; i++)
+        if (!strcmp(f->meta[i].key, key)) {
+            char *v = strdup(value);
+            if (!v) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+            free(f->meta[i].value);
+            f->meta[i].value = v;
+            return SF_OK;
+        }
+    struct sf_meta *m = realloc(f->meta, (f->n_meta + 1) * sizeof *m);
+    if (!m) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    f->meta = m;
+    m[f->n_meta].key = strdup(key);
+    m[f->n_meta].value = strdup(value);
+    if (!m[f->n_meta].key || !m[f->n_meta].value) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    f->n_meta++;
+    return SF_OK;
+}
+
+enum sf_err sf_frame_history_append(struct sf_frame *f, const char *line)
+{
+    size_t old = f->history ? strlen(f->history) : 0, add = strlen(line);
+    char *h = realloc(f->history, old + add + 2);
+    if (!h) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    if (old && h[old - 1] != '\n') h[old++] = '\n';
+    memcpy(h + old, line, add);
+    h[old + add] = '\0';
+    f->history = h;
+    return SF_OK;
+}
+
+enum sf_err sf_frame_history_command(struct sf_frame *f, int argc, char **argv)
+{
+    char line[4096];
+    time_t now = time(NULL);
+    struct tm tm;
+    gmtime_r(&now, &tm);
+    size_t len = strftime(line, sizeof line, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    /* SOURCE_DATE_EPOCH-like reproducibility: SF_HISTORY_TIME overrides the stamp. */
+    const char *fixed = getenv("SF_HISTORY_TIME");
+    if (fixed) len = (size_t)snprintf(line, sizeof line, "%s", fixed);
+    for (int i = 0; i < argc && len + 2 < sizeof line; i++) {
+        int w = snprintf(line + len, sizeof line - len, " %s", argv[i]);
+        if (w < 0) break;
+        len += (size_t)w;
+        if (len >= sizeof line) { len = sizeof line - 1; break; }
+    }
+    for (size_t i = 0; i < len; i++)
+        if (line[i] == '\n') line[i] = ' ';
+    return sf_frame_history_append(f, line);
+}
+
+enum sf_err sf_frame_set_scene(struct sf_frame *f, const char *scene_text)
+{
+    char *s = dup_or_null(scene_text);
+    if (scene_text && !s) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    free(f->scene);
+    f->scene = s;
+    return SF_OK;
+}
+
+enum sf_err sf_frame_validate(const struct sf_frame *f, const char *what)
+{
+    for (int d = 0; d < 3; d++)
+        if (!(f->box[d] > 0) || !isfinite(f->box[d]))
+            return sf_err_set(SF_ERR_FORMAT, "%s: box edge %d is %g, expected a positive number", what, d, f->box[d]);
+    if (!isfinite(f->time) || !isfinite(f->le_offset) || !isfinite(f->shear_rate))
+        return sf_err_set(SF_ERR_FORMAT, "%s: time, offset or shear rate is not finite", what);
+    for (size_t k = 0; k < f->n_fields; k++) {
+        const struct sf_field *fl = &f->fields[k];
+        if (fl->dtype != SF_DTYPE_F64) continue;
+        const double *v = fl->data;
+        size_t m = f->n_particles * (size_t)fl->n_components;
+        for (size_t i = 0; i < m; i++)
+            if (!isfinite(v[i]))
+                return sf_err_set(SF_ERR_NUMERIC, "%s: field '%s' of particle %zu is not finite", what, fl->name,
+                                  i / (size_t)fl->n_components);
+    }
+    const double *r = sf_frame_f64(f, SF_FIELD_RADIUS, 1);
+    for (size_t i = 0; r && i < f->n_particles; i++)
+        if (!(r[i] > 0))
+            return sf_err_set(SF_ERR_FORMAT, "%s: particle %zu has radius %g, expected > 0", what, i, r[i]);
+    return SF_OK;
+}
+
+double sf_frame_volume_fraction(const struct sf_frame *f)
+{
+    const double *r = sf_frame_f64(f, SF_FIELD_RADIUS, 1);
+    if (!r) return 0;
+    double v = 0;
+    for (size_t i = 0; i < f->n_particles; i++) v += r[i] * r[i] * r[i];
+    return 4.0 / 3.0 * M_PI * v / (f->box[0] * f->box[1] * f->box[2]);
+}

@@ -1,0 +1,18 @@
+/* sf_parse: checked conversion of text to numbers (end pointer, range, finite). */
+#ifndef SF_PARSE_H
+#define SF_PARSE_H
+
+#include <stdint.h>
+#include "sf_err.h"
+
+/* Parse a finite double in [min, max]. `what` names the option or key for the
+ * message, e.g. "--dt" gives "--dt: expected a number in [0, 1], got 'x'". */
+enum sf_err sf_parse_double(const char *text, double min, double max, const char *what, double *out);
+/* A finite double > 0. */
+enum sf_err sf_parse_positive(const char *text, const char *what, double *out);
+enum sf_err sf_parse_long(const char *text, long min, long max, const char *what, long *out);
+enum sf_err sf_parse_u64(const char *text, const char *what, uint64_t *out);
+/* on/off, yes/no, true/false, 1/0 */
+enum sf_err sf_parse_bool(const char *text, const char *what, int *out);
+
+#endif
