@@ -39,7 +39,7 @@ struct sf_law {
 const char *sf_law_param_name(enum sf_law_param p);
 
 void sf_law_init(struct sf_law *law);                 /* zero */
-void sf_law_paper(struct sf_law *law);                /* the paper's published constants, sigma 0 */
+void sf_law_paper(struct sf_law *law);                /* the paper's published constants, sigma 0; like init, frees nothing */
 void sf_law_free(struct sf_law *law);
 enum sf_err sf_law_copy(struct sf_law *dst, const struct sf_law *src);
 enum sf_err sf_law_read(const char *path, struct sf_law *law);
