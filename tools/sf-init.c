@@ -1,0 +1,362 @@
+/* sf-init: build a periodic box of bidisperse spheres at a target volume
+ * fraction (radius growth + FIRE overlap relaxation, common/sf_pack.c) and
+ * write it as one frame. */
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sf_err.h"
+#include "sf_flow.h"
+#include "sf_frame.h"
+#include "sf_io.h"
+#include "sf_pack.h"
+#include "sf_parse.h"
+#include "sf_tool.h"
+
+#define PHI_LIMIT 0.74
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: sf-init [options] [-o FILE]\n"
+            "Build a periodic box of bidisperse spheres (radii 1 and R, in units of the\n"
+            "small radius a) at volume fraction PHI, relaxed to overlaps below TOL, and\n"
+            "write it as one frame to stdout (sf stream) or FILE (.h5: H5MD).\n"
+            "  -b, --box LX,LY,LZ       box edges [a] (default 20,50,20)\n"
+            "  -p, --phi PHI            target volume fraction in (0, 0.74) (default 0.60)\n"
+            "  -n, --count N            number of particles; with --phi the box is scaled\n"
+            "                           (aspect kept) so that N particles give PHI\n"
+            "  -r, --ratio R            large/small radius ratio >= 1 (default 1.4)\n"
+            "  -f, --large-fraction F   number fraction of large spheres (default 0.5)\n"
+            "  -s, --seed S             random seed, unsigned integer (default 1)\n"
+            "      --max-overlap TOL    largest pair overlap allowed [a] (default 0.01)\n"
+            "      --phi-start PHI0     volume fraction of the random start (default 0.30)\n"
+            "      --growth-step DPHI   volume fraction added per growth stage (default 0.01)\n"
+            "      --max-steps M        relaxation iterations allowed per stage (default 200000)\n"
+            "      --flow NAME          initial velocities: rest, shear, kolmogorov or sin3\n"
+            "                           (default rest, or shear when --shear-rate is given)\n"
+            "      --shear-rate G       u_x = G (y - Ly/2); Lees-Edwards boundary, offset 0\n"
+            "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3\n"
+            "  -o, --output FILE        output file (default stdout)\n"
+            "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP);
+}
+
+enum {
+    OPT_MAX_OVERLAP = 0x2000,
+    OPT_PHI_START,
+    OPT_GROWTH_STEP,
+    OPT_MAX_STEPS,
+    OPT_FLOW,
+    OPT_SHEAR_RATE,
+    OPT_AMPLITUDE
+};
+
+struct options {
+    struct sf_pack_params pack;
+    int have_phi;
+    long count;               /* 0: from phi */
+    const char *flow_name;    /* NULL: rest or shear */
+    double shear_rate;        /* [1/time] */
+    int have_shear_rate;
+    double amplitude;         /* [a/time] */
+    int have_amplitude;
+    const char *output;
+    int gzip;
+};
+
+/* Report the current sf_err message and count it. */
+static void note(enum sf_err e, int *n_errors)
+{
+    if (e) {
+        sf_log_error("%s", sf_err_message());
+        (*n_errors)++;
+    }
+}
+
+static enum sf_err parse_box(const char *text, double box[3])
+{
+    char buf[256];
+    if (strlen(text) >= sizeof buf)
+        return sf_err_set(SF_ERR_USAGE, "--box: expected LX,LY,LZ, got a too long value");
+    strcpy(buf, text);
+    char *parts[4] = {0};
+    int k = 0;
+    char *p = buf;
+    for (;;) {
+        if (k == 4) break;
+        parts[k++] = p;
+        char *comma = strchr(p, ',');
+        if (!comma) break;
+        *comma = '\0';
+        p = comma + 1;
+    }
+    if (k != 3) return sf_err_set(SF_ERR_USAGE, "--box: expected three edges LX,LY,LZ, got '%s'", text);
+    for (int d = 0; d < 3; d++) {
+        enum sf_err e = sf_parse_positive(parts[d], "--box", &box[d]);
+        if (e) return e;
+    }
+    return SF_OK;
+}
+
+/* Parse every option, reporting all problems; returns 0 ok, 2 usage, -1
+ * finished (--help / --version). */
+static int parse(int argc, char **argv, struct options *o)
+{
+    static const struct option longs[] = {
+        {"box", required_argument, 0, 'b'},
+        {"phi", required_argument, 0, 'p'},
+        {"count", required_argument, 0, 'n'},
+        {"ratio", required_argument, 0, 'r'},
+        {"large-fraction", required_argument, 0, 'f'},
+        {"seed", required_argument, 0, 's'},
+        {"max-overlap", required_argument, 0, OPT_MAX_OVERLAP},
+        {"phi-start", required_argument, 0, OPT_PHI_START},
+        {"growth-step", required_argument, 0, OPT_GROWTH_STEP},
+        {"max-steps", required_argument, 0, OPT_MAX_STEPS},
+        {"flow", required_argument, 0, OPT_FLOW},
+        {"shear-rate", required_argument, 0, OPT_SHEAR_RATE},
+        {"amplitude", required_argument, 0, OPT_AMPLITUDE},
+        {"output", required_argument, 0, 'o'},
+        {"gzip", no_argument, 0, 'z'},
+        SF_TOOL_LONG_OPTIONS,
+        {0, 0, 0, 0}};
+    memset(o, 0, sizeof *o);
+    sf_pack_defaults(&o->pack);
+    int n_errors = 0, finished = 0, opt;
+    double x;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":b:p:n:r:f:s:o:z" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
+        if (sf_tool_common_option(opt, &finished)) {
+            if (finished) {
+                if (opt == SF_OPT_HELP) usage(stdout);
+                return -1;
+            }
+            continue;
+        }
+        switch (opt) {
+        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); break;
+        case 'p': {
+            enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi", &x);
+            if (!e && !(x > 0 && x < PHI_LIMIT))
+                e = sf_err_set(SF_ERR_USAGE, "--phi: expected a volume fraction in (0, %g), got '%s'", PHI_LIMIT, optarg);
+            note(e, &n_errors);
+            if (!e) { o->pack.phi = x; o->have_phi = 1; }
+            break;
+        }
+        case 'n': note(sf_parse_long(optarg, 1, 100000000, "--count", &o->count), &n_errors); break;
+        case 'r': note(sf_parse_double(optarg, 1, 100, "--ratio", &o->pack.ratio), &n_errors); break;
+        case 'f': note(sf_parse_double(optarg, 0, 1, "--large-fraction", &o->pack.large_fraction), &n_errors); break;
+        case 's': note(sf_parse_u64(optarg, "--seed", &o->pack.seed), &n_errors); break;
+        case OPT_MAX_OVERLAP: note(sf_parse_positive(optarg, "--max-overlap", &o->pack.max_overlap), &n_errors); break;
+        case OPT_PHI_START: {
+            enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi-start", &x);
+            if (!e && !(x > 0 && x < PHI_LIMIT))
+                e = sf_err_set(SF_ERR_USAGE, "--phi-start: expected a volume fraction in (0, %g), got '%s'", PHI_LIMIT, optarg);
+            note(e, &n_errors);
+            if (!e) o->pack.phi_start = x;
+            break;
+        }
+        case OPT_GROWTH_STEP: note(sf_parse_double(optarg, 1e-6, 1, "--growth-step", &o->pack.growth_step), &n_errors); break;
+        case OPT_MAX_STEPS: note(sf_parse_long(optarg, 1, 1000000000, "--max-steps", &o->pack.max_steps), &n_errors); break;
+        case OPT_FLOW:
+            if (strcmp(optarg, "rest") && strcmp(optarg, "shear") && strcmp(optarg, "kolmogorov") && strcmp(optarg, "sin3")) {
+                sf_log_error("--flow: expected rest, shear, kolmogorov or sin3, got '%s'", optarg);
+                n_errors++;
+            } else {
+                o->flow_name = optarg;
+            }
+            break;
+        case OPT_SHEAR_RATE:
+            note(sf_parse_double(optarg, -INFINITY, INFINITY, "--shear-rate", &o->shear_rate), &n_errors);
+            o->have_shear_rate = 1;
+            break;
+        case OPT_AMPLITUDE:
+            note(sf_parse_double(optarg, -INFINITY, INFINITY, "--amplitude", &o->amplitude), &n_errors);
+            o->have_amplitude = 1;
+            break;
+        case 'o': o->output = optarg; break;
+        case 'z': o->gzip = 1; break;
+        case ':':
+            sf_log_error("%s: missing value", argv[optind - 1]);
+            n_errors++;
+            break;
+        default:
+            if (optopt && optopt < 0x1000)
+                sf_log_error("-%c: unknown option", optopt);
+            else
+                sf_log_error("%s: unknown option", argv[optind - 1]);
+            n_errors++;
+            break;
+        }
+    }
+    if (optind < argc) {
+        sf_log_error("%s: unexpected operand (sf-init reads no input)", argv[optind]);
+        n_errors++;
+    }
+    /* flow consistency */
+    if (!o->flow_name) o->flow_name = o->have_shear_rate ? "shear" : "rest";
+    int shear = !strcmp(o->flow_name, "shear");
+    int wave = !strcmp(o->flow_name, "kolmogorov") || !strcmp(o->flow_name, "sin3");
+    if (o->have_shear_rate && !shear) {
+        sf_log_error("--shear-rate: only for --flow shear, not --flow %s", o->flow_name);
+        n_errors++;
+    }
+    if (shear && !o->have_shear_rate) {
+        sf_log_error("--flow: shear needs --shear-rate");
+        n_errors++;
+    }
+    if (o->have_amplitude && !wave) {
+        sf_log_error("--amplitude: only for --flow kolmogorov or sin3, not --flow %s", o->flow_name);
+        n_errors++;
+    }
+    if (wave && !o->have_amplitude) {
+        sf_log_error("--flow: %s needs --amplitude", o->flow_name);
+        n_errors++;
+    }
+    if (n_errors) {
+        fprintf(stderr, "%s: %d problem%s; try 'sf-init --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
+        return 2;
+    }
+    /* geometry: with both -n and --phi scale the box; with -n alone check phi */
+    struct sf_pack_params *p = &o->pack;
+    if (o->count > 0) {
+        size_t n = (size_t)o->count, n_large = sf_pack_n_large(n, p->large_fraction);
+        double V = p->box[0] * p->box[1] * p->box[2];
+        if (o->have_phi) {
+            double c = cbrt(sf_pack_phi(n, n_large, p->ratio, V) / p->phi);
+            for (int d = 0; d < 3; d++) p->box[d] *= c;
+            V = p->box[0] * p->box[1] * p->box[2];
+        }
+        p->phi = sf_pack_phi(n, n_large, p->ratio, V);
+        if (!(p->phi < PHI_LIMIT)) {
+            sf_log_error("--count: %ld particles give volume fraction %.6g in this box, expected below %g", o->count, p->phi,
+                         PHI_LIMIT);
+            return 2;
+        }
+    }
+    for (int d = 0; d < 3; d++)
+        if (!(p->box[d] >= 4 * p->ratio)) {
+            sf_log_error("--box: edge %c = %g a is below twice the largest diameter (%g a)", "xyz"[d], p->box[d], 4 * p->ratio);
+            return 2;
+        }
+    return 0;
+}
+
+struct progress_ctx { double start; };
+
+static int on_progress(void *ctx, const struct sf_pack_status *s)
+{
+    const struct progress_ctx *pc = ctx;
+    if (sf_tool_interrupted()) return 1;
+    if (sf_tool_now() - pc->start >= 1.0 && sf_tool_progress_due())
+        sf_tool_progress("stage %d/%d, phi %.4f, step %ld, largest overlap %.3g a", s->stage, s->n_stages, s->phi, s->step,
+                         s->max_overlap);
+    return 0;
+}
+
+static enum sf_err meta_number(struct sf_frame *f, const char *key, double v)
+{
+    char buf[64];
+    snprintf(buf, sizeof buf, "%.17g", v);
+    return sf_frame_meta_set(f, key, buf);
+}
+
+static enum sf_err set_metadata(struct sf_frame *f, const struct options *o, const struct sf_pack_result *r)
+{
+    const struct sf_pack_params *p = &o->pack;
+    char buf[64];
+    enum sf_err e = SF_OK;
+    snprintf(buf, sizeof buf, "%" PRIu64, p->seed);
+    if (!e) e = sf_frame_meta_set(f, "seed", buf);
+    if (!e) e = sf_frame_meta_set(f, "sf.init.rng", "gsl mt19937");
+    if (!e) e = meta_number(f, "sf.init.phi", r->phi);
+    if (!e) e = meta_number(f, "sf.init.max_overlap", r->max_overlap);
+    if (!e) e = meta_number(f, "sf.init.phi_target", p->phi);
+    snprintf(buf, sizeof buf, "%zu", f->n_particles);
+    if (!e) e = sf_frame_meta_set(f, "sf.init.count", buf);
+    snprintf(buf, sizeof buf, "%zu", r->n_large);
+    if (!e) e = sf_frame_meta_set(f, "sf.init.n_large", buf);
+    if (!e) e = meta_number(f, "sf.init.ratio", p->ratio);
+    if (!e) e = meta_number(f, "sf.init.large_fraction", p->large_fraction);
+    if (!e) e = meta_number(f, "sf.init.max_overlap_limit", p->max_overlap);
+    if (!e) e = meta_number(f, "sf.init.phi_start", p->phi_start);
+    if (!e) e = meta_number(f, "sf.init.growth_step", p->growth_step);
+    snprintf(buf, sizeof buf, "%ld", p->max_steps);
+    if (!e) e = sf_frame_meta_set(f, "sf.init.max_steps", buf);
+    snprintf(buf, sizeof buf, "%ld", r->total_steps);
+    if (!e) e = sf_frame_meta_set(f, "sf.init.relax_steps", buf);
+    if (!e) e = sf_frame_meta_set(f, "sf.init.flow", o->flow_name);
+    if (!e) e = meta_number(f, "sf.init.shear_rate", o->have_shear_rate ? o->shear_rate : 0);
+    if (!e) e = meta_number(f, "sf.init.amplitude", o->have_amplitude ? o->amplitude : 0);
+    return e;
+}
+
+static void set_velocities(struct sf_frame *f, const struct options *o)
+{
+    enum sf_flow_kind kind = SF_FLOW_REST;
+    double rate = 0;
+    if (!strcmp(o->flow_name, "shear")) { kind = SF_FLOW_SHEAR; rate = o->shear_rate; }
+    if (!strcmp(o->flow_name, "kolmogorov")) { kind = SF_FLOW_KOLMOGOROV; rate = o->amplitude; }
+    if (!strcmp(o->flow_name, "sin3")) { kind = SF_FLOW_SIN3; rate = o->amplitude; }
+    struct sf_flow flow;
+    sf_flow_init(&flow, kind, rate, f->box[1]);
+    const double *x = sf_frame_f64(f, SF_FIELD_POSITION, 3);
+    double *u = sf_frame_f64(f, SF_FIELD_VELOCITY, 3);
+    for (size_t i = 0; i < f->n_particles; i++) {
+        u[3 * i] = kind == SF_FLOW_REST ? 0.0 : sf_flow_velocity(&flow, x[3 * i + 1]);
+        u[3 * i + 1] = 0;
+        u[3 * i + 2] = 0;
+    }
+    sf_flow_free(&flow);
+    if (kind == SF_FLOW_SHEAR) {
+        f->boundary = SF_BOUNDARY_LEES_EDWARDS;
+        f->shear_rate = o->shear_rate;
+        f->le_offset = 0;
+    }
+}
+
+int main(int argc, char **argv)
+{
+    sf_tool_init("sf-init", argc, argv);
+    struct options o;
+    int status = parse(argc, argv, &o);
+    if (status < 0) return sf_io_close_stdout() ? sf_log_fail(SF_ERR_IO) : 0;
+    if (status) return status;
+    sf_tool_catch_signals();
+
+    struct sf_sink *sink = NULL;
+    struct sf_frame f;
+    sf_frame_init(&f);
+    enum sf_err e = sf_sink_open(&sink, o.output, o.gzip ? SF_SINK_GZIP : 0);
+    if (e) return sf_log_fail(e);
+
+    struct progress_ctx pc = {sf_tool_now()};
+    struct sf_pack_result r;
+    e = sf_pack_frame(&o.pack, (size_t)o.count, &f, on_progress, &pc, &r);
+    if (e == SF_ERR_INTERRUPTED) sf_err_set(e, "interrupted before the packing was complete; no frame written");
+    if (!e) {
+        set_velocities(&f, &o);
+        e = set_metadata(&f, &o, &r);
+    }
+    if (!e) e = sf_frame_history_command(&f, argc, argv);
+    if (!e) e = sf_sink_write(sink, &f);
+    if (e) {
+        sf_sink_abort(sink);
+        sf_frame_free(&f);
+        return sf_log_fail(e);
+    }
+    e = sf_sink_close(sink);
+    if (!e && !o.output) e = sf_io_close_stdout();
+    if (!e) {
+        size_t n_large = r.n_large;
+        sf_log_info("%zu particles (%zu small, %zu large) in box %g,%g,%g: phi %.6f (target %.6g), largest overlap "
+                    "%.4g a, %ld relaxation steps in %d stages, %.1f s",
+                    f.n_particles, f.n_particles - n_large, n_large, f.box[0], f.box[1], f.box[2], r.phi, o.pack.phi,
+                    r.max_overlap, r.total_steps, r.n_stages, sf_tool_now() - pc.start);
+    }
+    sf_frame_free(&f);
+    return e ? sf_log_fail(e) : 0;
+}
