@@ -1,9 +1,921 @@
-/* H5MD reader/writer: placeholder until the module lands (same session). */
+/* H5MD reader and writer (man sf-frame.5, "H5MD LAYOUT").
+ *
+ *   /h5md                      attr version [1,1]; author/ (name), creator/ (name "sf", version)
+ *   /particles/all/box         attrs dimension 3, boundary ["periodic" x3]
+ *   /particles/all/box/edges   step [F] i64, time [F] f64, value [F,3,3] f64 (diagonal) unit "a"
+ *   /particles/all/FIELD       step, time, value [F,N] (1 component) or [F,N,C], unit attr;
+ *                              one chunk per frame; created in field order (tracked)
+ *   /observables/sf_boundary   value [F] string "periodic" | "lees-edwards"
+ *   /observables/sf_le_offset  value [F] f64 [a]
+ *   /observables/sf_shear_rate value [F] f64 [1/time]
+ *   /observables/sf_meta       value [F] string: "key value\n" lines (values escaped as in the stream)
+ *   /parameters/sf/scene       value [F] string (a null string when the frame has no scene)
+ *   /parameters/sf/history     value [F] string (likewise)
+ * Every time-dependent element has its own step and time datasets. A file
+ * holds a fixed particle count and a fixed set of fields. Field names that
+ * are not valid link names ('/', '%', a leading '.', "box") are
+ * percent-encoded. */
 #include "sf_io.h"
-enum sf_err sf_h5md_open_read(struct sf_h5md_reader **r, const char *path) { (void)r; return sf_err_set(SF_ERR_FORMAT, "%s: H5MD not built yet", path); }
-enum sf_err sf_h5md_read_next(struct sf_h5md_reader *r, struct sf_frame *f) { (void)r; (void)f; return SF_ERR_FORMAT; }
-void sf_h5md_close_read(struct sf_h5md_reader *r) { (void)r; }
-enum sf_err sf_h5md_create(struct sf_h5md_writer **w, const char *path) { (void)w; return sf_err_set(SF_ERR_FORMAT, "%s: H5MD not built yet", path); }
-enum sf_err sf_h5md_write(struct sf_h5md_writer *w, const struct sf_frame *f) { (void)w; (void)f; return SF_ERR_FORMAT; }
-enum sf_err sf_h5md_flush(struct sf_h5md_writer *w) { (void)w; return SF_OK; }
-enum sf_err sf_h5md_close(struct sf_h5md_writer *w) { (void)w; return SF_OK; }
+
+#include <hdf5.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef SF_VERSION
+#define SF_VERSION "unknown"
+#endif
+
+#define PARTICLES "/particles/all"
+#define SCALAR_CHUNK 256
+
+static void quiet_hdf5(void)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+}
+
+static void reclaim(hid_t type, hid_t space, void *buf)
+{
+#if H5_VERSION_GE(1, 12, 0)
+    H5Treclaim(type, space, H5P_DEFAULT, buf);
+#else
+    H5Dvlen_reclaim(type, space, H5P_DEFAULT, buf);
+#endif
+}
+
+static hid_t string_type(void)
+{
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    return t;
+}
+
+static hid_t file_type_of(enum sf_dtype t)
+{
+    return t == SF_DTYPE_F64 ? H5T_IEEE_F64LE : t == SF_DTYPE_I32 ? H5T_STD_I32LE : H5T_STD_I64LE;
+}
+
+static hid_t mem_type_of(enum sf_dtype t)
+{
+    return t == SF_DTYPE_F64 ? H5T_NATIVE_DOUBLE : t == SF_DTYPE_I32 ? H5T_NATIVE_INT32 : H5T_NATIVE_INT64;
+}
+
+static int set_string_attr(hid_t obj, const char *name, const char *value)
+{
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, strlen(value) + 1);
+    H5Tset_strpad(t, H5T_STR_NULLTERM);
+    H5Tset_cset(t, H5T_CSET_UTF8);
+    hid_t s = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, t, s, H5P_DEFAULT, H5P_DEFAULT);
+    int ok = a >= 0 && H5Awrite(a, t, value) >= 0;
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(s);
+    H5Tclose(t);
+    return ok;
+}
+
+/* Reads a string attribute (fixed or variable length) into out; 0 if absent. */
+static int get_string_attr(hid_t obj, const char *name, char *out, size_t cap)
+{
+    out[0] = '\0';
+    if (H5Aexists(obj, name) <= 0) return 0;
+    hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+    if (a < 0) return 0;
+    hid_t t = H5Aget_type(a), s = H5Aget_space(a);
+    int ok = 0;
+    if (H5Tget_class(t) == H5T_STRING && H5Sget_simple_extent_npoints(s) == 1) {
+        if (H5Tis_variable_str(t) > 0) {
+            char *v = NULL;
+            hid_t mt = string_type();
+            if (H5Aread(a, mt, &v) >= 0 && v) {
+                snprintf(out, cap, "%s", v);
+                ok = 1;
+            }
+            if (v) reclaim(mt, s, &v);
+            H5Tclose(mt);
+        } else {
+            size_t n = H5Tget_size(t);
+            char *v = calloc(n + 1, 1);
+            hid_t mt = H5Tcopy(t);
+            if (v && H5Aread(a, mt, v) >= 0) {
+                snprintf(out, cap, "%s", v);
+                ok = 1;
+            }
+            H5Tclose(mt);
+            free(v);
+        }
+    }
+    H5Tclose(t);
+    H5Sclose(s);
+    H5Aclose(a);
+    return ok;
+}
+
+static int set_int_attr(hid_t obj, const char *name, int rank, const hsize_t *dims, const int *values)
+{
+    hid_t s = rank ? H5Screate_simple(rank, dims, NULL) : H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, H5T_STD_I32LE, s, H5P_DEFAULT, H5P_DEFAULT);
+    int ok = a >= 0 && H5Awrite(a, H5T_NATIVE_INT, values) >= 0;
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(s);
+    return ok;
+}
+
+/* Link name for a field (percent-encoding what HDF5 or H5MD reserves). */
+static void encode_name(const char *name, char *out, size_t cap)
+{
+    size_t k = 0;
+    int reserve = !strcmp(name, "box");
+    for (size_t i = 0; name[i] && k + 4 < cap; i++) {
+        unsigned char c = (unsigned char)name[i];
+        if (c == '/' || c == '%' || (i == 0 && (c == '.' || reserve))) k += (size_t)snprintf(out + k, cap - k, "%%%02X", c);
+        else out[k++] = (char)c;
+    }
+    out[k] = '\0';
+}
+
+static int hexval(int c)
+{
+    return c >= '0' && c <= '9' ? c - '0' : c >= 'A' && c <= 'F' ? c - 'A' + 10 : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+}
+
+static void decode_name(const char *link, char *out, size_t cap)
+{
+    size_t k = 0;
+    for (size_t i = 0; link[i] && k + 1 < cap; i++) {
+        int h, l;
+        if (link[i] == '%' && (h = hexval(link[i + 1])) >= 0 && (l = hexval(link[i + 2])) >= 0) {
+            out[k++] = (char)(h * 16 + l);
+            i += 2;
+        } else {
+            out[k++] = link[i];
+        }
+    }
+    out[k] = '\0';
+}
+
+/* ------------------------------------------------------------------ writer */
+
+/* A time-dependent element: group with step, time and value datasets. */
+struct elem {
+    hid_t group, step, time, value;
+    hid_t mem_type;
+    int rank;          /* of value, including the frame axis */
+    hsize_t dims[3];   /* current extent of value */
+    /* what a frame must match (fields only) */
+    char name[SF_NAME_MAX];
+    enum sf_dtype dtype;
+    int n_components;
+    char unit[SF_UNIT_MAX];
+};
+
+enum { OBS_BOUNDARY, OBS_OFFSET, OBS_RATE, OBS_META, PAR_SCENE, PAR_HISTORY, N_EXTRA };
+
+struct sf_h5md_writer {
+    hid_t file;
+    char *path;
+    size_t n_frames;
+    size_t n_particles;
+    hid_t string;            /* variable-length UTF-8 string type */
+    struct elem box;
+    struct elem extra[N_EXTRA];
+    struct elem *fields;
+    size_t n_fields;
+};
+
+static void elem_close(struct elem *e)
+{
+    if (e->value > 0) H5Dclose(e->value);
+    if (e->time > 0) H5Dclose(e->time);
+    if (e->step > 0) H5Dclose(e->step);
+    if (e->group > 0) H5Gclose(e->group);
+    e->value = e->time = e->step = e->group = 0;
+}
+
+static hid_t extendible(hid_t loc, const char *name, hid_t type, int rank, const hsize_t *inner, hsize_t chunk0)
+{
+    hsize_t dims[3] = {0, 0, 0}, maxdims[3] = {H5S_UNLIMITED, H5S_UNLIMITED, H5S_UNLIMITED}, chunk[3] = {chunk0, 1, 1};
+    for (int i = 1; i < rank; i++) {
+        dims[i] = inner[i - 1];
+        chunk[i] = inner[i - 1] ? inner[i - 1] : 1;
+        if (i == 2) maxdims[i] = inner[i - 1];
+    }
+    hid_t space = H5Screate_simple(rank, dims, maxdims);
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, rank, chunk);
+    hid_t d = H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    return d;
+}
+
+/* Create element `name` under loc: value has `rank` dims (frame axis first);
+ * inner = the other dims. */
+static int elem_create(struct elem *e, hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int rank,
+                       const hsize_t *inner, const char *unit)
+{
+    memset(e, 0, sizeof *e);
+    e->group = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (e->group < 0) return 0;
+    e->step = extendible(e->group, "step", H5T_STD_I64LE, 1, NULL, SCALAR_CHUNK);
+    e->time = extendible(e->group, "time", H5T_IEEE_F64LE, 1, NULL, SCALAR_CHUNK);
+    e->value = extendible(e->group, "value", file_type, rank, inner, rank == 1 ? SCALAR_CHUNK : 1);
+    if (e->step < 0 || e->time < 0 || e->value < 0) return 0;
+    if (!set_string_attr(e->time, "unit", "time")) return 0;
+    if (unit && unit[0] && !set_string_attr(e->value, "unit", unit)) return 0;
+    e->mem_type = mem_type;
+    e->rank = rank;
+    for (int i = 1; i < rank; i++) e->dims[i] = inner[i - 1];
+    return 1;
+}
+
+/* Append one frame's slab [1, dims...] of `data` to dataset d at row `row`. */
+static int append_row(hid_t d, hid_t mem_type, int rank, hsize_t *dims, const void *data)
+{
+    hsize_t row = dims[0];
+    dims[0] = row + 1;
+    if (H5Dset_extent(d, dims) < 0) return 0;
+    hsize_t start[3] = {row, 0, 0}, count[3] = {1, 1, 1};
+    hsize_t n = 1;
+    for (int i = 1; i < rank; i++) n *= (count[i] = dims[i]);
+    if (n == 0) return 1;
+    hid_t fs = H5Dget_space(d);
+    hid_t ms = H5Screate_simple(rank, count, NULL);
+    int ok = fs >= 0 && ms >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+             H5Dwrite(d, mem_type, ms, fs, H5P_DEFAULT, data) >= 0;
+    if (ms >= 0) H5Sclose(ms);
+    if (fs >= 0) H5Sclose(fs);
+    return ok;
+}
+
+static int elem_append(struct elem *e, int64_t step, double time, const void *data)
+{
+    hsize_t d1[1] = {e->dims[0]};
+    if (!append_row(e->step, H5T_NATIVE_INT64, 1, d1, &step)) return 0;
+    d1[0] = e->dims[0];
+    if (!append_row(e->time, H5T_NATIVE_DOUBLE, 1, d1, &time)) return 0;
+    return append_row(e->value, e->mem_type, e->rank, e->dims, data);
+}
+
+static enum sf_err werr(const struct sf_h5md_writer *w, const char *what)
+{
+    return sf_err_set(SF_ERR_IO, "%s: frame %zu: cannot write %s (HDF5 error)", w->path, w->n_frames, what);
+}
+
+enum sf_err sf_h5md_create(struct sf_h5md_writer **out, const char *path)
+{
+    quiet_hdf5();
+    struct sf_h5md_writer *w = calloc(1, sizeof *w);
+    if (!w || !(w->path = strdup(path))) { free(w); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
+    w->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (w->file < 0) {
+        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot create HDF5 file", path);
+        free(w->path);
+        free(w);
+        return e;
+    }
+    w->string = string_type();
+    int ok = 1;
+    hid_t h5md = H5Gcreate2(w->file, "/h5md", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hsize_t two = 2;
+    int version[2] = {1, 1};
+    ok = ok && h5md >= 0 && set_int_attr(h5md, "version", 1, &two, version);
+    hid_t author = h5md >= 0 ? H5Gcreate2(h5md, "author", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    const char *user = getenv("USER");
+    ok = ok && author >= 0 && set_string_attr(author, "name", user && user[0] ? user : "unknown");
+    hid_t creator = h5md >= 0 ? H5Gcreate2(h5md, "creator", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    ok = ok && creator >= 0 && set_string_attr(creator, "name", "sf") && set_string_attr(creator, "version", SF_VERSION);
+    if (creator >= 0) H5Gclose(creator);
+    if (author >= 0) H5Gclose(author);
+    if (h5md >= 0) H5Gclose(h5md);
+    *out = w;
+    if (!ok) {
+        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot write the /h5md group", path);
+        sf_h5md_close(w);
+        *out = NULL;
+        return e;
+    }
+    return SF_OK;
+}
+
+static int write_boundary_attr(hid_t box)
+{
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, 9);
+    H5Tset_strpad(t, H5T_STR_NULLTERM);
+    hsize_t three = 3;
+    hid_t s = H5Screate_simple(1, &three, NULL);
+    hid_t a = H5Acreate2(box, "boundary", t, s, H5P_DEFAULT, H5P_DEFAULT);
+    char v[3][9] = {"periodic", "periodic", "periodic"};
+    int ok = a >= 0 && H5Awrite(a, t, v) >= 0;
+    if (a >= 0) H5Aclose(a);
+    H5Sclose(s);
+    H5Tclose(t);
+    return ok;
+}
+
+/* Lay out the file from the first frame. */
+static enum sf_err layout(struct sf_h5md_writer *w, const struct sf_frame *f)
+{
+    hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
+    H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    hid_t all = H5Gcreate2(w->file, PARTICLES, lcpl, gcpl, H5P_DEFAULT);
+    hid_t obs = H5Gcreate2(w->file, "/observables", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t par = H5Gcreate2(w->file, "/parameters/sf", lcpl, H5P_DEFAULT, H5P_DEFAULT);
+    H5Pclose(lcpl);
+    H5Pclose(gcpl);
+    enum sf_err e = SF_OK;
+    if (all < 0 || obs < 0 || par < 0) { e = werr(w, "the group layout"); goto done; }
+    hid_t box = H5Gcreate2(all, "box", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    int dim = 3, ok = box >= 0 && set_int_attr(box, "dimension", 0, NULL, &dim) && write_boundary_attr(box);
+    hsize_t m33[2] = {3, 3}, none[1] = {0};
+    ok = ok && elem_create(&w->box, box, "edges", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 3, m33, "a");
+    if (box >= 0) H5Gclose(box);
+    if (!ok) { e = werr(w, "the box"); goto done; }
+    static const char *const names[N_EXTRA] = {"sf_boundary", "sf_le_offset", "sf_shear_rate", "sf_meta", "scene", "history"};
+    for (int i = 0; i < N_EXTRA; i++) {
+        int is_string = i == OBS_BOUNDARY || i == OBS_META || i == PAR_SCENE || i == PAR_HISTORY;
+        const char *unit = i == OBS_OFFSET ? "a" : i == OBS_RATE ? "1/time" : NULL;
+        if (!elem_create(&w->extra[i], i >= PAR_SCENE ? par : obs, names[i], is_string ? w->string : H5T_IEEE_F64LE,
+                         is_string ? w->string : H5T_NATIVE_DOUBLE, 1, none, unit)) {
+            e = werr(w, names[i]);
+            goto done;
+        }
+    }
+    w->fields = calloc(f->n_fields ? f->n_fields : 1, sizeof *w->fields);
+    if (!w->fields) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto done; }
+    for (size_t k = 0; k < f->n_fields; k++) {
+        const struct sf_field *fl = &f->fields[k];
+        struct elem *el = &w->fields[k];
+        char link[3 * SF_NAME_MAX + 1];
+        encode_name(fl->name, link, sizeof link);
+        hsize_t inner[2] = {f->n_particles, (hsize_t)fl->n_components};
+        if (!elem_create(el, all, link, file_type_of(fl->dtype), mem_type_of(fl->dtype), fl->n_components == 1 ? 2 : 3,
+                         inner, fl->unit)) {
+            char msg[SF_NAME_MAX + 16];
+            snprintf(msg, sizeof msg, "field '%s'", fl->name);
+            e = werr(w, msg);
+            elem_close(el);
+            goto done;
+        }
+        w->n_fields++;
+        snprintf(el->name, sizeof el->name, "%s", fl->name);
+        snprintf(el->unit, sizeof el->unit, "%s", fl->unit);
+        el->dtype = fl->dtype;
+        el->n_components = fl->n_components;
+    }
+    w->n_particles = f->n_particles;
+done:
+    if (par >= 0) H5Gclose(par);
+    if (obs >= 0) H5Gclose(obs);
+    if (all >= 0) H5Gclose(all);
+    return e;
+}
+
+/* "key value\n" lines, values escaped as in the stream. */
+static char *meta_text(const struct sf_frame *f)
+{
+    size_t n = 1;
+    for (size_t i = 0; i < f->n_meta; i++) n += strlen(f->meta[i].key) + 2 * strlen(f->meta[i].value) + 2;
+    char *s = malloc(n), *p = s;
+    if (!s) return NULL;
+    for (size_t i = 0; i < f->n_meta; i++) {
+        p += sprintf(p, "%s ", f->meta[i].key);
+        for (const char *v = f->meta[i].value; *v; v++) {
+            if (*v == '\\') { *p++ = '\\'; *p++ = '\\'; }
+            else if (*v == '\n') { *p++ = '\\'; *p++ = 'n'; }
+            else if (*v == '\r') { *p++ = '\\'; *p++ = 'r'; }
+            else *p++ = *v;
+        }
+        *p++ = '\n';
+    }
+    *p = '\0';
+    return s;
+}
+
+enum sf_err sf_h5md_write(struct sf_h5md_writer *w, const struct sf_frame *f)
+{
+    enum sf_err e;
+    if (w->n_frames == 0) {
+        if ((e = layout(w, f))) return e;
+    } else {
+        if (f->n_particles != w->n_particles)
+            return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu has %zu particles, but the file holds %zu "
+                              "(an H5MD file holds a fixed particle count)", w->path, w->n_frames, f->n_particles, w->n_particles);
+        int same = f->n_fields == w->n_fields;
+        for (size_t k = 0; same && k < f->n_fields; k++) {
+            const struct sf_field *fl = &f->fields[k];
+            const struct elem *el = &w->fields[k];
+            same = !strcmp(fl->name, el->name) && fl->dtype == el->dtype && fl->n_components == el->n_components &&
+                   !strcmp(fl->unit, el->unit);
+        }
+        if (!same)
+            return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: its fields differ from the first frame's "
+                              "(an H5MD file holds a fixed set of fields)", w->path, w->n_frames);
+    }
+    double m[9] = {f->box[0], 0, 0, 0, f->box[1], 0, 0, 0, f->box[2]};
+    if (!elem_append(&w->box, f->step, f->time, m)) return werr(w, "the box");
+    const char *boundary = f->boundary == SF_BOUNDARY_LEES_EDWARDS ? "lees-edwards" : "periodic";
+    char *meta = meta_text(f);
+    if (!meta) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    const void *values[N_EXTRA] = {&boundary, &f->le_offset, &f->shear_rate, &meta, &f->scene, &f->history};
+    for (int i = 0; i < N_EXTRA; i++)
+        if (!elem_append(&w->extra[i], f->step, f->time, values[i])) { free(meta); return werr(w, "the frame metadata"); }
+    free(meta);
+    for (size_t k = 0; k < f->n_fields; k++)
+        if (!elem_append(&w->fields[k], f->step, f->time, f->fields[k].data)) {
+            char msg[SF_NAME_MAX + 16];
+            snprintf(msg, sizeof msg, "field '%s'", f->fields[k].name);
+            return werr(w, msg);
+        }
+    w->n_frames++;
+    return SF_OK;
+}
+
+enum sf_err sf_h5md_flush(struct sf_h5md_writer *w)
+{
+    if (H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) return sf_err_set(SF_ERR_IO, "%s: cannot flush HDF5 file", w->path);
+    return SF_OK;
+}
+
+enum sf_err sf_h5md_close(struct sf_h5md_writer *w)
+{
+    if (!w) return SF_OK;
+    elem_close(&w->box);
+    for (int i = 0; i < N_EXTRA; i++) elem_close(&w->extra[i]);
+    for (size_t k = 0; k < w->n_fields; k++) elem_close(&w->fields[k]);
+    free(w->fields);
+    if (w->string > 0) H5Tclose(w->string);
+    enum sf_err e = SF_OK;
+    if (w->file >= 0 && H5Fclose(w->file) < 0) e = sf_err_set(SF_ERR_IO, "%s: cannot close HDF5 file (write failed)", w->path);
+    free(w->path);
+    free(w);
+    return e;
+}
+
+/* ------------------------------------------------------------------ reader */
+
+/* A data element being read: time-dependent (steps known) or fixed. */
+struct relem {
+    hid_t value;
+    int fixed;           /* no step/time: the same value every frame */
+    int rank;            /* of value */
+    hsize_t dims[3];
+    int64_t *steps;      /* time-dependent: step of each row */
+    double *times;
+    size_t n_rows;
+    size_t cursor;       /* last row matched, to search from */
+    /* fields */
+    char name[SF_NAME_MAX];
+    enum sf_dtype dtype;
+    int n_components;
+    char unit[SF_UNIT_MAX];
+};
+
+struct sf_h5md_reader {
+    hid_t file;
+    char *path;
+    size_t frame, n_frames, n_particles;
+    const struct relem *ref;      /* gives the frames: box edges or the first time-dependent field, or NULL */
+    struct relem edges;           /* box edges: [F,3], [F,3,3], [3] or [3,3] */
+    struct relem extra[N_EXTRA];  /* value < 0 when absent */
+    struct relem *fields;
+    size_t n_fields;
+};
+
+static void relem_close(struct relem *e)
+{
+    if (e->value > 0) H5Dclose(e->value);
+    free(e->steps);
+    free(e->times);
+    memset(e, 0, sizeof *e);
+    e->value = -1;
+}
+
+static enum sf_err rerr(const struct sf_h5md_reader *r, const char *fmt, const char *what)
+{
+    char msg[256];
+    snprintf(msg, sizeof msg, fmt, what);
+    return sf_err_set(SF_ERR_FORMAT, "%s: %s", r->path, msg);
+}
+
+/* Read a 1-d step or time dataset (or a scalar with an "offset" attribute,
+ * which H5MD allows for fixed intervals) into n values as double or int64. */
+static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, void **out)
+{
+    *out = NULL;
+    if (H5Lexists(group, name, H5P_DEFAULT) <= 0) return 0;
+    hid_t d = H5Dopen2(group, name, H5P_DEFAULT);
+    if (d < 0) return 0;
+    hid_t s = H5Dget_space(d);
+    int rank = H5Sget_simple_extent_ndims(s);
+    hsize_t dims[1] = {0};
+    int ok = 0;
+    size_t width = as_int ? sizeof(int64_t) : sizeof(double);
+    void *v = calloc(n_rows ? n_rows : 1, width);
+    hid_t mt = as_int ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
+    if (v && rank == 0) {
+        double interval = 0, offset = 0;
+        int64_t iinterval = 0, ioffset = 0;
+        ok = H5Dread(d, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, as_int ? (void *)&iinterval : (void *)&interval) >= 0;
+        if (ok && H5Aexists(d, "offset") > 0) {
+            hid_t a = H5Aopen(d, "offset", H5P_DEFAULT);
+            ok = a >= 0 && H5Aread(a, mt, as_int ? (void *)&ioffset : (void *)&offset) >= 0;
+            if (a >= 0) H5Aclose(a);
+        }
+        for (size_t k = 0; ok && k < n_rows; k++) {
+            if (as_int) ((int64_t *)v)[k] = ioffset + (int64_t)k * iinterval;
+            else ((double *)v)[k] = offset + (double)k * interval;
+        }
+    } else if (v && rank == 1) {
+        H5Sget_simple_extent_dims(s, dims, NULL);
+        if (dims[0] >= n_rows) {
+            hsize_t start = 0, count = n_rows;
+            hid_t ms = H5Screate_simple(1, &count, NULL);
+            ok = n_rows == 0 || (H5Sselect_hyperslab(s, H5S_SELECT_SET, &start, NULL, &count, NULL) >= 0 &&
+                                 H5Dread(d, mt, ms, s, H5P_DEFAULT, v) >= 0);
+            H5Sclose(ms);
+        }
+    }
+    H5Sclose(s);
+    H5Dclose(d);
+    if (!ok) { free(v); return 0; }
+    *out = v;
+    return 1;
+}
+
+/* Open element `name` under loc: a group with value (+ step, time) or a
+ * plain dataset (fixed). Returns 1 if opened, 0 if absent, -1 if malformed. */
+static int relem_open(struct relem *e, hid_t loc, const char *name)
+{
+    memset(e, 0, sizeof *e);
+    e->value = -1;
+    if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) return 0;
+    H5O_info_t info;
+#if H5_VERSION_GE(1, 12, 0)
+    if (H5Oget_info_by_name3(loc, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return -1;
+#else
+    if (H5Oget_info_by_name2(loc, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return -1;
+#endif
+    hid_t group = -1;
+    if (info.type == H5O_TYPE_DATASET) {
+        e->value = H5Dopen2(loc, name, H5P_DEFAULT);
+        e->fixed = 1;
+    } else if (info.type == H5O_TYPE_GROUP) {
+        group = H5Gopen2(loc, name, H5P_DEFAULT);
+        if (group < 0 || H5Lexists(group, "value", H5P_DEFAULT) <= 0) {
+            if (group >= 0) H5Gclose(group);
+            return 0;
+        }
+        e->value = H5Dopen2(group, "value", H5P_DEFAULT);
+    } else {
+        return 0;
+    }
+    if (e->value < 0) { if (group >= 0) H5Gclose(group); return -1; }
+    hid_t s = H5Dget_space(e->value);
+    e->rank = H5Sget_simple_extent_ndims(s);
+    int ok = e->rank >= 0 && e->rank <= 3;
+    if (ok) H5Sget_simple_extent_dims(s, e->dims, NULL);
+    H5Sclose(s);
+    if (ok && !e->fixed) {
+        ok = e->rank >= 1;
+        e->n_rows = ok ? (size_t)e->dims[0] : 0;
+        void *steps = NULL, *times = NULL;
+        if (ok && !read_axis(group, "step", e->n_rows, 1, &steps)) ok = 0;
+        if (ok && !read_axis(group, "time", e->n_rows, 0, &times)) times = NULL; /* time is optional */
+        e->steps = steps;
+        e->times = times;
+    }
+    if (group >= 0) H5Gclose(group);
+    if (!ok) { relem_close(e); return -1; }
+    return 1;
+}
+
+/* Row of e holding `step`, or -1. */
+static long relem_row(struct relem *e, size_t frame, int64_t step)
+{
+    if (e->fixed) return 0;
+    if (frame < e->n_rows && e->steps[frame] == step) return (long)frame;
+    for (size_t k = 0; k < e->n_rows; k++) {
+        size_t i = (e->cursor + k) % e->n_rows;
+        if (e->steps[i] == step) { e->cursor = i; return (long)i; }
+    }
+    return -1;
+}
+
+/* Read row `row` (all of it when fixed) as mem_type into buf. */
+static int relem_read(const struct relem *e, long row, hid_t mem_type, void *buf)
+{
+    hid_t fs = H5Dget_space(e->value);
+    int rank = e->rank;
+    hsize_t start[3] = {0, 0, 0}, count[3];
+    for (int i = 0; i < rank; i++) count[i] = e->dims[i];
+    if (!e->fixed) { start[0] = (hsize_t)row; count[0] = 1; }
+    hsize_t n = 1;
+    for (int i = 0; i < rank; i++) n *= count[i];
+    int ok;
+    if (n == 0) {
+        ok = 1;
+    } else {
+        hid_t ms = rank ? H5Screate_simple(rank, count, NULL) : H5Screate(H5S_SCALAR);
+        ok = (rank == 0 || H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0) &&
+             H5Dread(e->value, mem_type, ms, fs, H5P_DEFAULT, buf) >= 0;
+        H5Sclose(ms);
+    }
+    H5Sclose(fs);
+    return ok;
+}
+
+/* A string at `row` (variable or fixed length); *out NULL for a null string. */
+static int relem_read_string(const struct relem *e, long row, char **out)
+{
+    *out = NULL;
+    hid_t t = H5Dget_type(e->value);
+    int ok = 0;
+    if (H5Tget_class(t) == H5T_STRING && e->rank <= 1) {
+        hsize_t one = 1, start = (hsize_t)row;
+        hid_t fs = H5Dget_space(e->value), ms = H5Screate_simple(1, &one, NULL);
+        if (e->rank == 1) H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &one, NULL);
+        if (H5Tis_variable_str(t) > 0) {
+            hid_t mt = string_type();
+            char *v = NULL;
+            if (H5Dread(e->value, mt, ms, fs, H5P_DEFAULT, &v) >= 0) {
+                ok = 1;
+                if (v && !(*out = strdup(v))) ok = 0;
+                if (v) reclaim(mt, ms, &v);
+            }
+            H5Tclose(mt);
+        } else {
+            size_t n = H5Tget_size(t);
+            char *v = calloc(n + 1, 1);
+            hid_t mt = H5Tcopy(t);
+            if (v && H5Dread(e->value, mt, ms, fs, H5P_DEFAULT, v) >= 0) { *out = v; v = NULL; ok = 1; }
+            H5Tclose(mt);
+            free(v);
+        }
+        H5Sclose(ms);
+        H5Sclose(fs);
+    }
+    H5Tclose(t);
+    return ok;
+}
+
+struct collect { struct sf_h5md_reader *r; enum sf_err err; };
+
+#if H5_VERSION_GE(1, 12, 0)
+typedef H5L_info2_t link_info;
+#define ITERATE H5Literate2
+#else
+typedef H5L_info_t link_info;
+#define ITERATE H5Literate
+#endif
+
+static herr_t collect_field(hid_t loc, const char *link, const link_info *info, void *data)
+{
+    (void)info;
+    struct collect *c = data;
+    struct sf_h5md_reader *r = c->r;
+    if (!strcmp(link, "box")) return 0;
+    struct relem e;
+    int k = relem_open(&e, loc, link);
+    if (k == 0) return 0;
+    if (k < 0) { c->err = rerr(r, "element '/particles/all/%s' is malformed (value, step or time unreadable)", link); return -1; }
+    /* per-particle data: [F,N], [F,N,C] or fixed [N], [N,C] */
+    int first = e.fixed ? 0 : 1;
+    hid_t t = H5Dget_type(e.value);
+    H5T_class_t cls = H5Tget_class(t);
+    size_t size = H5Tget_size(t);
+    H5Tclose(t);
+    if (e.rank - first < 1 || e.rank - first > 2 || (cls != H5T_FLOAT && cls != H5T_INTEGER)) {
+        sf_log_verbose("%s: skipping '/particles/all/%s' (not numeric per-particle data)", r->path, link);
+        relem_close(&e);
+        return 0;
+    }
+    decode_name(link, e.name, sizeof e.name);
+    e.dtype = cls == H5T_FLOAT ? SF_DTYPE_F64 : size <= 4 ? SF_DTYPE_I32 : SF_DTYPE_I64;
+    e.n_components = e.rank - first == 2 ? (int)e.dims[first + 1] : 1;
+    if (e.n_components < 1) { relem_close(&e); return 0; }
+    size_t n = (size_t)e.dims[first];
+    if (r->n_fields > 0 && n != r->n_particles) {
+        relem_close(&e);
+        c->err = rerr(r, "element '/particles/all/%s' has a different particle count from the others", link);
+        return -1;
+    }
+    r->n_particles = n;
+    get_string_attr(e.value, "unit", e.unit, sizeof e.unit);
+    for (char *p = e.unit; *p; p++)
+        if (*p == ' ' || *p == '\t' || *p == '\n') *p = '.'; /* stream units are one word */
+    struct relem *grown = realloc(r->fields, (r->n_fields + 1) * sizeof *grown);
+    if (!grown) { relem_close(&e); c->err = sf_err_set(SF_ERR_NOMEM, "out of memory"); return -1; }
+    r->fields = grown;
+    r->fields[r->n_fields++] = e;
+    return 0;
+}
+
+void sf_h5md_close_read(struct sf_h5md_reader *r)
+{
+    if (!r) return;
+    for (size_t k = 0; k < r->n_fields; k++) relem_close(&r->fields[k]);
+    free(r->fields);
+    relem_close(&r->edges);
+    for (int i = 0; i < N_EXTRA; i++) relem_close(&r->extra[i]);
+    if (r->file >= 0) H5Fclose(r->file);
+    free(r->path);
+    free(r);
+}
+
+enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
+{
+    quiet_hdf5();
+    struct sf_h5md_reader *r = calloc(1, sizeof *r);
+    if (!r || !(r->path = strdup(path))) { free(r); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
+    r->edges.value = -1;
+    for (int i = 0; i < N_EXTRA; i++) r->extra[i].value = -1;
+    enum sf_err e = SF_OK;
+    hid_t all = -1, box = -1;
+    r->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (r->file < 0) { e = sf_err_set(SF_ERR_FORMAT, "%s: cannot open as an HDF5 file", path); goto fail; }
+    if (H5Lexists(r->file, "/particles", H5P_DEFAULT) <= 0) { e = rerr(r, "%s", "not H5MD (no /particles group)"); goto fail; }
+    if (H5Lexists(r->file, PARTICLES, H5P_DEFAULT) > 0) {
+        all = H5Gopen2(r->file, PARTICLES, H5P_DEFAULT);
+    } else { /* the first particle group, as other H5MD readers do */
+        char name[256] = "";
+        hid_t p = H5Gopen2(r->file, "/particles", H5P_DEFAULT);
+        if (p >= 0 && H5Lget_name_by_idx(p, ".", H5_INDEX_NAME, H5_ITER_INC, 0, name, sizeof name, H5P_DEFAULT) > 0)
+            all = H5Gopen2(p, name, H5P_DEFAULT);
+        if (p >= 0) H5Gclose(p);
+    }
+    if (all < 0) { e = rerr(r, "%s", "not H5MD (no particle group under /particles)"); goto fail; }
+    if (H5Lexists(all, "box", H5P_DEFAULT) <= 0 || (box = H5Gopen2(all, "box", H5P_DEFAULT)) < 0) {
+        e = rerr(r, "%s", "not H5MD (the particle group has no box)");
+        goto fail;
+    }
+    int k = relem_open(&r->edges, box, "edges");
+    if (k <= 0) { e = rerr(r, "%s", k < 0 ? "box edges are malformed" : "the box has no edges (sf needs a periodic box)"); goto fail; }
+    {
+        int inner = r->edges.rank - (r->edges.fixed ? 0 : 1);
+        hsize_t d0 = r->edges.dims[r->edges.fixed ? 0 : 1];
+        int shape_ok = d0 == 3 && (inner == 1 || (inner == 2 && r->edges.dims[r->edges.fixed ? 1 : 2] == 3));
+        if (!shape_ok) { e = rerr(r, "%s", "box edges must be a 3-vector or a 3x3 matrix"); goto fail; }
+    }
+    struct collect c = {r, SF_OK};
+    hsize_t idx = 0;
+    if (ITERATE(all, H5_INDEX_CRT_ORDER, H5_ITER_INC, &idx, collect_field, &c) < 0) {
+        if (c.err) { e = c.err; goto fail; }
+        /* creation order not tracked: by name */
+        for (size_t j = 0; j < r->n_fields; j++) relem_close(&r->fields[j]);
+        r->n_fields = 0;
+        idx = 0;
+        if (ITERATE(all, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_field, &c) < 0) {
+            e = c.err ? c.err : rerr(r, "%s", "cannot list the particle group");
+            goto fail;
+        }
+    }
+    /* the frames: box edges when time-dependent, else position, else the first time-dependent field */
+    if (!r->edges.fixed) {
+        r->ref = &r->edges;
+    } else {
+        for (size_t j = 0; j < r->n_fields && !r->ref; j++)
+            if (!r->fields[j].fixed && !strcmp(r->fields[j].name, SF_FIELD_POSITION)) r->ref = &r->fields[j];
+        for (size_t j = 0; j < r->n_fields && !r->ref; j++)
+            if (!r->fields[j].fixed) r->ref = &r->fields[j];
+    }
+    r->n_frames = r->ref ? r->ref->n_rows : 1; /* all fixed: one frame */
+    static const char *const names[N_EXTRA] = {"/observables/sf_boundary", "/observables/sf_le_offset", "/observables/sf_shear_rate",
+                                               "/observables/sf_meta", "/parameters/sf/scene", "/parameters/sf/history"};
+    for (int i = 0; i < N_EXTRA; i++) {
+        char parent[64];
+        snprintf(parent, sizeof parent, "%s", names[i]);
+        char *slash = strrchr(parent, '/');
+        *slash = '\0';
+        if (H5Lexists(r->file, i >= PAR_SCENE ? "/parameters" : "/observables", H5P_DEFAULT) <= 0) continue;
+        if (i >= PAR_SCENE && H5Lexists(r->file, parent, H5P_DEFAULT) <= 0) continue;
+        hid_t g = H5Gopen2(r->file, parent, H5P_DEFAULT);
+        if (g < 0) continue;
+        if (relem_open(&r->extra[i], g, slash + 1) < 0) sf_log_warn("%s: ignoring malformed %s", path, names[i]);
+        H5Gclose(g);
+    }
+    H5Gclose(box);
+    H5Gclose(all);
+    *out = r;
+    return SF_OK;
+fail:
+    if (box >= 0) H5Gclose(box);
+    if (all >= 0) H5Gclose(all);
+    sf_h5md_close_read(r);
+    return e;
+}
+
+static enum sf_err ferr(const struct sf_h5md_reader *r, const char *what)
+{
+    return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: %s", r->path, r->frame, what);
+}
+
+static enum sf_err parse_meta(struct sf_frame *f, char *text)
+{
+    for (char *line = text; line && *line;) {
+        char *nl = strchr(line, '\n');
+        if (nl) *nl = '\0';
+        char *sp = strchr(line, ' ');
+        if (sp) {
+            *sp = '\0';
+            char *w = sp + 1;
+            for (char *p = sp + 1; *p; p++) {
+                if (*p == '\\' && p[1]) { p++; *w++ = *p == 'n' ? '\n' : *p == 'r' ? '\r' : *p; }
+                else *w++ = *p;
+            }
+            *w = '\0';
+            enum sf_err e = sf_frame_meta_set(f, line, sp + 1);
+            if (e) return e;
+        }
+        line = nl ? nl + 1 : NULL;
+    }
+    return SF_OK;
+}
+
+enum sf_err sf_h5md_read_next(struct sf_h5md_reader *r, struct sf_frame *f)
+{
+    if (r->frame >= r->n_frames) return SF_EOF;
+    sf_frame_free(f);
+    enum sf_err e = SF_OK;
+    size_t k = r->frame;
+    int64_t step = r->ref ? r->ref->steps[k] : 0;
+    f->step = step;
+    f->time = r->ref && r->ref->times ? r->ref->times[k] : 0;
+    f->n_particles = r->n_particles;
+    /* box */
+    double m[9] = {0};
+    long row = relem_row(&r->edges, k, step);
+    if (row < 0 || !relem_read(&r->edges, row, H5T_NATIVE_DOUBLE, m)) { e = ferr(r, "cannot read the box edges"); goto fail; }
+    int inner = r->edges.rank - (r->edges.fixed ? 0 : 1);
+    if (inner == 1) {
+        for (int d = 0; d < 3; d++) f->box[d] = m[d];
+    } else {
+        for (int d = 0; d < 3; d++) f->box[d] = m[4 * d];
+        /* rows are the box vectors; an xy tilt (x part of the second vector) is a Lees–Edwards offset */
+        if (m[1] != 0 || m[2] != 0 || m[5] != 0 || m[6] != 0 || m[7] != 0) { e = ferr(r, "non-orthogonal box (only an xy tilt is supported)"); goto fail; }
+        if (m[3] != 0) {
+            f->boundary = SF_BOUNDARY_LEES_EDWARDS;
+            f->le_offset = fmod(m[3], m[0]);
+            if (f->le_offset < 0) f->le_offset += m[0];
+        }
+    }
+    for (int d = 0; d < 3; d++)
+        if (!(f->box[d] > 0) || !isfinite(f->box[d])) { e = ferr(r, "box edges must be positive"); goto fail; }
+    /* sf's own per-frame values */
+    for (int i = 0; i < N_EXTRA; i++) {
+        struct relem *x = &r->extra[i];
+        if (x->value < 0) continue;
+        long xr = relem_row(x, k, step);
+        if (xr < 0) continue;
+        if (i == OBS_OFFSET || i == OBS_RATE) {
+            double v;
+            if (x->rank > 1 || !relem_read(x, xr, H5T_NATIVE_DOUBLE, &v)) { e = ferr(r, "cannot read the Lees–Edwards offset or shear rate"); goto fail; }
+            *(i == OBS_OFFSET ? &f->le_offset : &f->shear_rate) = v;
+            continue;
+        }
+        char *s;
+        if (!relem_read_string(x, xr, &s)) { e = ferr(r, "cannot read the frame's boundary, metadata, scene or history"); goto fail; }
+        if (i == OBS_BOUNDARY) {
+            int bad = !s || (strcmp(s, "periodic") && strcmp(s, "lees-edwards"));
+            if (!bad) f->boundary = !strcmp(s, "periodic") ? SF_BOUNDARY_PERIODIC : SF_BOUNDARY_LEES_EDWARDS;
+            free(s);
+            if (bad) { e = ferr(r, "bad sf_boundary (expected periodic or lees-edwards)"); goto fail; }
+        } else if (i == OBS_META) {
+            e = parse_meta(f, s);
+            free(s);
+            if (e) goto fail;
+        } else if (i == PAR_SCENE) {
+            f->scene = s;
+        } else {
+            f->history = s;
+        }
+    }
+    for (size_t j = 0; j < r->n_fields; j++) {
+        struct relem *x = &r->fields[j];
+        long xr = relem_row(x, k, step);
+        if (xr < 0) continue; /* this element was not sampled at this step */
+        struct sf_field *fl;
+        if ((e = sf_frame_add_field(f, x->name, x->dtype, x->n_components, x->unit, &fl))) {
+            e = sf_err_wrap(e, "%s: frame %zu", r->path, k);
+            goto fail;
+        }
+        if (!relem_read(x, xr, mem_type_of(x->dtype), fl->data)) {
+            char msg[SF_NAME_MAX + 32];
+            snprintf(msg, sizeof msg, "cannot read field '%s'", x->name);
+            e = ferr(r, msg);
+            goto fail;
+        }
+    }
+    r->frame++;
+    return SF_OK;
+fail:
+    sf_frame_free(f);
+    return e;
+}
