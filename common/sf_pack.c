@@ -454,7 +454,7 @@ enum sf_err sf_pack_positions(const struct sf_pack_params *p, size_t n, const do
     struct sf_pack_status st = {0};
     st.n_stages = n_stages;
     for (int s = 0; s < n_stages && n > 0; s++) {
-        double phi_s = (s == n_stages - 1) ? phi : phi0 + s * p->growth_step;
+        double phi_s = (s == n_stages - 1) ? phi : phi0 + s * (phi - phi0) / (n_stages - 1);
         double scale = (s == n_stages - 1) ? 1.0 : cbrt(phi_s / phi);
         st.stage = s + 1;
         st.phi = phi_s;

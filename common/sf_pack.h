@@ -3,8 +3,8 @@
  * Radii a = 1 (species 0) and ratio*a (species 1). Protocol:
  *   1. random positions (GSL mt19937, seeded) in the final box, radii scaled
  *      down so that the volume fraction is phi_start;
- *   2. the radii grow in steps of growth_step in phi (the last stage lands on
- *      the target exactly); after each step the harmonic overlap energy
+ *   2. the radii grow in equal steps of at most growth_step in phi up to the
+ *      target; after each step the harmonic overlap energy
  *      U = sum_pairs delta^2 / 2, delta = a_i + a_j - |r_ij| > 0, is minimised
  *      with FIRE 2.0 over a cell list until the largest overlap is below
  *      max_overlap.
