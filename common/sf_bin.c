@@ -75,7 +75,10 @@ enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt,
     enum sf_err e = sf_frame_add_field(f, SF_FIELD_DELTA_U, SF_DTYPE_F64, nc, "a/time", &fd);
     if (!e) e = sf_frame_add_field(f, SF_FIELD_WINDOW_N, SF_DTYPE_I32, 1, "", &fw);
     if (e) return e;
-    pos = sf_frame_f64(f, SF_FIELD_POSITION, 3); /* adding fields may move the array */
+    /* adding fields may move the field array: look everything up again */
+    fd = sf_frame_field(f, SF_FIELD_DELTA_U);
+    fw = sf_frame_field(f, SF_FIELD_WINDOW_N);
+    pos = sf_frame_f64(f, SF_FIELD_POSITION, 3);
     vel = sf_frame_f64(f, SF_FIELD_VELOCITY, 3);
     double *du = fd->data;
     int32_t *cnt = fw->data;
