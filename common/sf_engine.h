@@ -66,7 +66,10 @@
  * the one seen from i (F_ji = -F_ij exactly).
  *
  * Integrators register through struct sf_integrator_desc (sf_integrator_find);
- * the overdamped one is declared weak here and picked up when it is linked.
+ * the overdamped one is declared weak here. NOTE for sf_overdamped.c: a weak
+ * reference does not pull an archive member out of libsf.a, so when the
+ * overdamped integrator lands, sf_integrator_find (sf_effect.c) should
+ * reference it strongly (drop the weak attribute and the NULL test).
  * An integrator may keep private state in e->integrator_state, and may add
  * checkpoint fields of its own in to_frame/from_frame.
  */

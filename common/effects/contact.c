@@ -1,0 +1,61 @@
+/* contact: frictionless Hookean normal contact (SPEC §1.3)
+ *   F_ij = k [(a_i + a_j) - |r_ij|] n_ij   if |r_ij| < a_i + a_j
+ * Position-only (conservative class); adds 1/2 r_ij (x) F_ij to the stress. */
+#include "sf_engine.h"
+
+#include <stdlib.h>
+
+struct contact { double k; };
+
+static enum sf_err init(void **state, const struct sf_scene_component *c, const struct sf_engine *e, double *range)
+{
+    (void)e;
+    struct contact *s = malloc(sizeof *s);
+    if (!s) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    s->k = sf_scene_number(c, "stiffness");
+    *range = 0;
+    *state = s;
+    return SF_OK;
+}
+
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    const struct contact *s = state;
+    const double k = s->k;
+    const size_t n = e->n;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const int32_t m = e->pair_count[i];
+        double fx = 0, fy = 0, fz = 0;
+        double S[9] = {0};
+        int touched = 0;
+        for (int32_t q = 0; q < m; q++) {
+            if (!(p[q].gap < 0)) continue;
+            double mag = k * (-p[q].gap);
+            double F[3] = {mag * p[q].n[0], mag * p[q].n[1], mag * p[q].n[2]};
+            fx += F[0];
+            fy += F[1];
+            fz += F[2];
+            touched = 1;
+            if (ev->stress) {
+                double hr = 0.5 * p[q].r;
+                for (int a = 0; a < 3; a++) {
+                    double ra = hr * p[q].n[a];
+                    for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
+                }
+            }
+        }
+        if (!touched) continue;
+        ev->f[3 * i] += fx;
+        ev->f[3 * i + 1] += fy;
+        ev->f[3 * i + 2] += fz;
+        if (ev->stress)
+            for (int a = 0; a < 9; a++) ev->stress[9 * i + a] += S[a];
+    }
+}
+
+const struct sf_effect_desc sf_effect_contact = {
+    .name = "contact", .classes = SF_EFFECT_CONSERVATIVE, .pairwise = 1, .torque = 0,
+    .init = init, .compute = compute, .free = free,
+};

@@ -1,0 +1,86 @@
+/* lubrication: squeeze lubrication (SPEC §1.1)
+ *   F_ij = -(6 pi eta a*^2 / h_eff) [(u_i - u_j) . n] n    for h <= h_max
+ *   a*^2 = (a_i a_j / (a_i + a_j))^2,   h_eff = max(h, h_c)
+ * h_c and h_max are global, in units of the small radius (e->a_small).
+ * cutoff smooth: 1/h_eff - 1/h_max instead of 1/h_eff (never the default).
+ * u_i - u_j includes the Lees–Edwards image velocity when ev->affine.
+ * Resistive class; adds 1/2 r_ij (x) F_ij to the stress. */
+#include "sf_engine.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct lubrication { double h_c, h_max, inv_h_max_smooth, six_pi_eta; };
+
+static enum sf_err init(void **state, const struct sf_scene_component *c, const struct sf_engine *e, double *range)
+{
+    struct lubrication *s = malloc(sizeof *s);
+    if (!s) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    s->h_c = sf_scene_number(c, "h_c") * e->a_small;
+    s->h_max = sf_scene_number(c, "h_max") * e->a_small;
+    const char *cut = sf_scene_text(c, "cutoff");
+    s->inv_h_max_smooth = cut && !strcmp(cut, "smooth") ? 1.0 / s->h_max : 0.0;
+    s->six_pi_eta = 6 * M_PI * e->viscosity;
+    if (!(s->h_c < s->h_max)) {
+        free(s);
+        return sf_err_set(SF_ERR_USAGE, "effect lubrication: h_c (%g) must be smaller than h_max (%g)",
+                          sf_scene_number(c, "h_c"), sf_scene_number(c, "h_max"));
+    }
+    *range = s->h_max;
+    *state = s;
+    return SF_OK;
+}
+
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    const struct lubrication *s = state;
+    const size_t n = e->n;
+    const double lev = ev->affine ? e->le_velocity : 0.0;
+    const double *v = ev->v, *rad = e->radius;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const int32_t m = e->pair_count[i];
+        double fx = 0, fy = 0, fz = 0;
+        double S[9] = {0};
+        int touched = 0;
+        const double ai = rad[i];
+        for (int32_t q = 0; q < m; q++) {
+            if (p[q].gap > s->h_max) continue;
+            const size_t j = (size_t)p[q].j;
+            const double aj = rad[j];
+            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
+            double ar = ai * aj / (ai + aj);
+            double c = s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
+            double ux = v[3 * i] - v[3 * j] - p[q].image * lev;
+            double uy = v[3 * i + 1] - v[3 * j + 1];
+            double uz = v[3 * i + 2] - v[3 * j + 2];
+            double un = ux * p[q].n[0] + uy * p[q].n[1] + uz * p[q].n[2];
+            double mag = -c * un;
+            double F[3] = {mag * p[q].n[0], mag * p[q].n[1], mag * p[q].n[2]};
+            fx += F[0];
+            fy += F[1];
+            fz += F[2];
+            touched = 1;
+            if (ev->stress) {
+                double hr = 0.5 * p[q].r;
+                for (int a = 0; a < 3; a++) {
+                    double ra = hr * p[q].n[a];
+                    for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
+                }
+            }
+        }
+        if (!touched) continue;
+        ev->f[3 * i] += fx;
+        ev->f[3 * i + 1] += fy;
+        ev->f[3 * i + 2] += fz;
+        if (ev->stress)
+            for (int a = 0; a < 9; a++) ev->stress[9 * i + a] += S[a];
+    }
+}
+
+const struct sf_effect_desc sf_effect_lubrication = {
+    .name = "lubrication", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 0,
+    .init = init, .compute = compute, .free = free,
+};

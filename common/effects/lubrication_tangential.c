@@ -1,0 +1,113 @@
+/* lubrication_tangential: the log-singular shear lubrication with torques,
+ * and the rotational Stokes drag it makes necessary (SPEC §1.2):
+ *   w_ij  = (I - n n) [u_i - u_j - (a_i w_i + a_j w_j) x n]
+ *   c_t   = 6 pi eta (4/15) a_i a_j (2a_i^2 + a_i a_j + 2a_j^2)/(a_i + a_j)^3 ln(1/xi_eff)
+ *   xi_eff = 2 h_eff / (a_i + a_j),  h_eff = max(h, h_c),  acts for h <= h_max
+ *   F_ij = -c_t w_ij,  T_i = -a_i n x F_ij
+ *   T^d_i = -8 pi eta a_i^3 (w_i - w_inf),  w_inf = -1/2 du_inf/dy z
+ * pump on: T_i += -c_p (I - n n)(w_i - w_j), c_p = 8 pi eta (2/5) a_i^2 a_j^2/(a_i + a_j) ln(1/xi_eff)
+ * (sf's symmetric form of the Y^C term; equal spheres: 8 pi eta a^3 (1/5) ln(1/xi)).
+ * h_c and h_max are those of the lubrication effect (required). Radii enter
+ * through min/max so that both sides of a pair compute bitwise-equal
+ * coefficients. Resistive class; adds 1/2 r_ij (x) F_ij to the stress. */
+#include "sf_engine.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+struct tangential { double h_c, h_max, eta; int pump; };
+
+static enum sf_err init(void **state, const struct sf_scene_component *c, const struct sf_engine *e, double *range)
+{
+    const struct sf_scene_component *lub = sf_scene_effect(e->scene, "lubrication");
+    if (!lub) return sf_err_set(SF_ERR_USAGE, "effect lubrication_tangential needs effect lubrication");
+    struct tangential *s = malloc(sizeof *s);
+    if (!s) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    s->h_c = sf_scene_number(lub, "h_c") * e->a_small;
+    s->h_max = sf_scene_number(lub, "h_max") * e->a_small;
+    s->eta = e->viscosity;
+    s->pump = sf_scene_number(c, "pump") != 0;
+    *range = s->h_max;
+    *state = s;
+    return SF_OK;
+}
+
+static void cross(const double a[3], const double b[3], double out[3])
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    const struct tangential *s = state;
+    const size_t n = e->n;
+    const double lev = ev->affine ? e->le_velocity : 0.0;
+    const double *v = ev->v, *w = ev->omega, *rad = e->radius;
+    const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
+    const double rot0 = 8 * M_PI * s->eta;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const int32_t m = e->pair_count[i];
+        double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+        double S[9] = {0};
+        const double ai = rad[i];
+        for (int32_t q = 0; q < m; q++) {
+            if (p[q].gap > s->h_max) continue;
+            const size_t j = (size_t)p[q].j;
+            const double aj = rad[j];
+            const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
+            const double sum = lo + hi;
+            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
+            double lg = log(sum / (2 * h));
+            double ct = ct0 * lo * hi * (2 * lo * lo + lo * hi + 2 * hi * hi) / (sum * sum * sum) * lg;
+            const double *nn = p[q].n;
+            double aw[3], c[3], u[3];
+            for (int d = 0; d < 3; d++) aw[d] = ai * w[3 * i + d] + aj * w[3 * j + d];
+            cross(aw, nn, c);
+            u[0] = v[3 * i] - v[3 * j] - p[q].image * lev - c[0];
+            u[1] = v[3 * i + 1] - v[3 * j + 1] - c[1];
+            u[2] = v[3 * i + 2] - v[3 * j + 2] - c[2];
+            double un = u[0] * nn[0] + u[1] * nn[1] + u[2] * nn[2];
+            double F[3], T[3];
+            for (int d = 0; d < 3; d++) F[d] = -ct * (u[d] - un * nn[d]);
+            cross(nn, F, T);
+            for (int d = 0; d < 3; d++) {
+                f[d] += F[d];
+                t[d] += -ai * T[d];
+            }
+            if (s->pump) {
+                double cp = cp0 * lo * lo * hi * hi / sum * lg;
+                double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+                double dn = dw[0] * nn[0] + dw[1] * nn[1] + dw[2] * nn[2];
+                for (int d = 0; d < 3; d++) t[d] += -cp * (dw[d] - dn * nn[d]);
+            }
+            if (ev->stress) {
+                double hr = 0.5 * p[q].r;
+                for (int a = 0; a < 3; a++) {
+                    double ra = hr * nn[a];
+                    for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
+                }
+            }
+        }
+        /* rotational drag toward the flow's vorticity */
+        double wz_inf = ev->affine ? sf_engine_omega_inf_z(e, i) : 0.0;
+        double cr = rot0 * ai * ai * ai;
+        t[0] += -cr * w[3 * i];
+        t[1] += -cr * w[3 * i + 1];
+        t[2] += -cr * (w[3 * i + 2] - wz_inf);
+        for (int d = 0; d < 3; d++) {
+            ev->f[3 * i + d] += f[d];
+            if (ev->t) ev->t[3 * i + d] += t[d];
+        }
+        if (ev->stress)
+            for (int a = 0; a < 9; a++) ev->stress[9 * i + a] += S[a];
+    }
+}
+
+const struct sf_effect_desc sf_effect_lubrication_tangential = {
+    .name = "lubrication_tangential", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 1,
+    .init = init, .compute = compute, .free = free,
+};

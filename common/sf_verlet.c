@@ -1,0 +1,95 @@
+/* The velocity-Verlet integrator, in the order of LAMMPS fix nve/sphere
+ * (SPEC §2.1):
+ *   v_{n+1/2} = v_n + dt/(2m) F_n          (w likewise with T and I = 2/5 m a^2)
+ *   x_{n+1}   = x_n + dt v_{n+1/2}         (Lees–Edwards remap of x and v)
+ *   F_{n+1}   = F(x_{n+1}, v_{n+1/2})
+ *   v_{n+1}   = v_{n+1/2} + dt/(2m) F_{n+1}
+ * The checkpoint is (x_{n+1}, v_{n+1}, F_{n+1}, T_{n+1}): the frame's
+ * velocity, force and torque fields, so a restart continues bit for bit.
+ *
+ * Timestep (SPEC §2.2): dt = dt_over_tau_lub * tau_lub unless dt is given.
+ * The limit is the smallest of
+ *   tau_lub (caged bound; lubrication on),
+ *   2/omega_max with omega_max = sqrt(2 Z k / m_small), Z = 6 (contact on),
+ *   2 tau_d = 2 m / (6 pi eta a_d) (drag on; forward-Euler bound b < 2),
+ *   2 tau_r = 2 I / (8 pi eta a^3) (rotation on),
+ * and dt above it is refused unless --force. */
+#include "sf_engine.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static void limit(struct sf_engine *e, double value, const char *name)
+{
+    if (value < e->dt_limit) {
+        e->dt_limit = value;
+        snprintf(e->limit_name, sizeof e->limit_name, "%s", name);
+    }
+}
+
+static enum sf_err verlet_init(struct sf_engine *e, const struct sf_scene_component *c)
+{
+    const double a = e->a_small;
+    const double m = 4.0 / 3.0 * M_PI * e->density * a * a * a;
+    const struct sf_scene_component *lub = sf_scene_effect(e->scene, "lubrication");
+    double h_c = (lub ? sf_scene_number(lub, "h_c") : 0.001) * a;
+    e->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, h_c, a, a);
+    e->dt_limit = HUGE_VAL;
+    snprintf(e->limit_name, sizeof e->limit_name, "none");
+    if (lub) limit(e, e->tau_lub, "tau_lub");
+    const struct sf_scene_component *con = sf_scene_effect(e->scene, "contact");
+    if (con) limit(e, 2.0 / sqrt(2.0 * 6.0 * sf_scene_number(con, "stiffness") / m), "contact");
+    const struct sf_scene_component *drag = sf_scene_effect(e->scene, "drag");
+    if (drag) limit(e, 2.0 * m / (6 * M_PI * e->viscosity * a), "drag");
+    if (e->rotation) limit(e, 2.0 * 0.4 * m * a * a / (8 * M_PI * e->viscosity * a * a * a), "rotational drag");
+    if (e->dt_override > 0) e->dt = e->dt_override;
+    else if (sf_scene_is_set(c, "dt")) e->dt = sf_scene_number(c, "dt");
+    else e->dt = sf_scene_number(c, "dt_over_tau_lub") * e->tau_lub;
+    if (!(e->dt > 0) || !isfinite(e->dt)) return sf_err_set(SF_ERR_USAGE, "dt: expected a positive number, got %g", e->dt);
+    if (e->dt > e->dt_limit && !e->force_unstable)
+        return sf_err_set(SF_ERR_USAGE,
+                          "dt = %g is above the stability limit %g set by %s (dt/tau_lub = %.3g, tau_lub = %.4g); "
+                          "use --force to run anyway",
+                          e->dt, e->dt_limit, e->limit_name, e->dt / e->tau_lub, e->tau_lub);
+    return SF_OK;
+}
+
+static enum sf_err verlet_start(struct sf_engine *e, const struct sf_frame *frame, int restart)
+{
+    (void)frame;
+    if (!restart) sf_engine_forces(e);
+    return SF_OK;
+}
+
+static void kick(struct sf_engine *e)
+{
+    const size_t n = e->n;
+    const double hdt = 0.5 * e->dt;
+#pragma omp parallel for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        double s = hdt * e->inv_mass[i];
+        for (int d = 0; d < 3; d++) e->v[3 * i + d] += s * e->force[3 * i + d];
+        if (e->rotation) {
+            double r = hdt * e->inv_inertia[i];
+            for (int d = 0; d < 3; d++) e->omega[3 * i + d] += r * e->torque[3 * i + d];
+        }
+    }
+}
+
+static enum sf_err verlet_step(struct sf_engine *e)
+{
+    kick(e);
+    sf_engine_advance(e, e->dt, e->v);
+    enum sf_err err = sf_engine_update_pairs(e);
+    if (err) return err;
+    sf_engine_forces(e);
+    kick(e);
+    e->step++;
+    e->time = e->origin_time + (double)(e->step - e->origin_step) * e->dt;
+    return SF_OK;
+}
+
+const struct sf_integrator_desc sf_integrator_verlet = {
+    .name = "verlet", .init = verlet_init, .start = verlet_start, .step = verlet_step, .to_frame = NULL, .free = NULL,
+};

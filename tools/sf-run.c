@@ -1,0 +1,243 @@
+/* sf-run: integrate a particle frame under a scene (man sf-run.1). */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "sf_engine.h"
+#include "sf_io.h"
+#include "sf_parse.h"
+#include "sf_tool.h"
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: sf-run [options] [scene] < frame > trajectory\n"
+            "Integrate the last frame of the input under a scene (or the scene stored in the frame)\n"
+            "and write frames with positions, velocities and per-particle stress.\n"
+            "  -n, --steps N      run N steps\n"
+            "      --strain S     run until the strain max|du_inf/dy| t reaches S (rounded up to a step)\n"
+            "      --time T       run for a time T (rounded up to a step)\n"
+            "  -e, --every N      write a frame every N steps (default 0: only the last frame)\n"
+            "      --initial      also write the starting frame\n"
+            "  -i, --input FILE   read frames from FILE instead of stdin (needed for H5MD)\n"
+            "  -o, --output FILE  write to FILE (.h5 = H5MD) instead of stdout\n"
+            "      --dt DT        timestep (overrides the scene's dt and dt_over_tau_lub)\n"
+            "      --force        run even when dt is above the stability limit\n"
+            "  -j, --threads N    OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
+            "      --list-effects print the catalogue of flows, integrators and effects, then exit\n" SF_TOOL_COMMON_HELP);
+}
+
+static void list_effects(void)
+{
+    static const char *kinds[] = {"scene", "flow", "integrator", "effect"};
+    for (size_t k = 0; k < 4; k++)
+        for (size_t i = 0; i < sf_catalogue_count(); i++) {
+            const struct sf_component_desc *d = sf_catalogue_get(i);
+            if (strcmp(d->kind, kinds[k])) continue;
+            printf("%s %s: %s", d->kind, d->name, d->purpose);
+            if (d->requires) printf(" (requires %s)", d->requires);
+            printf("\n");
+            for (size_t p = 0; p < d->n_params; p++) {
+                const struct sf_param_desc *q = &d->params[p];
+                static const char *types[] = {"number", "integer", "bool", "choice", "path"};
+                printf("  %s\t%s", q->name, q->type == SF_PARAM_CHOICE ? q->choices : types[q->type]);
+                printf("\t%s", q->required ? "required" : q->default_value ? q->default_value : "unset");
+                printf("\t[%s]\t%s\n", q->unit && q->unit[0] ? q->unit : "-", q->doc);
+            }
+        }
+}
+
+int main(int argc, char **argv)
+{
+    sf_tool_init("sf-run", argc, argv);
+    enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL };
+    static const struct option longopts[] = {
+        {"steps", required_argument, 0, 'n'},   {"strain", required_argument, 0, OPT_STRAIN},
+        {"time", required_argument, 0, OPT_TIME}, {"every", required_argument, 0, 'e'},
+        {"initial", no_argument, 0, OPT_INITIAL}, {"input", required_argument, 0, 'i'},
+        {"output", required_argument, 0, 'o'},  {"dt", required_argument, 0, OPT_DT},
+        {"force", no_argument, 0, OPT_FORCE},   {"threads", required_argument, 0, 'j'},
+        {"list-effects", no_argument, 0, OPT_LIST}, SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
+    long steps = -1, every = 0, threads = 0;
+    double strain = -1, run_time = -1, dt = 0;
+    int force = 0, initial = 0, bad = 0, n_len = 0;
+    const char *input = NULL, *output = NULL;
+    int opt;
+    while ((opt = getopt_long(argc, argv, "n:e:i:o:j:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
+        int finished;
+        if (sf_tool_common_option(opt, &finished)) {
+            if (finished) {
+                if (opt == SF_OPT_HELP) usage(stdout);
+                return sf_io_close_stdout() ? 1 : 0;
+            }
+            continue;
+        }
+        enum sf_err e = SF_OK;
+        switch (opt) {
+        case 'n': e = sf_parse_long(optarg, 0, 1L << 62, "--steps", &steps); n_len++; break;
+        case OPT_STRAIN: e = sf_parse_double(optarg, 0, HUGE_VAL, "--strain", &strain); n_len++; break;
+        case OPT_TIME: e = sf_parse_double(optarg, 0, HUGE_VAL, "--time", &run_time); n_len++; break;
+        case 'e': e = sf_parse_long(optarg, 0, 1L << 62, "--every", &every); break;
+        case OPT_INITIAL: initial = 1; break;
+        case 'i': input = optarg; break;
+        case 'o': output = optarg; break;
+        case OPT_DT: e = sf_parse_positive(optarg, "--dt", &dt); break;
+        case OPT_FORCE: force = 1; break;
+        case 'j': e = sf_parse_long(optarg, 1, 4096, "--threads", &threads); break;
+        case OPT_LIST: list_effects(); return sf_io_close_stdout() ? 1 : 0;
+        default: bad = 1; break;
+        }
+        if (e) { sf_log_error("%s", sf_err_message()); bad = 1; }
+    }
+    if (n_len > 1) { sf_log_error("--steps, --strain and --time: give only one"); bad = 1; }
+    if (n_len == 0) { sf_log_error("--steps: give the run length (--steps, --strain or --time)"); bad = 1; }
+    if (argc - optind > 1) { sf_log_error("%s: only one scene operand is allowed", argv[optind + 1]); bad = 1; }
+    if (bad) {
+        usage(stderr);
+        return 2;
+    }
+    const char *scene_path = optind < argc ? argv[optind] : NULL;
+#ifdef _OPENMP
+    if (threads > 0) omp_set_num_threads((int)threads);
+#endif
+    sf_tool_catch_signals();
+
+    /* input: the last frame */
+    struct sf_frame frame;
+    sf_frame_init(&frame);
+    struct sf_source *src = NULL;
+    enum sf_err err = sf_source_open(&src, input);
+    if (err) return sf_log_fail(err);
+    int have = 0;
+    for (;;) {
+        struct sf_frame next;
+        sf_frame_init(&next);
+        err = sf_source_next(src, &next);
+        if (err == SF_EOF) { sf_frame_free(&next); err = SF_OK; break; }
+        if (err) { sf_frame_free(&next); sf_source_close(src); sf_frame_free(&frame); return sf_log_fail(err); }
+        sf_frame_free(&frame);
+        frame = next;
+        have = 1;
+    }
+    char src_name[256];
+    snprintf(src_name, sizeof src_name, "%s", sf_source_name(src));
+    sf_source_close(src);
+    if (!have) {
+        sf_log_error("%s: no frame in the input", src_name);
+        return 1;
+    }
+    if ((err = sf_frame_validate(&frame, src_name))) { sf_frame_free(&frame); return sf_log_fail(err); }
+
+    /* scene: the operand, or the one the frame carries */
+    struct sf_scene scene;
+    if (scene_path) err = sf_scene_parse_file(scene_path, &scene);
+    else if (frame.scene) err = sf_scene_parse(frame.scene, src_name, &scene);
+    else {
+        sf_log_error("%s: the frame carries no scene; give a scene file", src_name);
+        sf_frame_free(&frame);
+        return 2;
+    }
+    if (err) {
+        for (size_t k = 0; k < scene.n_errors; k++) sf_log_error("%s", scene.errors[k]);
+        int st = sf_log_fail(err);
+        sf_scene_free(&scene);
+        sf_frame_free(&frame);
+        return st;
+    }
+
+    struct sf_engine *eng = NULL;
+    if ((err = sf_engine_create(&eng, &scene, &frame, force, dt))) goto fail_early;
+    if (eng->dt > eng->dt_limit)
+        sf_log_warn("dt = %g is above the stability limit %g (%s), dt/tau_lub = %.3g: running because of --force",
+                    eng->dt, eng->dt_limit, eng->limit_name, eng->dt / eng->tau_lub);
+    if ((err = sf_engine_start(eng, &frame))) goto fail_early;
+    if ((err = sf_frame_history_command(&frame, argc, argv))) goto fail_early;
+    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d, rotation %s", eng->n, eng->dt,
+                   eng->dt / eng->tau_lub, eng->dt_limit, eng->limit_name, eng->threads, eng->rotation ? "on" : "off");
+
+    long long total = steps;
+    if (n_len && steps < 0) {
+        double t = run_time;
+        if (strain >= 0) {
+            double g = sf_flow_max_gradient(&eng->flow);
+            if (!(g > 0)) {
+                err = sf_err_set(SF_ERR_USAGE, "--strain: the flow has no shear rate; use --steps or --time");
+                goto fail_early;
+            }
+            t = strain / g;
+        }
+        total = (long long)ceil(t / eng->dt * (1 - 1e-12));
+    }
+
+    struct sf_sink *sink = NULL;
+    if ((err = sf_sink_open(&sink, output, 0))) goto fail_early;
+    if (initial) {
+        if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) goto fail_sink;
+    }
+    double t0 = sf_tool_now();
+    double gmax = sf_flow_max_gradient(&eng->flow);
+    int warned = 0, stopped = 0;
+    long long done = 0;
+    for (long long s = 1; s <= total; s++) {
+        int stop = sf_tool_interrupted();
+        int out = s == total || stop || (every > 0 && s % every == 0);
+        eng->want_stress = out;
+        if ((err = sf_engine_step(eng))) break;
+        if ((err = sf_engine_check_finite(eng))) break;
+        done = s;
+        if (!warned && eng->max_overlap > eng->overlap_warn * eng->a_small) {
+            sf_log_warn("step %lld: largest overlap %.4g a exceeds overlap_warn %g a", (long long)eng->step,
+                        eng->max_overlap / eng->a_small, eng->overlap_warn);
+            warned = 1;
+        }
+        if (out) {
+            if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) break;
+        }
+        if (stop) { stopped = 1; break; }
+        if (sf_tool_progress_due()) {
+            double el = sf_tool_now() - t0, rate = (double)s / (el > 0 ? el : 1e-9);
+            sf_tool_progress("step %lld/%lld strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
+                             "overlap %.3g a",
+                             (long long)eng->step, total, gmax * eng->dt * (double)s, rate, rate * (double)eng->n,
+                             (double)(total - s) / rate, eng->max_overlap / eng->a_small);
+        }
+    }
+    if (err) {
+        int st = sf_log_fail(err);
+        if (done > 0 || initial) sf_log_error("the frames written before step %lld are complete", (long long)eng->step);
+        enum sf_err ce = sf_sink_close(sink);
+        if (ce) sf_log_fail(ce);
+        sf_engine_destroy(eng);
+        sf_scene_free(&scene);
+        sf_frame_free(&frame);
+        return st;
+    }
+    double el = sf_tool_now() - t0;
+    sf_log_verbose("%lld steps in %.3f s: %.4g particle-steps/s, %ld neighbour builds", done, el,
+                   el > 0 ? (double)done * (double)eng->n / el : 0.0, eng->n_builds);
+    err = sf_sink_close(sink);
+    sf_engine_destroy(eng);
+    sf_scene_free(&scene);
+    sf_frame_free(&frame);
+    if (err) return sf_log_fail(err);
+    if (stopped) {
+        sf_log_info("interrupted: the last frame (step %lld) is complete", (long long)done);
+        return 130;
+    }
+    return sf_io_close_stdout() ? 1 : 0;
+
+fail_sink:
+    sf_sink_abort(sink);
+fail_early: {
+    int st = sf_log_fail(err);
+    sf_engine_destroy(eng);
+    sf_scene_free(&scene);
+    sf_frame_free(&frame);
+    return st;
+}
+}
