@@ -1,0 +1,852 @@
+/* sf-fit: fit the Bhowmik–Ness scaling relations (SPEC §5.1) and the
+ * homogeneous laws to sf-bin profile tables; write a law file (man sf-law.5)
+ * with uncertainties and collapse scores, and a collapse table. */
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sf_err.h"
+#include "sf_fit.h"
+#include "sf_frame.h"
+#include "sf_io.h"
+#include "sf_law.h"
+#include "sf_parse.h"
+#include "sf_table.h"
+#include "sf_tool.h"
+
+static void usage(FILE *fp)
+{
+    fprintf(fp,
+            "usage: sf-fit [options] [TABLE ...]\n"
+            "Fit the scaling relations (1) J/mu = alpha (phi_J - phi)^2,\n"
+            "(2) Theta^a mu^b = beta J^n1 (J > J_switch), vartheta J^n2 (J <= J_switch) and\n"
+            "(3) J/(Theta^p mu^q) = F2(phi), and the homogeneous laws, to the blocks of\n"
+            "sf-bin profile tables (stdin when none or '-'); each table is one group.\n"
+            "Writes a law file (man sf-law.5) to stdout or -o FILE.\n"
+            "  -o, --output FILE        law file (default stdout)\n"
+            "  -c, --collapse FILE      also write the collapse table (both sides of each relation per block)\n"
+            "      --law paper          write the paper's published constants and exit\n"
+            "  -f, --fit LIST           what to fit, comma-separated: 1, 2, 3, mu_power, mu_J, phi_power,\n"
+            "                           Theta_power, hom (the four homogeneous laws), none\n"
+            "                           (default 1,2,3,hom; hom only when a homogeneous table is given)\n"
+            "      --free LIST          also fit these (fixed by default): a, b, n1, n2, J_switch, p, q\n"
+            "      --fix LIST           hold these at their starting value: alpha, phi_J, beta, vartheta,\n"
+            "                           epsilon, phi_m, zeta, lambda\n"
+            "      --set NAME=VALUE     starting (or fixed) value of a law parameter (repeatable;\n"
+            "                           default the paper's)\n"
+            "      --continuous         relation (2) as max(beta J^n1, vartheta J^n2): no jump\n"
+            "      --mu COLUMN          friction column: mu (|sigma_xy|/P, default) or mu_inv\n"
+            "      --use KIND           blocks for relations 1-3: all (default), homogeneous or\n"
+            "                           inhomogeneous\n"
+            "      --shear-snr X        exclude blocks with |gamma_dot| < X gamma_dot_err (default 1;\n"
+            "                           0 keeps them)\n"
+            "      --unweighted         ignore the _err columns: unit weights, covariance scaled\n"
+            "                           by chi2/dof\n"
+            "      --scale-covariance   multiply the covariance by chi2/dof\n"
+            "  -b, --bootstrap N        N bootstrap replicates (default 0: none)\n"
+            "      --bootstrap-unit U   resample realizations (column 'realization'), blocks, or auto\n"
+            "                           (default: realizations when the column exists)\n"
+            "  -s, --seed S             bootstrap seed, unsigned integer (default 1)\n"
+            "      --sigma FROM         sigma written for each parameter: jacobian (default) or\n"
+            "                           bootstrap (its standard deviation)\n" SF_TOOL_COMMON_HELP);
+}
+
+enum {
+    OPT_LAW = 0x2000, OPT_FREE, OPT_FIX, OPT_SET, OPT_CONTINUOUS, OPT_MU, OPT_USE, OPT_SHEAR_SNR,
+    OPT_UNWEIGHTED, OPT_SCALE, OPT_BOOT_UNIT, OPT_SIGMA
+};
+
+enum use_kind { USE_ALL = 0, USE_HOMOGENEOUS, USE_INHOMOGENEOUS };
+enum boot_unit { BOOT_AUTO = 0, BOOT_REALIZATION, BOOT_BLOCK };
+
+struct options {
+    const char *output, *collapse;
+    int law_paper;
+    int fit[SF_FIT_N_RELATIONS]; /* 1 requested, 2 = hom by default (only with homogeneous data) */
+    char fit_text[256], free_text[256], fix_text[256];
+    struct sf_fit_options fo;
+    double set_value[SF_LAW_N_PARAMS];
+    int set_given[SF_LAW_N_PARAMS];
+    const char *mu_column;
+    enum use_kind use;
+    double shear_snr;
+    long n_boot;
+    enum boot_unit boot_unit;
+    uint64_t seed;
+    int sigma_bootstrap;
+    char **inputs;
+    int n_inputs;
+};
+
+static const char *const use_names[] = {"all", "homogeneous", "inhomogeneous"};
+
+static void note(enum sf_err e, int *n_errors)
+{
+    if (e) {
+        sf_log_error("%s", sf_err_message());
+        (*n_errors)++;
+    }
+}
+
+/* (relation, parameter) of a law parameter name, or -1 */
+static int find_rel_param(const char *name, int *rel, int *k)
+{
+    for (int r = SF_FIT_REL1; r <= SF_FIT_REL3; r++)
+        for (int j = 0; j < sf_fit_relation_n_params(r); j++)
+            if (!strcmp(sf_fit_param_name(r, j), name)) { *rel = r; *k = j; return 0; }
+    return -1;
+}
+
+/* apply fn to each comma-separated item; counts errors */
+static void each_item(const char *list, const char *what, int *n_errors,
+                      int (*fn)(const char *item, struct options *o), struct options *o)
+{
+    char buf[256];
+    if (strlen(list) >= sizeof buf) { sf_log_error("%s: list too long", what); (*n_errors)++; return; }
+    strcpy(buf, list);
+    for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save))
+        if (fn(t, o)) { (*n_errors)++; }
+}
+
+static int add_fit(const char *item, struct options *o)
+{
+    if (!strcmp(item, "none")) { memset(o->fit, 0, sizeof o->fit); return 0; }
+    if (!strcmp(item, "hom")) {
+        for (int r = SF_FIT_MU_POWER; r < SF_FIT_N_RELATIONS; r++) o->fit[r] = 1;
+        return 0;
+    }
+    for (int r = 0; r < SF_FIT_N_RELATIONS; r++)
+        if (!strcmp(item, sf_fit_relation_name(r))) { o->fit[r] = 1; return 0; }
+    sf_log_error("--fit: expected 1, 2, 3, mu_power, mu_J, phi_power, Theta_power, hom or none, got '%s'", item);
+    return 1;
+}
+
+static int add_free(const char *item, struct options *o)
+{
+    static const char *const freeable[] = {"a", "b", "n1", "n2", "p", "q"};
+    if (!strcmp(item, "J_switch")) { o->fo.free_J_switch = 1; return 0; }
+    for (size_t i = 0; i < sizeof freeable / sizeof *freeable; i++)
+        if (!strcmp(item, freeable[i])) {
+            int r, k;
+            find_rel_param(item, &r, &k);
+            o->fo.free_param[r][k] = 1;
+            return 0;
+        }
+    sf_log_error("--free: expected a, b, n1, n2, J_switch, p or q, got '%s'", item);
+    return 1;
+}
+
+static int add_fix(const char *item, struct options *o)
+{
+    static const char *const fixable[] = {"alpha", "phi_J", "beta", "vartheta", "epsilon", "phi_m", "zeta", "lambda"};
+    for (size_t i = 0; i < sizeof fixable / sizeof *fixable; i++)
+        if (!strcmp(item, fixable[i])) {
+            int r, k;
+            find_rel_param(item, &r, &k);
+            o->fo.free_param[r][k] = 0;
+            return 0;
+        }
+    sf_log_error("--fix: expected alpha, phi_J, beta, vartheta, epsilon, phi_m, zeta or lambda, got '%s'", item);
+    return 1;
+}
+
+static void cat_list(char *dst, size_t cap, const char *item)
+{
+    size_t l = strlen(dst);
+    if (l + strlen(item) + 2 < cap) snprintf(dst + l, cap - l, "%s%s", l ? "," : "", item);
+}
+
+static int parse(int argc, char **argv, struct options *o)
+{
+    static const struct option longs[] = {
+        {"output", required_argument, 0, 'o'},
+        {"collapse", required_argument, 0, 'c'},
+        {"law", required_argument, 0, OPT_LAW},
+        {"fit", required_argument, 0, 'f'},
+        {"free", required_argument, 0, OPT_FREE},
+        {"fix", required_argument, 0, OPT_FIX},
+        {"set", required_argument, 0, OPT_SET},
+        {"continuous", no_argument, 0, OPT_CONTINUOUS},
+        {"mu", required_argument, 0, OPT_MU},
+        {"use", required_argument, 0, OPT_USE},
+        {"shear-snr", required_argument, 0, OPT_SHEAR_SNR},
+        {"unweighted", no_argument, 0, OPT_UNWEIGHTED},
+        {"scale-covariance", no_argument, 0, OPT_SCALE},
+        {"bootstrap", required_argument, 0, 'b'},
+        {"bootstrap-unit", required_argument, 0, OPT_BOOT_UNIT},
+        {"seed", required_argument, 0, 's'},
+        {"sigma", required_argument, 0, OPT_SIGMA},
+        SF_TOOL_LONG_OPTIONS,
+        {0, 0, 0, 0}};
+    memset(o, 0, sizeof *o);
+    sf_fit_options_default(&o->fo);
+    o->mu_column = "mu";
+    o->shear_snr = 1.0;
+    o->seed = 1;
+    int default_fit = 1, n_errors = 0, finished = 0, opt;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":o:c:f:b:s:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
+        if (sf_tool_common_option(opt, &finished)) {
+            if (finished) {
+                if (opt == SF_OPT_HELP) usage(stdout);
+                return -1;
+            }
+            continue;
+        }
+        switch (opt) {
+        case 'o': o->output = optarg; break;
+        case 'c': o->collapse = optarg; break;
+        case OPT_LAW:
+            if (strcmp(optarg, "paper")) { sf_log_error("--law: expected 'paper', got '%s'", optarg); n_errors++; }
+            else o->law_paper = 1;
+            break;
+        case 'f':
+            if (default_fit) { memset(o->fit, 0, sizeof o->fit); default_fit = 0; }
+            each_item(optarg, "--fit", &n_errors, add_fit, o);
+            cat_list(o->fit_text, sizeof o->fit_text, optarg);
+            break;
+        case OPT_FREE:
+            each_item(optarg, "--free", &n_errors, add_free, o);
+            cat_list(o->free_text, sizeof o->free_text, optarg);
+            break;
+        case OPT_FIX:
+            each_item(optarg, "--fix", &n_errors, add_fix, o);
+            cat_list(o->fix_text, sizeof o->fix_text, optarg);
+            break;
+        case OPT_SET: {
+            const char *eq = strchr(optarg, '=');
+            char name[64];
+            int idx = -1;
+            if (eq && (size_t)(eq - optarg) < sizeof name) {
+                memcpy(name, optarg, (size_t)(eq - optarg));
+                name[eq - optarg] = '\0';
+                for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+                    if (!strcmp(name, sf_law_param_name(i))) idx = i;
+            }
+            if (idx < 0) {
+                sf_log_error("--set: expected NAME=VALUE with NAME a law parameter (alpha, phi_J, beta, vartheta, a, b, "
+                             "n1, n2, J_switch, epsilon, phi_m, zeta, lambda, p, q), got '%s'", optarg);
+                n_errors++;
+                break;
+            }
+            double v;
+            enum sf_err e = idx == SF_LAW_J_SWITCH || idx == SF_LAW_ALPHA || idx == SF_LAW_BETA || idx == SF_LAW_VARTHETA
+                                ? sf_parse_positive(eq + 1, "--set", &v)
+                                : sf_parse_double(eq + 1, -HUGE_VAL, HUGE_VAL, "--set", &v);
+            note(e, &n_errors);
+            if (!e) { o->set_value[idx] = v; o->set_given[idx] = 1; }
+            break;
+        }
+        case OPT_CONTINUOUS: o->fo.continuous = 1; break;
+        case OPT_MU:
+            if (strcmp(optarg, "mu") && strcmp(optarg, "mu_inv")) {
+                sf_log_error("--mu: expected mu or mu_inv, got '%s'", optarg);
+                n_errors++;
+            } else o->mu_column = optarg;
+            break;
+        case OPT_USE: {
+            int k = -1;
+            for (int i = 0; i < 3; i++) if (!strcmp(optarg, use_names[i])) k = i;
+            if (k < 0) { sf_log_error("--use: expected all, homogeneous or inhomogeneous, got '%s'", optarg); n_errors++; }
+            else o->use = (enum use_kind)k;
+            break;
+        }
+        case OPT_SHEAR_SNR: note(sf_parse_double(optarg, 0, 1e6, "--shear-snr", &o->shear_snr), &n_errors); break;
+        case OPT_UNWEIGHTED: o->fo.unit_weights = 1; break;
+        case OPT_SCALE: o->fo.scale_covariance = 1; break;
+        case 'b': note(sf_parse_long(optarg, 0, 1000000, "--bootstrap", &o->n_boot), &n_errors); break;
+        case OPT_BOOT_UNIT:
+            if (!strcmp(optarg, "auto")) o->boot_unit = BOOT_AUTO;
+            else if (!strcmp(optarg, "realization")) o->boot_unit = BOOT_REALIZATION;
+            else if (!strcmp(optarg, "block")) o->boot_unit = BOOT_BLOCK;
+            else { sf_log_error("--bootstrap-unit: expected auto, realization or block, got '%s'", optarg); n_errors++; }
+            break;
+        case 's': note(sf_parse_u64(optarg, "--seed", &o->seed), &n_errors); break;
+        case OPT_SIGMA:
+            if (!strcmp(optarg, "jacobian")) o->sigma_bootstrap = 0;
+            else if (!strcmp(optarg, "bootstrap")) o->sigma_bootstrap = 1;
+            else { sf_log_error("--sigma: expected jacobian or bootstrap, got '%s'", optarg); n_errors++; }
+            break;
+        case ':': sf_log_error("%s: missing value", argv[optind - 1]); n_errors++; break;
+        default:
+            if (optopt && optopt < 0x1000) sf_log_error("-%c: unknown option", optopt);
+            else sf_log_error("%s: unknown option", argv[optind - 1]);
+            n_errors++;
+            break;
+        }
+    }
+    if (default_fit) {
+        o->fit[SF_FIT_REL1] = o->fit[SF_FIT_REL2] = o->fit[SF_FIT_REL3] = 1;
+        for (int r = SF_FIT_MU_POWER; r < SF_FIT_N_RELATIONS; r++) o->fit[r] = 2;
+        strcpy(o->fit_text, "1,2,3,hom");
+    }
+    if (o->fo.continuous && o->fo.free_J_switch) {
+        sf_log_error("--free J_switch: not with --continuous (the branches then meet where they cross)");
+        n_errors++;
+    }
+    if (o->sigma_bootstrap && o->n_boot < 2) {
+        sf_log_error("--sigma bootstrap: needs --bootstrap N with N >= 2");
+        n_errors++;
+    }
+    /* starting values from --set */
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
+        if (!o->set_given[i]) continue;
+        int r, k;
+        if (i == SF_LAW_J_SWITCH) o->fo.J_switch = o->set_value[i];
+        else if (!find_rel_param(sf_law_param_name(i), &r, &k)) o->fo.start[r][k] = o->set_value[i];
+    }
+    if (n_errors) {
+        fprintf(stderr, "%s: %d problem%s; try 'sf-fit --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
+        return 2;
+    }
+    o->inputs = argv + optind;
+    o->n_inputs = argc - optind;
+    return 0;
+}
+
+/* ---- reading the tables ---- */
+
+enum exclusion { EX_UNDEFINED = 0, EX_PHI, EX_J, EX_MU, EX_THETA, EX_P, EX_SHEAR, EX_ERROR, EX_N };
+static const char *const exclusion_names[EX_N] = {"undefined", "phi_nonpositive", "J_nonpositive", "mu_nonpositive",
+                                                   "Theta_nonpositive", "P_nonpositive", "low_shear", "no_error"};
+
+struct group {
+    const char *file;
+    struct sf_table t;
+    int homogeneous;
+    const char *flow;
+    double phi_mean, Ly;
+    size_t n_rows, n_used;
+    int c_phi, c_J, c_mu, c_Th, c_phi_err, c_J_err, c_mu_err, c_Th_err, c_P, c_gd, c_gd_err, c_real, c_y;
+};
+
+static double meta_number(const struct sf_table *t, const char *key)
+{
+    const char *v = sf_table_meta(t, key);
+    if (!v) return NAN;
+    char *end;
+    double x = strtod(v, &end);
+    return end != v ? x : NAN;
+}
+
+/* does column c hold at least one positive finite value? */
+static int column_usable(const struct sf_table *t, int c)
+{
+    if (c < 0) return 0;
+    for (size_t i = 0; i < t->n_rows; i++) {
+        double v = sf_table_get(t, i, c);
+        if (isfinite(v) && v > 0) return 1;
+    }
+    return 0;
+}
+
+static enum sf_err read_group(const char *path, const char *mu_column, struct group *g)
+{
+    memset(g, 0, sizeof *g);
+    g->file = path;
+    enum sf_err e = sf_table_read(path, &g->t);
+    if (e) return e;
+    const struct sf_table *t = &g->t;
+    char mu_err[32];
+    snprintf(mu_err, sizeof mu_err, "%s_err", mu_column);
+    g->c_phi = sf_table_column(t, "phi");
+    g->c_J = sf_table_column(t, "J");
+    g->c_mu = sf_table_column(t, mu_column);
+    g->c_Th = sf_table_column(t, "Theta");
+    const char *need[4] = {"phi", "J", mu_column, "Theta"};
+    int have[4] = {g->c_phi, g->c_J, g->c_mu, g->c_Th};
+    for (int k = 0; k < 4; k++)
+        if (have[k] < 0)
+            return sf_err_set(SF_ERR_FORMAT, "%s: no column '%s' (sf-fit needs phi, J, %s and Theta)", path, need[k],
+                              mu_column);
+    g->c_phi_err = sf_table_column(t, "phi_err");
+    g->c_J_err = sf_table_column(t, "J_err");
+    g->c_mu_err = sf_table_column(t, mu_err);
+    g->c_Th_err = sf_table_column(t, "Theta_err");
+    g->c_P = sf_table_column(t, "P");
+    g->c_gd = sf_table_column(t, "gamma_dot");
+    g->c_gd_err = sf_table_column(t, "gamma_dot_err");
+    g->c_real = sf_table_column(t, "realization");
+    g->c_y = sf_table_column(t, "y");
+    const char *kind = sf_table_meta(t, "kind");
+    g->flow = sf_table_meta(t, "flow");
+    if (kind && !strcmp(kind, "homogeneous")) g->homogeneous = 1;
+    else if (kind && !strcmp(kind, "inhomogeneous")) g->homogeneous = 0;
+    else if (kind) return sf_err_set(SF_ERR_FORMAT, "%s: kind '%s': expected homogeneous or inhomogeneous", path, kind);
+    else g->homogeneous = g->flow && !strcmp(g->flow, "shear");
+    if (!g->flow) g->flow = "-";
+    g->phi_mean = meta_number(t, "phi_mean");
+    g->Ly = meta_number(t, "Ly");
+    g->n_rows = t->n_rows;
+    return SF_OK;
+}
+
+struct blocks {
+    struct sf_fit_block *b;
+    size_t *row; /* table row of each block */
+    size_t n;
+};
+
+/* Collect the usable blocks of every group; count the exclusions. */
+static enum sf_err collect(struct group *gs, int ng, const struct options *o, int unit, int boot_by_realization,
+                           struct blocks *out, size_t excluded[EX_N])
+{
+    size_t total = 0;
+    for (int k = 0; k < ng; k++) total += gs[k].n_rows;
+    out->b = calloc(total ? total : 1, sizeof *out->b);
+    out->row = calloc(total ? total : 1, sizeof *out->row);
+    out->n = 0;
+    if (!out->b || !out->row) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    for (int k = 0; k < ng; k++) {
+        struct group *g = &gs[k];
+        const struct sf_table *t = &g->t;
+        for (size_t i = 0; i < t->n_rows; i++) {
+            double phi = sf_table_get(t, i, g->c_phi), J = sf_table_get(t, i, g->c_J);
+            double mu = sf_table_get(t, i, g->c_mu), Th = sf_table_get(t, i, g->c_Th);
+            double P = sf_table_get(t, i, g->c_P);
+            int why = -1;
+            if (!isfinite(phi) || !isfinite(J) || !isfinite(mu) || !isfinite(Th) || (g->c_P >= 0 && !isfinite(P)))
+                why = EX_UNDEFINED;
+            else if (!(phi > 0)) why = EX_PHI;
+            else if (!(J > 0)) why = EX_J;
+            else if (!(mu > 0)) why = EX_MU;
+            else if (!(Th > 0)) why = EX_THETA;
+            else if (g->c_P >= 0 && !(P > 0)) why = EX_P;
+            else if (o->shear_snr > 0 && g->c_gd >= 0 && g->c_gd_err >= 0) {
+                double gd = sf_table_get(t, i, g->c_gd), ge = sf_table_get(t, i, g->c_gd_err);
+                if (isfinite(gd) && isfinite(ge) && fabs(gd) < o->shear_snr * ge) why = EX_SHEAR;
+            }
+            struct sf_fit_block b = {phi, J, mu, Th, 0, 0, 0, 0, k, (long)i};
+            if (why < 0 && !unit) {
+                b.J_err = sf_table_get(t, i, g->c_J_err);
+                b.mu_err = sf_table_get(t, i, g->c_mu_err);
+                b.Theta_err = sf_table_get(t, i, g->c_Th_err);
+                if (!(b.J_err > 0) || !(b.mu_err > 0) || !(b.Theta_err > 0)) why = EX_ERROR;
+            }
+            if (why < 0 && g->c_phi_err >= 0) {
+                double pe = sf_table_get(t, i, g->c_phi_err);
+                b.phi_err = isfinite(pe) && pe > 0 ? pe : 0;
+            }
+            if (why >= 0) { excluded[why]++; continue; }
+            if (boot_by_realization && g->c_real >= 0) {
+                double r = sf_table_get(t, i, g->c_real);
+                b.cluster = isfinite(r) ? (long)llround(r) : -1;
+            }
+            out->b[out->n] = b;
+            out->row[out->n] = i;
+            out->n++;
+            g->n_used++;
+        }
+    }
+    return SF_OK;
+}
+
+/* ---- output ---- */
+
+static enum sf_err extra_num(struct sf_law *law, const char *key, double v)
+{
+    char buf[64];
+    if (isfinite(v)) snprintf(buf, sizeof buf, "%.17g", v);
+    else snprintf(buf, sizeof buf, "-");
+    return sf_law_set_extra(law, key, buf);
+}
+
+static enum sf_err extra_fmt(struct sf_law *law, const char *value, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+static enum sf_err extra_fmt(struct sf_law *law, const char *value, const char *fmt, ...)
+{
+    char key[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(key, sizeof key, fmt, ap);
+    va_end(ap);
+    return sf_law_set_extra(law, key, value);
+}
+
+static enum sf_err extra_numf(struct sf_law *law, double v, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static enum sf_err extra_numf(struct sf_law *law, double v, const char *fmt, ...)
+{
+    char key[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(key, sizeof key, fmt, ap);
+    va_end(ap);
+    return extra_num(law, key, v);
+}
+
+/* history: the inputs' history lines, then this command */
+static enum sf_err build_history(struct group *gs, int ng, char **out)
+{
+    struct sf_frame f;
+    sf_frame_init(&f);
+    enum sf_err e = SF_OK;
+    for (int k = 0; k < ng && !e; k++)
+        for (size_t i = 0; i < gs[k].t.n_meta && !e; i++)
+            if (!strcmp(gs[k].t.meta[i].key, "history")) e = sf_frame_history_append(&f, gs[k].t.meta[i].value);
+    if (!e) e = sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
+    *out = f.history;
+    f.history = NULL;
+    sf_frame_free(&f);
+    return e;
+}
+
+struct fitted {
+    int done;
+    struct sf_fit_result r;
+    struct sf_fit_bootstrap bs;
+    int have_bs;
+    struct blocks *set; /* the blocks it was fitted to */
+};
+
+static enum sf_err write_law(const struct options *o, struct sf_law *law)
+{
+    struct sf_outfile of;
+    enum sf_err e = sf_outfile_open(&of, o->output);
+    if (e) return e;
+    e = sf_law_write(of.fp, law);
+    if (e) { sf_outfile_abort(&of); return e; }
+    return sf_outfile_commit(&of);
+}
+
+static const char *space_name(enum sf_fit_relation r) { return sf_fit_relation_log_space(r) ? "log" : "linear"; }
+
+static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, const struct fitted *fr,
+                            const size_t excluded[EX_N], size_t n_used, int unit, const char *boot_unit,
+                            struct sf_law *law)
+{
+    enum sf_err e = SF_OK;
+    /* parameter values: paper, then --set, then the fits */
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+        if (o->set_given[i]) law->value[i] = o->set_value[i];
+    law->value[SF_LAW_J_SWITCH] = o->fo.J_switch;
+    law->continuous = o->fo.continuous;
+    for (int rel = SF_FIT_REL1; rel <= SF_FIT_REL3; rel++) {
+        const struct fitted *f = &fr[rel];
+        if (!f->done) continue;
+        int np = f->r.n_params;
+        for (int k = 0; k < np; k++) {
+            int li = sf_fit_param_law_index(rel, k);
+            law->value[li] = f->r.value[k];
+            law->sigma[li] = o->sigma_bootstrap && f->have_bs && f->r.is_free[k] ? f->bs.sd[k] : f->r.sigma[k];
+            for (int j = 0; j < np; j++) {
+                int lj = sf_fit_param_law_index(rel, j);
+                double c = f->r.covariance[k][j];
+                if (o->sigma_bootstrap && f->have_bs && f->r.sigma[k] > 0 && f->r.sigma[j] > 0)
+                    c *= f->bs.sd[k] * f->bs.sd[j] / (f->r.sigma[k] * f->r.sigma[j]);
+                law->covariance[li][lj] = c;
+            }
+        }
+        if (rel == SF_FIT_REL2) {
+            law->value[SF_LAW_J_SWITCH] = f->r.J_switch;
+            if (f->r.J_switch_fitted && f->have_bs) law->sigma[SF_LAW_J_SWITCH] = f->bs.sd[np];
+        }
+    }
+    /* knobs */
+    char buf[512];
+    if (!e) e = sf_law_set_extra(law, "option.fit", o->fit_text);
+    if (!e) e = sf_law_set_extra(law, "option.free", o->free_text[0] ? o->free_text : "-");
+    if (!e) e = sf_law_set_extra(law, "option.fix", o->fix_text[0] ? o->fix_text : "-");
+    if (!e) e = sf_law_set_extra(law, "option.continuous", o->fo.continuous ? "1" : "0");
+    if (!e) e = sf_law_set_extra(law, "option.mu", o->mu_column);
+    if (!e) e = sf_law_set_extra(law, "option.use", use_names[o->use]);
+    if (!e) e = extra_num(law, "option.shear_snr", o->shear_snr);
+    if (!e) e = sf_law_set_extra(law, "option.weights", unit ? "unit" : "errors (effective variance)");
+    if (!e) e = sf_law_set_extra(law, "option.covariance",
+                                 unit || o->fo.scale_covariance ? "jacobian, scaled by chi2/dof" : "jacobian");
+    if (!e) e = sf_law_set_extra(law, "option.sigma", o->sigma_bootstrap ? "bootstrap" : "jacobian");
+    snprintf(buf, sizeof buf, "%ld", o->n_boot);
+    if (!e) e = sf_law_set_extra(law, "option.bootstrap", buf);
+    snprintf(buf, sizeof buf, "%" PRIu64, o->seed);
+    if (!e) e = sf_law_set_extra(law, "option.seed", buf);
+    if (!e) e = sf_law_set_extra(law, "option.bootstrap_unit", boot_unit);
+    if (!e) e = sf_law_set_extra(law, "solver", "gsl_multifit_nlinear trust region (levenberg-marquardt), central differences");
+    /* blocks */
+    size_t n_ex = 0;
+    for (int k = 0; k < EX_N; k++) n_ex += excluded[k];
+    snprintf(buf, sizeof buf, "%zu", n_used);
+    if (!e) e = sf_law_set_extra(law, "blocks.used", buf);
+    snprintf(buf, sizeof buf, "%zu", n_ex);
+    if (!e) e = sf_law_set_extra(law, "blocks.excluded", buf);
+    for (int k = 0; k < EX_N && !e; k++) {
+        snprintf(buf, sizeof buf, "%zu", excluded[k]);
+        e = extra_fmt(law, buf, "excluded.%s", exclusion_names[k]);
+    }
+    /* groups */
+    for (int g = 0; g < ng && !e; g++) {
+        e = extra_fmt(law, gs[g].file, "group.%d.file", g + 1);
+        if (!e) e = extra_fmt(law, gs[g].homogeneous ? "homogeneous" : "inhomogeneous", "group.%d.kind", g + 1);
+        if (!e) e = extra_fmt(law, gs[g].flow, "group.%d.flow", g + 1);
+        if (!e) e = extra_numf(law, gs[g].phi_mean, "group.%d.phi_mean", g + 1);
+        if (!e) e = extra_numf(law, gs[g].Ly, "group.%d.Ly", g + 1);
+        if (!e) e = extra_numf(law, (double)gs[g].n_used, "group.%d.blocks", g + 1);
+    }
+    /* per relation */
+    for (int rel = 0; rel < SF_FIT_N_RELATIONS && !e; rel++) {
+        const struct fitted *f = &fr[rel];
+        const char *rn = sf_fit_relation_name(rel);
+        if (!f->done) continue;
+        int np = f->r.n_params;
+        e = extra_fmt(law, space_name(rel), "fit.%s.space", rn);
+        if (!e) e = extra_numf(law, f->r.chi2, "fit.%s.chi2", rn);
+        if (!e) e = extra_numf(law, f->r.dof, "fit.%s.dof", rn);
+        if (!e) e = extra_numf(law, (double)f->r.n_blocks, "fit.%s.blocks", rn);
+        if (!e) e = extra_numf(law, (double)f->r.iterations, "fit.%s.iterations", rn);
+        buf[0] = '\0';
+        for (int k = 0; k < np; k++)
+            if (f->r.is_free[k]) cat_list(buf, sizeof buf, sf_fit_param_name(rel, k));
+        if (f->r.J_switch_fitted) cat_list(buf, sizeof buf, "J_switch");
+        if (!e) e = extra_fmt(law, buf[0] ? buf : "-", "fit.%s.free", rn);
+        if (rel >= SF_FIT_MU_POWER)
+            for (int k = 0; k < np && !e; k++) {
+                e = extra_numf(law, f->r.value[k], "%s.%s", rn, sf_fit_param_name(rel, k));
+                if (!e) e = extra_numf(law, o->sigma_bootstrap && f->have_bs ? f->bs.sd[k] : f->r.sigma[k], "%s.%s.sigma", rn,
+                                       sf_fit_param_name(rel, k));
+            }
+        for (int k = 0; k < np && !e; k++)
+            for (int j = k + 1; j < np && !e; j++)
+                if (f->r.is_free[k] && f->r.is_free[j] && f->r.sigma[k] > 0 && f->r.sigma[j] > 0)
+                    e = extra_numf(law, f->r.covariance[k][j] / (f->r.sigma[k] * f->r.sigma[j]), "correlation.%s.%s.%s", rn,
+                                   sf_fit_param_name(rel, k), sf_fit_param_name(rel, j));
+        if (rel >= SF_FIT_MU_POWER && !e)
+            for (int k = 0; k < np && !e; k++)
+                for (int j = k + 1; j < np && !e; j++)
+                    if (f->r.is_free[k] && f->r.is_free[j])
+                        e = extra_numf(law, f->r.covariance[k][j], "%s.covariance.%s.%s", rn, sf_fit_param_name(rel, k),
+                                       sf_fit_param_name(rel, j));
+        if (!e) e = extra_numf(law, f->r.score, "collapse.%s", rn);
+        for (int g = 0; g < ng && !e; g++) {
+            size_t cnt;
+            double s = sf_fit_score(rel, f->r.value, f->r.J_switch, o->fo.continuous, f->set->b, f->set->n, g, unit, &cnt);
+            if (cnt) e = extra_numf(law, s, "collapse.%s.group.%d", rn, g + 1);
+        }
+        if (f->have_bs && !e) {
+            e = extra_numf(law, (double)f->bs.n_ok, "bootstrap.%s.replicates", rn);
+            if (!e) e = extra_numf(law, (double)f->bs.n_failed, "bootstrap.%s.failed", rn);
+            if (!e) e = extra_numf(law, (double)f->bs.n_clusters, "bootstrap.%s.units", rn);
+            for (int k = 0; k < f->bs.n_stats && !e; k++) {
+                const char *pn = k < np ? sf_fit_param_name(rel, k) : "J_switch";
+                if (k < np && !f->r.is_free[k]) continue;
+                e = extra_numf(law, f->bs.median[k], "bootstrap.%s.%s.median", rn, pn);
+                if (!e) e = extra_numf(law, f->bs.sd[k], "bootstrap.%s.%s.sd", rn, pn);
+                if (!e) e = extra_numf(law, f->bs.p16[k], "bootstrap.%s.%s.p16", rn, pn);
+                if (!e) e = extra_numf(law, f->bs.p84[k], "bootstrap.%s.%s.p84", rn, pn);
+            }
+        }
+    }
+    return e;
+}
+
+/* collapse table: per block, both sides of relations (1)-(3) under the law */
+static enum sf_err write_collapse(const struct options *o, struct group *gs, int ng, const struct blocks *all,
+                                  const struct sf_law *law, int unit)
+{
+    struct sf_outfile of;
+    enum sf_err e = sf_outfile_open(&of, o->collapse);
+    if (e) return e;
+    FILE *fp = of.fp;
+    sf_table_write_magic(fp);
+    sf_table_write_meta(fp, "kind", "collapse");
+    if (law->history) sf_table_write_meta(fp, "history", law->history);
+    char buf[512];
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
+        snprintf(buf, sizeof buf, "%s %.17g +- %.17g", sf_law_param_name(i), law->value[i], law->sigma[i]);
+        sf_table_write_meta(fp, "law", buf);
+    }
+    sf_table_write_meta(fp, "continuous", law->continuous ? "1" : "0");
+    sf_table_write_meta(fp, "mu_column", o->mu_column);
+    sf_table_write_meta(fp, "relation.1", "lhs1 = J/mu, rhs1 = alpha (phi_J - phi)^2 (plot against phi)");
+    sf_table_write_meta(fp, "relation.2", "lhs2 = Theta^a mu^b, rhs2 = beta J^n1 or vartheta J^n2 (plot against J)");
+    sf_table_write_meta(fp, "relation.3", "lhs3 = J/(Theta^p mu^q), rhs3 = F2(phi) (plot against phi)");
+    for (int g = 0; g < ng; g++) {
+        char pm[32] = "-", ly[32] = "-";
+        if (isfinite(gs[g].phi_mean)) snprintf(pm, sizeof pm, "%.17g", gs[g].phi_mean);
+        if (isfinite(gs[g].Ly)) snprintf(ly, sizeof ly, "%.17g", gs[g].Ly);
+        snprintf(buf, sizeof buf, "%d file %s kind %s flow %s phi_mean %s Ly %s blocks %zu", g + 1, gs[g].file,
+                 gs[g].homogeneous ? "homogeneous" : "inhomogeneous", gs[g].flow, pm, ly, gs[g].n_used);
+        sf_table_write_meta(fp, "group", buf);
+    }
+    static const char *const names[] = {"group", "homogeneous", "group_phi_mean", "group_Ly", "y", "phi", "J", "mu",
+                                        "Theta", "lhs1", "rhs1", "lhs2", "rhs2", "branch2", "lhs3", "rhs3"};
+    static const char *const units[] = {"-", "-", "-", "a", "a", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-"};
+    enum { NC = sizeof names / sizeof *names };
+    sf_table_write_columns(fp, NC, names, units);
+    double v[3][SF_FIT_MAX_PARAMS];
+    for (int rel = 0; rel < 3; rel++)
+        for (int k = 0; k < sf_fit_relation_n_params(rel); k++) v[rel][k] = law->value[sf_fit_param_law_index(rel, k)];
+    double Js = law->value[SF_LAW_J_SWITCH];
+    for (size_t i = 0; i < all->n; i++) {
+        const struct sf_fit_block *b = &all->b[i];
+        const struct group *g = &gs[b->group];
+        double row[NC], ll, lr, s;
+        row[0] = b->group + 1;
+        row[1] = g->homogeneous;
+        row[2] = g->phi_mean;
+        row[3] = g->Ly;
+        row[4] = sf_table_get(&g->t, all->row[i], g->c_y);
+        row[5] = b->phi; row[6] = b->J; row[7] = b->mu; row[8] = b->Theta;
+        for (int rel = 0; rel < 3; rel++) {
+            int col = rel == 0 ? 9 : rel == 1 ? 11 : 14;
+            sf_fit_sides(rel, v[rel], Js, law->continuous, b, unit, &ll, &lr, &s);
+            row[col] = exp(ll);
+            row[col + 1] = exp(lr);
+        }
+        double r1 = log(v[1][0]) + v[1][4] * log(b->J), r2 = log(v[1][1]) + v[1][5] * log(b->J);
+        row[13] = law->continuous ? (r1 >= r2 ? 1 : 2) : (b->J > Js ? 1 : 2);
+        sf_table_write_row(fp, NC, row);
+    }
+    if (ferror(fp)) { sf_outfile_abort(&of); return sf_err_set(SF_ERR_IO, "%s: write failed", o->collapse); }
+    return sf_outfile_commit(&of);
+}
+
+static void report(const struct fitted *f, enum sf_fit_relation rel)
+{
+    char line[1024];
+    size_t len = (size_t)snprintf(line, sizeof line, "%s %s (%s space, %zu blocks):", rel < SF_FIT_MU_POWER ? "relation" : "law",
+                                  sf_fit_relation_name(rel),
+                                  space_name(rel), f->r.n_blocks);
+    for (int k = 0; k < f->r.n_params && len < sizeof line; k++)
+        if (f->r.is_free[k])
+            len += (size_t)snprintf(line + len, sizeof line - len, " %s = %.6g +- %.2g", sf_fit_param_name(rel, k),
+                                    f->r.value[k], f->r.sigma[k]);
+    if (f->r.J_switch_fitted && len < sizeof line)
+        len += (size_t)snprintf(line + len, sizeof line - len, " J_switch = %.4g", f->r.J_switch);
+    if (len < sizeof line)
+        snprintf(line + len, sizeof line - len, "; chi2/dof %.4g, collapse %.4g", f->r.dof > 0 ? f->r.chi2 / f->r.dof : NAN,
+                 f->r.score);
+    sf_log_info("%s", line);
+}
+
+int main(int argc, char **argv)
+{
+    sf_tool_init("sf-fit", argc, argv);
+    struct options o;
+    int status = parse(argc, argv, &o);
+    if (status < 0) return sf_io_close_stdout() ? sf_log_fail(SF_ERR_IO) : 0;
+    if (status) return status;
+
+    struct sf_law law;
+    sf_law_paper(&law);
+    enum sf_err e = SF_OK;
+    if (o.law_paper) {
+        if (o.n_inputs) {
+            sf_log_error("%s: unexpected operand (--law paper reads no input)", o.inputs[0]);
+            return 2;
+        }
+        e = build_history(NULL, 0, &law.history);
+        if (!e) e = sf_law_set_extra(&law, "source", "Bhowmik & Ness, arXiv 2308.08402, published constants");
+        if (!e) e = write_law(&o, &law);
+        if (!e && !o.output) e = sf_io_close_stdout();
+        sf_law_free(&law);
+        return e ? sf_log_fail(e) : 0;
+    }
+
+    char *stdin_name[] = {"-"};
+    char **inputs = o.n_inputs ? o.inputs : stdin_name;
+    int ng = o.n_inputs ? o.n_inputs : 1;
+    struct group *gs = calloc((size_t)ng, sizeof *gs);
+    struct blocks all = {0}, rel_set = {0}, hom_set = {0};
+    struct fitted fr[SF_FIT_N_RELATIONS];
+    memset(fr, 0, sizeof fr);
+    size_t excluded[EX_N] = {0};
+    int n_read = 0;
+    if (!gs) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto out; }
+    for (int k = 0; k < ng && !e; k++) {
+        e = read_group(inputs[k], o.mu_column, &gs[k]);
+        n_read = k + 1;
+    }
+    if (e) goto out;
+
+    /* weights: unit when asked, or when some table has no usable errors */
+    int unit = o.fo.unit_weights, any_real = 0;
+    for (int k = 0; k < ng && !unit; k++) {
+        const struct sf_table *t = &gs[k].t;
+        const char *missing = !column_usable(t, gs[k].c_J_err)    ? "J_err"
+                              : !column_usable(t, gs[k].c_mu_err) ? "mu_err"
+                              : !column_usable(t, gs[k].c_Th_err) ? "Theta_err"
+                                                                  : NULL;
+        if (missing) {
+            sf_log_warn("%s: no usable '%s' column: fitting with unit weights (covariance scaled by chi2/dof)", gs[k].file,
+                        missing);
+            unit = 1;
+        }
+    }
+    for (int k = 0; k < ng; k++) any_real |= gs[k].c_real >= 0;
+    int by_real = o.boot_unit == BOOT_REALIZATION || (o.boot_unit == BOOT_AUTO && any_real);
+    if (o.boot_unit == BOOT_REALIZATION && !any_real) {
+        e = sf_err_set(SF_ERR_USAGE, "--bootstrap-unit realization: no input table has a 'realization' column");
+        goto out;
+    }
+    o.fo.unit_weights = unit;
+    e = collect(gs, ng, &o, unit, by_real, &all, excluded);
+    if (e) goto out;
+    size_t n_ex = 0;
+    for (int k = 0; k < EX_N; k++) n_ex += excluded[k];
+    if (n_ex) {
+        char detail[512] = "";
+        size_t len = 0;
+        for (int k = 0; k < EX_N; k++)
+            if (excluded[k] && len < sizeof detail)
+                len += (size_t)snprintf(detail + len, sizeof detail - len, "%s%s %zu", len ? ", " : "", exclusion_names[k],
+                                        excluded[k]);
+        sf_log_info("%zu of %zu blocks excluded (%s)", n_ex, n_ex + all.n, detail);
+    }
+    /* block sets: relations 1-3 (by --use) and the homogeneous laws */
+    rel_set.b = calloc(all.n ? all.n : 1, sizeof *rel_set.b);
+    hom_set.b = calloc(all.n ? all.n : 1, sizeof *hom_set.b);
+    if (!rel_set.b || !hom_set.b) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto out; }
+    int any_hom = 0;
+    for (size_t i = 0; i < all.n; i++) {
+        int h = gs[all.b[i].group].homogeneous;
+        any_hom |= h;
+        if (o.use == USE_ALL || (o.use == USE_HOMOGENEOUS) == (h != 0)) rel_set.b[rel_set.n++] = all.b[i];
+        if (h) hom_set.b[hom_set.n++] = all.b[i];
+    }
+    for (int rel = SF_FIT_MU_POWER; rel < SF_FIT_N_RELATIONS; rel++) {
+        if (o.fit[rel] == 2 && !hom_set.n) o.fit[rel] = 0;
+        if (o.fit[rel] == 1 && !hom_set.n) {
+            e = sf_err_set(SF_ERR_USAGE, "--fit %s: no blocks from a homogeneous table (header 'kind homogeneous')",
+                           sf_fit_relation_name(rel));
+            goto out;
+        }
+    }
+    if (!any_hom) sf_log_verbose("no homogeneous table: homogeneous laws not fitted");
+
+    const char *boot_unit = by_real ? "realization" : "block";
+    for (int rel = 0; rel < SF_FIT_N_RELATIONS && !e; rel++) {
+        if (!o.fit[rel]) continue;
+        struct blocks *set = rel >= SF_FIT_MU_POWER ? &hom_set : &rel_set;
+        fr[rel].set = set;
+        e = sf_fit_relation_fit(rel, set->b, set->n, &o.fo, &fr[rel].r);
+        if (e) break;
+        fr[rel].done = 1;
+        if (o.n_boot > 0) {
+            e = sf_fit_bootstrap_run(rel, set->b, set->n, &o.fo, &fr[rel].r, (size_t)o.n_boot, o.seed + (uint64_t)rel,
+                                     &fr[rel].bs);
+            if (e) break;
+            fr[rel].have_bs = 1;
+            if (fr[rel].bs.n_failed)
+                sf_log_warn("relation %s: %zu of %ld bootstrap replicates failed to fit and were dropped",
+                            sf_fit_relation_name(rel), fr[rel].bs.n_failed, o.n_boot);
+        }
+        report(&fr[rel], rel);
+    }
+    if (e) goto out;
+    e = build_history(gs, ng, &law.history);
+    if (!e) e = fill_law(&o, gs, ng, fr, excluded, all.n, unit, boot_unit, &law);
+    if (!e) e = write_law(&o, &law);
+    if (!e && o.collapse) e = write_collapse(&o, gs, ng, &all, &law, unit);
+    if (!e && !o.output) e = sf_io_close_stdout();
+out:
+    for (int k = 0; k < n_read; k++) sf_table_free(&gs[k].t);
+    free(gs);
+    free(all.b);
+    free(all.row);
+    free(rel_set.b);
+    free(hom_set.b);
+    sf_law_free(&law);
+    return e ? sf_log_fail(e) : 0;
+}
