@@ -23,6 +23,7 @@ struct sf_reader {
     z_stream z;
     unsigned char *raw; /* compressed input for inflate */
     int raw_eof;
+    size_t lines;       /* lines returned by sf_reader_getline */
 };
 
 enum sf_err sf_reader_open(struct sf_reader **out, const char *path)
@@ -183,12 +184,15 @@ long sf_reader_getline(struct sf_reader *r, char **line, size_t *cap)
         memcpy(*line + n, start, take);
         n += take;
         r->pos += take + (nl ? 1 : 0);
-        if (nl) { (*line)[n] = '\0'; if (n && (*line)[n - 1] == '\r') (*line)[--n] = '\0'; return (long)n; }
+        if (nl) { (*line)[n] = '\0'; if (n && (*line)[n - 1] == '\r') (*line)[--n] = '\0'; r->lines++; return (long)n; }
     }
     if (n == 0) return -1;
     (*line)[n] = '\0';
+    r->lines++;
     return (long)n;
 }
+
+size_t sf_reader_lines(const struct sf_reader *r) { return r->lines; }
 
 void sf_reader_close(struct sf_reader *r)
 {

@@ -30,6 +30,9 @@ enum sf_err sf_reader_read(struct sf_reader *r, void *buf, size_t n, size_t *got
 /* Read one line (without '\n') into *line (malloc'd, grown). Returns length,
  * -1 at end of input, -2 on read error (message set). */
 long sf_reader_getline(struct sf_reader *r, char **line, size_t *cap);
+/* How many lines sf_reader_getline has returned so far (the current line's
+ * 1-based number right after a call), for messages naming a line. */
+size_t sf_reader_lines(const struct sf_reader *r);
 const char *sf_reader_name(const struct sf_reader *r); /* the path, or "<stdin>" */
 int sf_reader_is_stdin(const struct sf_reader *r);
 void sf_reader_close(struct sf_reader *r);
@@ -81,6 +84,9 @@ enum sf_err sf_stream_encode(const struct sf_frame *f, unsigned char **buf, size
 
 /* ---- LAMMPS text dump (sf_lammps.c) ---- */
 enum sf_err sf_lammps_read(struct sf_reader *r, struct sf_frame *f, size_t index);
+/* Timestep used for time = step x dt when a dump has no "ITEM: TIME"
+ * (default 1; recorded in the frame as meta key sf.lammps_dt). */
+void sf_lammps_set_timestep(double dt);
 
 /* ---- H5MD (sf_h5md.c) ---- */
 struct sf_h5md_reader;

@@ -10,9 +10,11 @@
 #include <unistd.h>
 #include "sf_io.h"
 
+#define TESTIO_UNUSED __attribute__((unused))
+
 static char testio_dir[64];
 
-static const char *testio_path(const char *name)
+TESTIO_UNUSED static const char *testio_path(const char *name)
 {
     static char buf[8][256];
     static int k;
@@ -25,7 +27,7 @@ static const char *testio_path(const char *name)
     return buf[k];
 }
 
-static void testio_cleanup(void)
+TESTIO_UNUSED static void testio_cleanup(void)
 {
     if (!testio_dir[0]) return;
     char cmd[128];
@@ -33,14 +35,14 @@ static void testio_cleanup(void)
     if (system(cmd) != 0) fprintf(stderr, "could not remove %s\n", testio_dir);
 }
 
-static void testio_write(const char *path, const void *data, size_t n)
+TESTIO_UNUSED static void testio_write(const char *path, const void *data, size_t n)
 {
     FILE *fp = fopen(path, "wb");
     if (!fp || fwrite(data, 1, n, fp) != n || fclose(fp)) { perror(path); exit(1); }
 }
 
 /* Reads a file whole (malloc'd, NUL-terminated); *n its length. */
-static unsigned char *testio_slurp(const char *path, size_t *n)
+TESTIO_UNUSED static unsigned char *testio_slurp(const char *path, size_t *n)
 {
     FILE *fp = fopen(path, "rb");
     if (!fp) { perror(path); exit(1); }
@@ -58,7 +60,7 @@ static unsigned char *testio_slurp(const char *path, size_t *n)
 }
 
 /* A frame exercising every dtype, 1/3/9 components, odd names, metadata. */
-static void testio_frame(struct sf_frame *f, size_t n, int variant)
+TESTIO_UNUSED static void testio_frame(struct sf_frame *f, size_t n, int variant)
 {
     sf_frame_init(f);
     sf_frame_resize(f, n);
@@ -107,14 +109,14 @@ static void testio_frame(struct sf_frame *f, size_t n, int variant)
 }
 
 /* Stream bytes of a frame (malloc'd). */
-static unsigned char *testio_encode(const struct sf_frame *f, size_t *n)
+TESTIO_UNUSED static unsigned char *testio_encode(const struct sf_frame *f, size_t *n)
 {
     unsigned char *b;
     if (sf_stream_encode(f, &b, n)) { fprintf(stderr, "encode: %s\n", sf_err_message()); exit(1); }
     return b;
 }
 
-static int testio_same_bytes(const struct sf_frame *a, const struct sf_frame *b)
+TESTIO_UNUSED static int testio_same_bytes(const struct sf_frame *a, const struct sf_frame *b)
 {
     size_t na, nb;
     unsigned char *pa = testio_encode(a, &na), *pb = testio_encode(b, &nb);
