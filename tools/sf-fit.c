@@ -29,7 +29,8 @@ static void usage(FILE *fp)
             "Writes a law file (man sf-law.5) to stdout or -o FILE.\n"
             "  -o, --output FILE        law file (default stdout)\n"
             "  -c, --collapse FILE      also write the collapse table (both sides of each relation per block)\n"
-            "      --law paper          write the paper's published constants and exit\n"
+            "      --law paper|FILE     write the paper's published constants (or the law read from\n"
+            "                           FILE, validated) and exit\n"
             "  -f, --fit LIST           what to fit, comma-separated: 1, 2, 3, mu_power, mu_J, phi_power,\n"
             "                           Theta_power, hom (the four homogeneous laws), none\n"
             "                           (default 1,2,3,hom; hom only when a homogeneous table is given)\n"
@@ -66,6 +67,7 @@ enum boot_unit { BOOT_AUTO = 0, BOOT_REALIZATION, BOOT_BLOCK };
 struct options {
     const char *output, *collapse;
     int law_paper;
+    const char *law_file; /* --law FILE: read, validate, write back */
     int fit[SF_FIT_N_RELATIONS]; /* 1 requested, 2 = hom by default (only with homogeneous data) */
     char fit_text[256], free_text[256], fix_text[256];
     struct sf_fit_options fo;
@@ -201,8 +203,8 @@ static int parse(int argc, char **argv, struct options *o)
         case 'o': o->output = optarg; break;
         case 'c': o->collapse = optarg; break;
         case OPT_LAW:
-            if (strcmp(optarg, "paper")) { sf_log_error("--law: expected 'paper', got '%s'", optarg); n_errors++; }
-            else o->law_paper = 1;
+            if (!strcmp(optarg, "paper")) o->law_paper = 1;
+            else o->law_file = optarg;
             break;
         case 'f':
             if (default_fit) { memset(o->fit, 0, sizeof o->fit); default_fit = 0; }
@@ -731,13 +733,27 @@ int main(int argc, char **argv)
     struct sf_law law;
     sf_law_paper(&law);
     enum sf_err e = SF_OK;
-    if (o.law_paper) {
+    if (o.law_paper || o.law_file) {
         if (o.n_inputs) {
-            sf_log_error("%s: unexpected operand (--law paper reads no input)", o.inputs[0]);
+            sf_log_error("%s: unexpected operand (--law reads no table)", o.inputs[0]);
             return 2;
         }
-        e = build_history(NULL, 0, &law.history);
-        if (!e) e = sf_law_set_extra(&law, "source", "Bhowmik & Ness, arXiv 2308.08402, published constants");
+        if (o.law_file) {
+            sf_law_free(&law);
+            e = sf_law_read(o.law_file, &law);
+            if (e) return sf_log_fail(e);
+            struct sf_frame f;
+            sf_frame_init(&f);
+            f.history = law.history;
+            law.history = NULL;
+            e = sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
+            law.history = f.history;
+            f.history = NULL;
+            sf_frame_free(&f);
+        } else {
+            e = build_history(NULL, 0, &law.history);
+            if (!e) e = sf_law_set_extra(&law, "source", "Bhowmik & Ness, arXiv 2308.08402, published constants");
+        }
         if (!e) e = write_law(&o, &law);
         if (!e && !o.output) e = sf_io_close_stdout();
         sf_law_free(&law);
@@ -828,6 +844,10 @@ int main(int argc, char **argv)
                                      &fr[rel].bs);
             if (e) break;
             fr[rel].have_bs = 1;
+            if (fr[rel].bs.n_clusters < 10 * (size_t)ng)
+                sf_log_warn("relation %s: only %zu bootstrap units (%s) in %d group%s: the bootstrap spread is coarse "
+                            "(try --bootstrap-unit block)", sf_fit_relation_name(rel), fr[rel].bs.n_clusters,
+                            by_real ? "realizations" : "blocks", ng, ng == 1 ? "" : "s");
             if (fr[rel].bs.n_failed)
                 sf_log_warn("relation %s: %zu of %ld bootstrap replicates failed to fit and were dropped",
                             sf_fit_relation_name(rel), fr[rel].bs.n_failed, o.n_boot);

@@ -1,0 +1,32 @@
+# Blocks exactly on the paper's law (SPEC §5.2 closed form; homogeneous and
+# inhomogeneous tables) give back the constants to 1e-6; the six bad blocks
+# (undefined, J <= 0, mu <= 0, Theta <= 0, P <= 0, low shear) are excluded and
+# counted; the collapse table has lhs = rhs on every block.
+set -e
+F=$SF_FIXTURES/fit
+sf-fit --fit 1,2,3 -o law.txt -c collapse.tsv "$F/exact-hom.tsv" "$F/exact-inhom.tsv" 2>err
+awk -F' = ' '
+    BEGIN { v["alpha"]=4.1; v["phi_J"]=0.6555; v["beta"]=3; v["vartheta"]=0.06;
+            v["epsilon"]=-10.98; v["phi_m"]=0.618; v["zeta"]=0.0004; v["lambda"]=1.533 }
+    ($1 in v) { split($2, x, " [+]- "); d = (x[1] - v[$1]) / v[$1]; if (d < 0) d = -d;
+                if (d > 1e-6 || !(x[2] > 0)) { print "bad " $0; bad = 1 }; n++ }
+    END { if (n != 8) { print "expected 8 fitted parameters, got " n; exit 1 } exit bad }' law.txt
+grep -qx 'blocks.used = 49' law.txt
+grep -qx 'blocks.excluded = 6' law.txt
+for k in undefined J_nonpositive mu_nonpositive Theta_nonpositive P_nonpositive low_shear; do
+    grep -qx "excluded.$k = 1" law.txt
+done
+grep -q '6 of 55 blocks excluded' err
+grep -qx 'fit.1.space = log' law.txt
+grep -qx 'fit.3.free = epsilon,phi_m,zeta,lambda' law.txt
+grep -q '^collapse.1.group.2 = ' law.txt
+grep -q '^correlation.3.epsilon.phi_m = ' law.txt
+# collapse: one row per used block, both sides equal
+test "$(grep -vc '^#' collapse.tsv)" -eq 49
+awk -F'\t' '/^# columns/ { for (i = 2; i <= NF; i++) c[$i] = i - 1; next } /^#/ { next }
+    { for (r = 1; r <= 3; r++) { l = $c["lhs" r]; h = $c["rhs" r]; d = (l - h) / h; if (d < 0) d = -d;
+          if (d > 1e-9) { print "row " NR " relation " r ": " l " vs " h; bad = 1 } } }
+    END { exit bad }' collapse.tsv
+grep -q '^# group 2 file .*exact-inhom.tsv kind inhomogeneous flow kolmogorov phi_mean 0.57999999999999996 Ly 50 blocks 23$' collapse.tsv
+# no NaN anywhere
+! grep -qi 'nan' law.txt collapse.tsv
