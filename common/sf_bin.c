@@ -390,34 +390,27 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
     }
     acc_add(&b->total, q, nb, 1, jump);
     acc_add(&b->real[realization], q, nb, 1, jump);
-    /* dynamic batch means */
+    /* dynamic batch means: when every batch is complete and a new one is
+     * needed, merge neighbours pairwise and double the batch length */
+    if (b->n_batch == (size_t)b->cfg.max_batches) {
+        size_t half = b->n_batch / 2;
+        for (size_t j = 0; j < half; j++) {
+            struct acc *dst = &b->batch[j], *s0 = &b->batch[2 * j], *s1 = &b->batch[2 * j + 1];
+            for (size_t m = 0; m < nb * NQ; m++) dst->q[m] = s0->q[m] + s1->q[m]; /* in place: batch j was read already */
+            dst->n_frames = s0->n_frames + s1->n_frames;
+            dst->sum_jump = s0->sum_jump + s1->sum_jump;
+        }
+        for (size_t j = half; j < b->n_batch; j++) {
+            memset(b->batch[j].q, 0, nb * NQ * sizeof *b->batch[j].q);
+            b->batch[j].n_frames = 0;
+            b->batch[j].sum_jump = 0;
+        }
+        b->n_batch = half;
+        b->batch_len *= 2;
+    }
     struct acc *cur = &b->batch[b->n_batch];
     acc_add(cur, q, nb, 1, jump);
-    if (cur->n_frames >= b->batch_len) {
-        b->n_batch++;
-        if (b->n_batch == (size_t)b->cfg.max_batches) {
-            size_t half = b->n_batch / 2;
-            for (size_t j = 0; j < half; j++) {
-                struct acc *dst = &b->batch[j], *s0 = &b->batch[2 * j], *s1 = &b->batch[2 * j + 1];
-                double *tmp = calloc(nb * NQ, sizeof *tmp);
-                if (!tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-                for (size_t m = 0; m < nb * NQ; m++) tmp[m] = s0->q[m] + s1->q[m];
-                size_t nf = s0->n_frames + s1->n_frames;
-                double sj = s0->sum_jump + s1->sum_jump;
-                memcpy(dst->q, tmp, nb * NQ * sizeof *tmp);
-                dst->n_frames = nf;
-                dst->sum_jump = sj;
-                free(tmp);
-            }
-            for (size_t j = half; j < b->n_batch; j++) {
-                memset(b->batch[j].q, 0, nb * NQ * sizeof *b->batch[j].q);
-                b->batch[j].n_frames = 0;
-                b->batch[j].sum_jump = 0;
-            }
-            b->n_batch = half;
-            b->batch_len *= 2;
-        }
-    }
+    if (cur->n_frames >= b->batch_len) b->n_batch++;
     return SF_OK;
 }
 
