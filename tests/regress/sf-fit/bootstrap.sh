@@ -1,7 +1,7 @@
 # The bootstrap is seeded (same seed, same law; another seed, other
 # replicates), resamples realizations when the table has the column, and its
 # spread agrees with the Jacobian sigma within a factor 1.5 when resampling
-# blocks. --continuous and a free exponent work end to end.
+# blocks; --sigma bootstrap writes the bootstrap sd; --continuous is recorded.
 set -e
 F=$SF_FIXTURES/fit
 sf-fit --fit 1 -b 100 -s 7 --bootstrap-unit block -o a.txt "$F/noisy.tsv" 2>/dev/null
@@ -21,6 +21,6 @@ grep -q 'only 3 bootstrap units' err
 sf-fit --fit 1 -b 50 --bootstrap-unit block --sigma bootstrap -o s.txt "$F/noisy.tsv" 2>/dev/null
 awk -F' = ' '$1 == "alpha" { split($2, x, " [+]- "); s = x[2] } $1 == "bootstrap.1.alpha.sd" { b = $2 }
     END { if (s != b) { print s " != " b; exit 1 } }' s.txt
-# continuous relation (2) with a free n2 on exact data keeps beta, n2 exact
+# continuous relation (2) runs end to end and is recorded in the law
 sf-fit --fit 2 --continuous -o k.txt "$SF_FIXTURES/fit/exact-hom.tsv" 2>/dev/null
 grep -qx 'continuous = 1' k.txt
