@@ -221,6 +221,7 @@ static void acc_add(struct acc *a, const double *q, size_t nb, size_t frames, do
 void sf_bin_config_defaults(struct sf_bin_config *c)
 {
     c->block_width = 1.0;
+    c->n_blocks = 0;
     c->max_batches = 32;
     c->viscosity = NAN;
     c->drag_small = -1;
@@ -231,7 +232,7 @@ void sf_bin_config_defaults(struct sf_bin_config *c)
 enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
 {
     *out = NULL;
-    if (!(c->block_width > 0) || !isfinite(c->block_width))
+    if (c->n_blocks <= 0 && (!(c->block_width > 0) || !isfinite(c->block_width)))
         return sf_err_set(SF_ERR_USAGE, "block width %g: expected a positive number", c->block_width);
     if (c->max_batches < 4 || c->max_batches % 2)
         return sf_err_set(SF_ERR_USAGE, "batches %d: expected an even number >= 4", c->max_batches);
@@ -258,8 +259,10 @@ enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
 static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const char *what)
 {
     memcpy(b->box, f->box, sizeof b->box);
-    double w = b->cfg.block_width, Ly = f->box[1];
-    double nbd = Ly / w, nbr = floor(nbd + 0.5);
+    double Ly = f->box[1];
+    if (b->cfg.n_blocks > 0) b->cfg.block_width = Ly / (double)b->cfg.n_blocks;
+    double w = b->cfg.block_width;
+    double nbd = Ly / w, nbr = b->cfg.n_blocks > 0 ? (double)b->cfg.n_blocks : floor(nbd + 0.5);
     if (nbr < 1 || fabs(nbr * w - Ly) > 1e-9 * Ly)
         return sf_err_set(SF_ERR_USAGE, "%s: block width %g does not divide Ly = %g", what, w, Ly);
     b->n_blocks = (size_t)nbr;

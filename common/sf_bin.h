@@ -42,7 +42,8 @@ enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt,
 
 /* ---- profiles ---- */
 struct sf_bin_config {
-    double block_width;   /* [a], must divide Ly */
+    double block_width;   /* [a], must divide Ly (ignored when n_blocks > 0) */
+    long n_blocks;        /* > 0: that many blocks, width Ly / n_blocks */
     int max_batches;      /* even, >= 4 (default 32) */
     double viscosity;     /* eta for J and Theta (default 1) */
     int drag_small;       /* 1: drag radius a = 1 for every particle (paper text); 0: own a_i */

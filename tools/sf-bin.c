@@ -23,6 +23,7 @@ static void usage(FILE *fp)
             "realizations (errors between them); one FILE gets errors from batch means.\n"
             "No FILE or '-' reads stdin.\n"
             "  -w, --block-width W    block width [a] (default 1); must divide Ly\n"
+"  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
             "  -o, --output FILE      write the table to FILE instead of stdout\n"
@@ -72,6 +73,12 @@ static double strain_rate(const struct sf_frame *f, const char *scene_text)
     }
     sf_scene_free(&sc);
     return r;
+}
+
+static void fmt_num(char *buf, size_t n, double v)
+{
+    if (isfinite(v)) snprintf(buf, n, "%.4g", v);
+    else snprintf(buf, n, "-");
 }
 
 static int h5_string_attr(hid_t obj, const char *name, const char *value)
@@ -148,6 +155,7 @@ int main(int argc, char **argv)
     enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
+        {"blocks", required_argument, 0, 'n'},
         {"skip", required_argument, 0, 's'},
         {"skip-strain", required_argument, 0, 'S'},
         {"output", required_argument, 0, 'o'},
@@ -165,7 +173,7 @@ int main(int argc, char **argv)
     long skip = 0, batches = 32;
     double skip_strain = 0;
     int bad = 0, c;
-    while ((c = getopt_long(argc, argv, "w:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
         if (sf_tool_common_option(c, &finished)) {
             if (finished) {
@@ -177,6 +185,7 @@ int main(int argc, char **argv)
         enum sf_err pe = SF_OK;
         switch (c) {
         case 'w': pe = sf_parse_positive(optarg, "--block-width", &cfg.block_width); break;
+        case 'n': pe = sf_parse_long(optarg, 1, 100000000L, "--blocks", &cfg.n_blocks); break;
         case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &skip); break;
         case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &skip_strain); break;
         case 'o': output = optarg; break;
@@ -234,7 +243,7 @@ int main(int argc, char **argv)
     char *history = NULL, *frame_scene = NULL;
     size_t realization = 0, total = 0;
     int interrupted = 0;
-    double rate = NAN;
+    double rate = NAN, t_start = sf_tool_now();
     for (int in = 0; in < n_inputs && !e && !interrupted; in++) {
         struct sf_source *src = NULL;
         e = sf_source_open(&src, inputs[in]);
@@ -263,7 +272,7 @@ int main(int argc, char **argv)
             if (e) break;
             used++;
             total++;
-            if (sf_tool_progress_due()) sf_tool_progress("%zu frames", total);
+            if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", total);
         }
         if (!e && !used && !interrupted)
             sf_log_warn("%s: no frames left after --skip/--skip-strain", sf_source_name(src));
@@ -311,9 +320,14 @@ int main(int argc, char **argv)
     if (!e && h5) e = write_h5(h5, &t);
     sf_table_free(&t);
     if (e) return sf_log_fail(e);
-    sf_log_info("steady state: P mean %.4g, coefficient of variation %.3g over %zu blocks (%zu empty); "
-                "momentum balance rms(sigma_xy - sigma_xy_drag)/rms(sigma_xy) = %.3g (centreline y = %.4g)",
-                sum.P_mean, sum.P_cv, sum.n_blocks - sum.n_empty, sum.n_empty, sum.momentum_rel_rms, sum.centreline);
+    char pm[32], pcv[32], mb[32], cl[32];
+    fmt_num(pm, sizeof pm, sum.P_mean);
+    fmt_num(pcv, sizeof pcv, sum.P_cv);
+    fmt_num(mb, sizeof mb, sum.momentum_rel_rms);
+    fmt_num(cl, sizeof cl, sum.centreline);
+    sf_log_info("steady state: P mean %s, coefficient of variation %s over %zu blocks (%zu empty); "
+                "momentum balance rms(sigma_xy - sigma_xy_drag)/rms(sigma_xy) = %s (centreline y = %s)",
+                pm, pcv, sum.n_blocks - sum.n_empty, sum.n_empty, mb, cl);
     if (interrupted) return 130;
     return sf_io_close_stdout() ? 1 : 0;
 }

@@ -88,6 +88,7 @@ int main(int argc, char **argv)
     size_t frames = 0, low = 0;
     double sum_n = 0;
     int interrupted = 0;
+    double t_start = sf_tool_now();
     for (;;) {
         if (sf_tool_interrupted()) { interrupted = 1; break; }
         e = sf_source_next(src, &f);
@@ -107,7 +108,7 @@ int main(int argc, char **argv)
         if (!e) e = sf_sink_write(sink, &f);
         if (e) break;
         frames++;
-        if (sf_tool_progress_due()) sf_tool_progress("%zu frames", frames);
+        if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", frames);
     }
     sf_frame_free(&f);
     sf_source_close(src);
