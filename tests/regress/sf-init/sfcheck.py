@@ -134,4 +134,5 @@ def main():
             fail("unknown check " + c)
 
 
-main()
+if __name__ == "__main__":
+    main()
