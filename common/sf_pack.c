@@ -18,7 +18,7 @@
 #define FIRE_F_DEC 0.5
 #define FIRE_ALPHA0 0.25
 #define FIRE_F_ALPHA 0.99
-#define PROGRESS_EVERY 200
+#define PROGRESS_EVERY 10
 #define SKIN 0.3 /* [a] neighbour-list reach beyond contact */
 #define PARALLEL_MIN 4096 /* particles below which threads cost more than they save */
 
