@@ -255,7 +255,7 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
     } else if (n == 0) {
         s->format = SF_FORMAT_STREAM; /* empty input: zero frames */
     } else {
-        e = sf_err_set(SF_ERR_FORMAT, "%s: not an sf stream, H5MD file or LAMMPS dump (unrecognised first bytes)",
+        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file or LAMMPS dump (unrecognised first bytes)",
                        s->name);
         goto fail;
     }
