@@ -30,3 +30,12 @@ awk -F'\t' '/^# columns/ { for (i = 2; i <= NF; i++) c[$i] = i - 1; next } /^#/ 
 grep -q '^# group 2 file .*exact-inhom.tsv kind inhomogeneous flow kolmogorov phi_mean 0.57999999999999996 Ly 50 blocks 23$' collapse.tsv
 # no NaN anywhere
 ! grep -qi 'nan' law.txt collapse.tsv
+# per-group collapse: an exact group beside a noisy one (5% errors) shows the
+# difference; --use homogeneous fits (1)-(3) to the exact group alone
+sf-fit --fit 1 -o mixed.txt "$F/exact-hom.tsv" "$F/noisy.tsv" 2>/dev/null
+awk -F' = ' '$1 == "collapse.1.group.1" { a = $2 } $1 == "collapse.1.group.2" { b = $2 }
+    END { if (!(b > 0.02 && a < 0.1 * b)) { print "group scores " a " " b; exit 1 } }' mixed.txt
+sf-fit --fit 1 --use homogeneous -o homonly.txt "$F/exact-hom.tsv" "$F/noisy.tsv" 2>/dev/null
+grep -qx 'fit.1.blocks = 26' homonly.txt
+grep -q '^alpha = 4.09999999' homonly.txt
+! grep -q '^collapse.1.group.2' homonly.txt
