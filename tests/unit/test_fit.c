@@ -241,6 +241,56 @@ static void test_coverage(enum sf_fit_relation rel, int reps, size_t n, double n
     gsl_rng_free(rng);
 }
 
+/* homogeneous laws on noisy synthetic data: coverage and calibration as above;
+ * truth holds the law's parameters; errors 3% on J, mu, Theta and 2e-3 on phi */
+static void test_coverage_hom(enum sf_fit_relation rel, const double *truth, int reps, size_t n)
+{
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 999 + (unsigned long)rel);
+    struct sf_fit_block *b = calloc(n, sizeof *b);
+    struct sf_fit_options o;
+    sf_fit_options_default(&o);
+    int np = sf_fit_relation_n_params(rel), inside[SF_FIT_MAX_PARAMS] = {0}, ok = 0;
+    double sum[SF_FIT_MAX_PARAMS] = {0}, sum2[SF_FIT_MAX_PARAMS] = {0}, sumsig[SF_FIT_MAX_PARAMS] = {0};
+    const double rel_err = 0.03, phi_err = 2e-3;
+    for (int rep = 0; rep < reps; rep++) {
+        for (size_t i = 0; i < n; i++) {
+            double J = pow(10, -5 + 4 * gsl_rng_uniform(rng));
+            memset(&b[i], 0, sizeof b[i]);
+            b[i].mu = rel == SF_FIT_MU_J ? truth[0] + truth[1] * pow(J, truth[2]) : truth[0] * pow(J, truth[1]);
+            b[i].Theta = truth[0] * pow(J, truth[1]);
+            b[i].phi = rel == SF_FIT_PHI_POWER ? truth[0] - truth[1] * pow(J, truth[2]) : 0.6;
+            b[i].J = J * exp(rel_err * gsl_ran_gaussian(rng, 1.0));
+            b[i].mu *= exp(rel_err * gsl_ran_gaussian(rng, 1.0));
+            b[i].Theta *= exp(rel_err * gsl_ran_gaussian(rng, 1.0));
+            b[i].phi += phi_err * gsl_ran_gaussian(rng, 1.0);
+            b[i].J_err = rel_err * b[i].J;
+            b[i].mu_err = rel_err * b[i].mu;
+            b[i].Theta_err = rel_err * b[i].Theta;
+            b[i].phi_err = phi_err;
+        }
+        struct sf_fit_result r;
+        if (sf_fit_relation_fit(rel, b, n, &o, &r) != SF_OK) { fprintf(stderr, "rep %d: %s\n", rep, sf_err_message()); continue; }
+        ok++;
+        for (int k = 0; k < np; k++) {
+            inside[k] += fabs(r.value[k] - truth[k]) <= 2 * r.sigma[k];
+            sum[k] += r.value[k];
+            sum2[k] += r.value[k] * r.value[k];
+            sumsig[k] += r.sigma[k];
+        }
+    }
+    CHECK(ok == reps);
+    for (int k = 0; k < np; k++) {
+        double mean = sum[k] / ok, sd = sqrt((sum2[k] - ok * mean * mean) / (ok - 1)), sig = sumsig[k] / ok;
+        fprintf(stderr, "law %s %s: coverage %d/%d, spread %.4g, mean sigma %.4g, mean %.6g (truth %.6g)\n",
+                sf_fit_relation_name(rel), sf_fit_param_name(rel, k), inside[k], ok, sd, sig, mean, truth[k]);
+        CHECK(inside[k] >= 0.9 * ok);
+        CHECK(sig < 1.5 * sd && sd < 1.5 * sig);
+    }
+    free(b);
+    gsl_rng_free(rng);
+}
+
 static void test_degenerate(void)
 {
     struct sf_fit_block b[20];
@@ -320,6 +370,12 @@ int main(void)
     test_coverage(SF_FIT_REL1, 60, 80, 0.05, 0);
     test_coverage(SF_FIT_REL2, 60, 80, 0.05, 1);
     test_coverage(SF_FIT_REL3, 60, 150, 0.02, 0);
+    static const double mu_power[] = {1.3, 0.4}, theta_power[] = {0.7, 0.694}, mu_j[] = {0.11, 2.0, 0.45},
+                        phi_power[] = {0.655, 0.3, 0.42};
+    test_coverage_hom(SF_FIT_MU_POWER, mu_power, 60, 60);
+    test_coverage_hom(SF_FIT_THETA_POWER, theta_power, 60, 60);
+    test_coverage_hom(SF_FIT_MU_J, mu_j, 60, 80);
+    test_coverage_hom(SF_FIT_PHI_POWER, phi_power, 60, 80);
     test_bootstrap();
     CHECK_DONE();
 }
