@@ -173,6 +173,7 @@ int main(int argc, char **argv)
     long skip = 0, batches = 32;
     double skip_strain = 0;
     int bad = 0, c;
+    opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
         if (sf_tool_common_option(c, &finished)) {
@@ -202,7 +203,10 @@ int main(int argc, char **argv)
             pe = sf_parse_long(optarg, 4, 1000000, "--batches", &batches);
             if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
             break;
-        default: bad = 1; break;
+        default:
+            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            bad = 1;
+            break;
         }
         if (pe) { sf_log_fail(pe); bad = 1; }
     }

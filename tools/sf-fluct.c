@@ -42,6 +42,7 @@ int main(int argc, char **argv)
     struct sf_fluct_options opt = {0.1, 1, 1};
     const char *output = NULL;
     int flags = 0, bad = 0, c;
+    opterr = 0;
     while ((c = getopt_long(argc, argv, "e:xc:o:z" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
         if (sf_tool_common_option(c, &finished)) {
@@ -66,7 +67,10 @@ int main(int argc, char **argv)
             break;
         case 'o': output = optarg; break;
         case 'z': flags |= SF_SINK_GZIP; break;
-        default: bad = 1; break;
+        default:
+            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            bad = 1;
+            break;
         }
     }
     if (argc - optind > 1) { sf_log_error("%s: only one input file", argv[optind + 1]); bad = 1; }

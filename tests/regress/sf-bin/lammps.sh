@@ -1,0 +1,24 @@
+# A LAMMPS dump and the equivalent sf stream bin to identical tables (all but
+# the input and history lines), with and without sf-fluct in between, for an
+# orthogonal box and a triclinic (Lees-Edwards) one.
+set -e
+F=$SF_FIXTURES/lammps
+for c in ortho tri; do
+    sf-bin -q -n 4 "$F/$c.dump" > dump.tsv
+    sf-bin -q -n 4 "$F/$c.sfs" > sfs.tsv
+    grep -v -e '^# input' -e '^# history' dump.tsv > a
+    grep -v -e '^# input' -e '^# history' sfs.tsv > b
+    cmp a b || { diff a b | head; exit 1; }
+    sf-fluct -q -e 0.5 "$F/$c.dump" | sf-bin -q -n 4 > dump.tsv
+    sf-fluct -q -e 0.5 "$F/$c.sfs" | sf-bin -q -n 4 > sfs.tsv
+    grep -v -e '^# input' -e '^# history' dump.tsv > a
+    grep -v -e '^# input' -e '^# history' sfs.tsv > b
+    cmp a b || { diff a b | head; exit 1; }
+    grep -q '^# fluct_epsilon 0.5$' a
+    # delta_u is defined in every non-empty block
+    awk -F'\t' '/^# columns/ {for (i = 2; i <= NF; i++) c[$i] = i - 1} !/^#/ && $c["N"] > 0 && $c["delta_u"] == "-" {exit 1}' a
+    grep -q "^# frames 4$" a
+done
+grep -q '^# boundary lees_edwards$' a
+grep -q '^# kind homogeneous$' a
+echo ok
