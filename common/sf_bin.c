@@ -452,7 +452,7 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v)
             for (int c = 0; c < 6; c++) v[(C_PXX + (size_t)c) * nb + k] = p[c];
             double P = (p[0] + p[1] + p[2]) / 3;
             v[C_P * nb + k] = P;
-            v[C_SXY * nb + k] = -p[3];
+            v[C_SXY * nb + k] = 0.0 - p[3];
             if (P > 0) {
                 double sxx = p[0] - P, syy = p[1] - P, szz = p[2] - P;
                 double ss = sxx * sxx + syy * syy + szz * szz + 2 * (p[3] * p[3] + p[4] * p[4] + p[5] * p[5]);
@@ -496,7 +496,7 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v)
         for (size_t k = 0; k < nb; k++) {
             double yk = (k + 0.5) * w, Dk = DINT(yk);
             if (yk < y0) Dk += cum[nb];
-            v[C_SDRAG * nb + k] = -(Dk - D0);
+            v[C_SDRAG * nb + k] = D0 - Dk; /* not -(Dk - D0): no "-0" */
         }
 #undef DINT
         free(cum);
