@@ -116,7 +116,7 @@ static void eval_raw(const struct sf_closure *c, double phi, struct sf_closure_p
     pt->dlnJ = dlnJ;
     pt->dlnmu = dlnJ - dlng;
     pt->dlnTheta = ((1.0 - q) * dlnJ + q * dlng - dlnF2) / p;
-    pt->J = exp(lnJ);
+    pt->J = branch == SF_BRANCH_GAP ? V(c, J_SWITCH) : exp(lnJ);
     pt->mu = exp(pt->lnmu);
     pt->Theta = exp(pt->lnTheta);
     pt->branch = branch;

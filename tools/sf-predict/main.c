@@ -165,6 +165,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
             bad = 1;                                                                                     \
         }                                                                                                \
     } while (0)
+    opterr = 0;
     while ((c = getopt_long(argc, argv, "l:f:L:p:w:d:c:s:t:o:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
         if (sf_tool_common_option(c, &fin)) {
             if (fin) {
@@ -214,7 +215,13 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         case O_COMPARE: o->compare = optarg; break;
         case O_DERIVE: o->derive = optarg; break;
         case 'o': o->output = optarg; break;
-        default: bad = 1; break;
+        default:
+            if (optopt)
+                fprintf(stderr, PROG ": error: -%c: unknown option or missing argument\n", optopt);
+            else
+                fprintf(stderr, PROG ": error: %s: unknown option or missing argument\n", argv[optind - 1]);
+            bad = 1;
+            break;
         }
     }
 #undef NUM

@@ -357,26 +357,30 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
     appendf(path, cap, "direct %.6g%.0s", target, 0);
     fv_run(m, o, phi0, L0, &best);
     if (!best.converged && o->continuation && !start) {
-        /* find a solved starting point below the target, then continue to it */
+        /* find a solved starting point, nearest the target first (below, then
+         * above), then continue in the mean volume fraction towards it */
         double base = -1;
-        for (double pb = target - 0.01; pb > m->phi_lo + 0.01; pb -= 0.01) {
-            m->phibar = pb;
-            for (int k = 0; k < n; k++)
-                phi0[k] = pb;
-            fv_run(m, o, phi0, lambda_guess(m, pb), &trial);
-            if (trial.converged) {
-                base = pb;
-                break;
+        for (int i = 1; base < 0 && i <= 12; i++)
+            for (int side = -1; side <= 1 && base < 0; side += 2) {
+                double pb = target + side * 0.01 * i;
+                if (!(pb > m->phi_lo + 0.005 && pb < m->phi_hi - 0.005))
+                    continue;
+                m->phibar = pb;
+                for (int k = 0; k < n; k++)
+                    phi0[k] = pb;
+                fv_run(m, o, phi0, lambda_guess(m, pb), &trial);
+                if (trial.converged)
+                    base = pb;
             }
-        }
         if (base > 0) {
             appendf(path, cap, "; start %.6g%.0s", base, 0);
-            double cur = base, step = 0.005;
-            while (cur < target && step >= 1e-4) {
-                double next = cur + step > target ? target : cur + step;
+            double cur = base, step = 0.005, dir = target > base ? 1 : -1;
+            while ((target - cur) * dir > 0 && step >= 1e-4) {
+                double next = cur + dir * step;
+                if ((next - target) * dir > 0)
+                    next = target;
                 m->phibar = next;
-                /* shift the solved profile by the change of mean */
-                for (int k = 0; k < n; k++)
+                for (int k = 0; k < n; k++) /* shift the solved profile by the change of mean */
                     phi0[k] = trial.phi[k] + (next - cur);
                 struct pr_result save;
                 if (pr_result_alloc(&save, n))
@@ -385,9 +389,7 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
                 fv_run(m, o, phi0, trial.Lambda, &trial);
                 if (trial.converged) {
                     cur = next;
-                    step *= 1.5;
-                    if (step > 0.01)
-                        step = 0.01;
+                    step = fmin(step * 1.5, 0.01);
                 } else {
                     copy_result(&trial, &save, n);
                     step *= 0.5;
@@ -395,9 +397,9 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
                 pr_result_free(&save);
             }
             appendf(path, cap, "; reached %.6g (last step %.2g)", cur, step);
-            if (cur >= target && trial.converged)
+            if (cur == target && trial.converged) {
                 copy_result(&best, &trial, n);
-            else if (cur < target) {
+            } else {
                 /* least squares from the last solved profile, at the target */
                 m->phibar = target;
                 for (int k = 0; k < n; k++)
@@ -407,7 +409,7 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
                     copy_result(&best, &trial, n);
             }
         } else {
-            appendf(path, cap, "; no solved start in (%.6g, %.6g)", m->phi_lo + 0.01, target);
+            appendf(path, cap, "; no solved start within 0.12 of %.6g%.0s", target, 0);
         }
         m->phibar = target;
     }

@@ -1,0 +1,34 @@
+# --bands: seeded, reproducible, bands bracket the nominal profile; --compare
+# against the prediction itself gives zero error, against a shifted copy the shift.
+set -e
+sf-predict --phi 0.55 -o p.tsv
+sed 's/^\(alpha = 4.1\)$/\1 +- 0.01/' > law.txt <<'LAW'
+# sf-law 1
+alpha = 4.1
+phi_J = 0.6555 +- 0.0002
+beta = 3
+vartheta = 0.06
+a = 1.44
+b = 2.5
+n1 = 2
+n2 = 1.33
+J_switch = 1e-3
+epsilon = -10.98
+phi_m = 0.618
+zeta = 0.0004
+lambda = 1.533
+p = 0.8
+q = 1.2
+LAW
+sf-predict --law law.txt --phi 0.55 --bands 6 --seed 7 -o b1.tsv
+sf-predict --law law.txt --phi 0.55 --bands 6 --seed 7 -o b2.tsv
+grep -v "^# history" b1.tsv > x1; grep -v "^# history" b2.tsv > x2; cmp x1 x2
+grep -q '^# bands_seed 7$' b1.tsv
+grep -q '^# columns.*phi_lo	phi_hi	J_lo	J_hi' b1.tsv
+awk -F'\t' '!/^#/{if (!($11 <= $2 + 1e-12 || $12 >= $2 - 1e-12)) exit 1; if ($11 > $12) exit 1}' b1.tsv
+sf-predict --phi 0.55 --compare p.tsv -o c.tsv 2>err
+grep -q '^# compare_phi rms 0 max 0 n 100$' c.tsv
+awk -F'\t' '/^#/{print; next} {$2 = $2 + 0.001; print}' OFS='\t' p.tsv > shifted.tsv
+sf-predict --phi 0.55 --compare shifted.tsv -o c2.tsv 2>err
+awk '/^# compare_phi/{d = $4 - 0.001; if (d*d > 1e-20) exit 1; n = 1} END {if (!n) exit 1}' c2.tsv
+grep -q 'compare phi: rms' err
