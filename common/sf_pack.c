@@ -34,7 +34,7 @@ void sf_pack_defaults(struct sf_pack_params *p)
     p->phi_start = 0.30;
     p->growth_step = 0.01;
     p->max_overlap = 0.01;
-    p->max_steps = 200000;
+    p->max_steps = 100000;
     p->seed = 1;
 }
 

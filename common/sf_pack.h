@@ -32,7 +32,7 @@ struct sf_pack_params {
 };
 
 /* Defaults: box 20,50,20; ratio 1.4; large_fraction 0.5; phi 0.60;
- * phi_start 0.30; growth_step 0.01; max_overlap 0.01; max_steps 200000;
+ * phi_start 0.30; growth_step 0.01; max_overlap 0.01; max_steps 100000;
  * seed 1. */
 void sf_pack_defaults(struct sf_pack_params *p);
 

@@ -35,7 +35,7 @@ static void usage(FILE *fp)
             "      --max-overlap TOL    largest pair overlap allowed [a] (default 0.01)\n"
             "      --phi-start PHI0     volume fraction of the random start (default 0.30)\n"
             "      --growth-step DPHI   volume fraction added per growth stage (default 0.01)\n"
-            "      --max-steps M        relaxation iterations allowed per stage (default 200000)\n"
+            "      --max-steps M        relaxation iterations allowed per stage (default 100000)\n"
             "      --flow NAME          initial velocities: rest, shear, kolmogorov or sin3\n"
             "                           (default rest, or shear when --shear-rate is given)\n"
             "      --shear-rate G       u_x = G (y - Ly/2); Lees-Edwards boundary, offset 0\n"
