@@ -2,8 +2,8 @@
  *
  *   /h5md                      attr version [1,1]; author/ (name), creator/ (name "sf", version)
  *   /particles/all/box         attrs dimension 3, boundary ["periodic" x3]
- *   /particles/all/box/edges   step [F] i64, time [F] f64, value [F,3,3] f64 (diagonal) unit "a"
- *   /particles/all/FIELD       step, time, value [F,N] (1 component) or [F,N,C], unit attr;
+ *   /particles/all/box/edges   step [F] i64, time [F] f64, value [F,3,3] f64 (diagonal) sf_unit "a"
+ *   /particles/all/FIELD       step, time, value [F,N] (1 component) or [F,N,C], sf_unit attr;
  *                              one chunk per frame; created in field order (tracked)
  *   /observables/sf_boundary   value [F] string "periodic" | "lees-edwards"
  *   /observables/sf_le_offset  value [F] f64 [a]
@@ -68,7 +68,7 @@ static int set_string_attr(hid_t obj, const char *name, const char *value)
     hid_t t = H5Tcopy(H5T_C_S1);
     H5Tset_size(t, strlen(value) + 1);
     H5Tset_strpad(t, H5T_STR_NULLTERM);
-    H5Tset_cset(t, H5T_CSET_UTF8);
+    H5Tset_cset(t, H5T_CSET_ASCII);
     hid_t s = H5Screate(H5S_SCALAR);
     hid_t a = H5Acreate2(obj, name, t, s, H5P_DEFAULT, H5P_DEFAULT);
     int ok = a >= 0 && H5Awrite(a, t, value) >= 0;
@@ -225,8 +225,11 @@ static int elem_create(struct elem *e, hid_t loc, const char *name, hid_t file_t
     e->time = extendible(e->group, "time", H5T_IEEE_F64LE, 1, NULL, SCALAR_CHUNK);
     e->value = extendible(e->group, "value", file_type, rank, inner, rank == 1 ? SCALAR_CHUNK : 1);
     if (e->step < 0 || e->time < 0 || e->value < 0) return 0;
-    if (!set_string_attr(e->time, "unit", "time")) return 0;
-    if (unit && unit[0] && !set_string_attr(e->value, "unit", unit)) return 0;
+    /* sf's units are reduced (a, time = rho a^2/eta): they are not H5MD unit
+     * strings (where "a" would mean a year), so they go in "sf_unit" and the
+     * H5MD "unit" attribute is left out, as for dimensionless data */
+    if (!set_string_attr(e->time, "sf_unit", "time")) return 0;
+    if (unit && unit[0] && !set_string_attr(e->value, "sf_unit", unit)) return 0;
     e->mem_type = mem_type;
     e->rank = rank;
     for (int i = 1; i < rank; i++) e->dims[i] = inner[i - 1];
@@ -708,7 +711,7 @@ static herr_t collect_field(hid_t loc, const char *link, const link_info *info, 
         return -1;
     }
     r->n_particles = n;
-    get_string_attr(e.value, "unit", e.unit, sizeof e.unit);
+    if (!get_string_attr(e.value, "sf_unit", e.unit, sizeof e.unit)) get_string_attr(e.value, "unit", e.unit, sizeof e.unit);
     for (char *p = e.unit; *p; p++)
         if (*p == ' ' || *p == '\t' || *p == '\n') *p = '.'; /* stream units are one word */
     struct relem *grown = realloc(r->fields, (r->n_fields + 1) * sizeof *grown);

@@ -147,7 +147,7 @@ enum sf_err sf_reader_read(struct sf_reader *r, void *buf, size_t n, size_t *got
     size_t done = 0;
     while (done < n) {
         if (r->pos == r->len) {
-            long k = fill(r, n - done < RAW_CHUNK ? RAW_CHUNK : n - done);
+            long k = fill(r, RAW_CHUNK); /* the buffer need not hold all of n */
             if (k < 0) { *got = done; return SF_ERR_IO; }
             if (k == 0) break;
         }

@@ -165,6 +165,32 @@ static int is_own_key(const char *key)
     return 0;
 }
 
+/* Read `bytes` into a buffer grown as the data arrives, so that a corrupt
+ * header cannot make us allocate more than the input holds. */
+static enum sf_err read_growing(struct sf_reader *r, void **data, size_t bytes, size_t *got)
+{
+    unsigned char *p = NULL;
+    size_t cap = 0, done = 0;
+    free(*data);
+    *data = NULL;
+    while (done < bytes) {
+        size_t grow = cap ? 2 * cap : ((size_t)1 << 20);
+        if (grow > bytes) grow = bytes;
+        unsigned char *q = realloc(p, grow);
+        if (!q) { free(p); return sf_err_set(SF_ERR_NOMEM, "%s: out of memory", sf_reader_name(r)); }
+        p = q;
+        cap = grow;
+        size_t k;
+        enum sf_err e = sf_reader_read(r, p + done, cap - done, &k);
+        done += k;
+        if (e) { free(p); *got = done; return e; }
+        if (done < cap) break; /* end of input */
+    }
+    *data = p ? p : malloc(1);
+    *got = done;
+    return *data ? SF_OK : sf_err_set(SF_ERR_NOMEM, "out of memory");
+}
+
 enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index)
 {
     const unsigned char *p;
@@ -179,6 +205,7 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
     enum sf_err e = SF_OK;
     char msg[256];
     int have_n = 0, have_box = 0, ended = 0;
+    size_t n_particles = 0;
     sf_frame_free(f);
     while (!ended) {
         long len = sf_reader_getline(r, &line, &cap);
@@ -198,8 +225,9 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
         if (!strcmp(key, "n")) {
             char *end;
             unsigned long long n = strtoull(val, &end, 10);
+            if (have_n) { e = bad(r, index, "'n' appears twice"); goto done; }
             if (end == val || *end || n > SF_STREAM_MAX_PARTICLES || val[0] == '-') { e = bad(r, index, "bad particle count 'n'"); goto done; }
-            f->n_particles = (size_t)n;
+            n_particles = (size_t)n; /* fields are sized as their data arrives */
             have_n = 1;
         } else if (!strcmp(key, "step")) {
             char *end;
@@ -258,11 +286,12 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
     if (!have_n || !have_box) { e = bad(r, index, "header lacks 'n' or 'box'"); goto done; }
     for (size_t i = 0; i < f->n_fields; i++) {
         struct sf_field *fl = &f->fields[i];
-        size_t bytes = f->n_particles * (size_t)fl->n_components * sf_dtype_size(fl->dtype), got;
-        if ((e = sf_reader_read(r, fl->data, bytes, &got))) goto done;
+        size_t bytes = n_particles * (size_t)fl->n_components * sf_dtype_size(fl->dtype), got;
+        if ((e = read_growing(r, &fl->data, bytes, &got))) goto done;
         if (got < bytes) { snprintf(msg, sizeof msg, "truncated inside field '%s'", fl->name); e = bad(r, index, msg); goto done; }
         buf_add(&raw, fl->data, bytes);
     }
+    f->n_particles = n_particles;
     unsigned char trailer[16];
     size_t got;
     if ((e = sf_reader_read(r, trailer, sizeof trailer, &got))) goto done;
