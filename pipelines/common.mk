@@ -1,0 +1,211 @@
+# pipelines/common.mk — variables and rules shared by every sf pipeline.
+#
+# Every knob is a make variable; set any of them on the command line:
+#   make -f pipelines/paper.mk SIZE=paper OUT=/scratch/sf -j8
+#   make -f pipelines/homogeneous.mk HOM_PHI_LIST="0.55 0.60" REALIZATIONS=4
+# SIZE picks a preset (tiny | demo | small | paper); anything given explicitly
+# overrides the preset. Output goes to $(OUT) (default out/, git-ignored).
+# Every target is written to a temporary file and renamed, so an interrupted
+# make resumes where it stopped; independent runs parallelise under make -j.
+ifndef SF_COMMON_MK
+SF_COMMON_MK := 1
+
+SHELL       := /bin/bash
+.SHELLFLAGS := -o pipefail -c
+.DELETE_ON_ERROR:
+.SUFFIXES:
+
+SF_TOP ?= $(abspath $(dir $(lastword $(MAKEFILE_LIST)))..)
+PIPE   := $(SF_TOP)/pipelines
+# Tools: BIN= (empty) takes them from PATH.
+BIN    ?= $(SF_TOP)/bin/
+SF_INIT    = $(BIN)sf-init
+SF_RUN     = $(BIN)sf-run
+SF_FLUCT   = $(BIN)sf-fluct
+SF_BIN     = $(BIN)sf-bin
+SF_FIT     = $(BIN)sf-fit
+SF_PREDICT = $(BIN)sf-predict
+GNUPLOT   ?= gnuplot
+NICE      ?= nice
+# Wall and CPU time of every sf-run, written next to its trajectory (.time:
+# "wall user sys" seconds).
+TIME      ?= /usr/bin/time
+OUT       ?= out
+SIZE      ?= small
+# -q quiet tools; QUIET= shows each tool's progress (once a second).
+QUIET     ?= -q
+
+# ---- presets -------------------------------------------------------------
+# St = shear rate (rho = eta = a = 1): every run's max |du_inf/dy| is ST.
+# Strains are in units of that rate; SAMPLE_STRAIN is the strain between frames.
+ifeq ($(SIZE),tiny)            # seconds: the regression test of the whole chain
+ST              ?= 0.1
+HOM_PHI_LIST    ?= 0.58
+HOM_BOX         ?= 7,7,7
+HOM_STRAIN      ?= 0.1
+HOM_SKIP_STRAIN ?= 0.02
+KOL_PHI_LIST    ?= 0.55
+KOL_LY_LIST     ?= 14
+KOL_STRAIN      ?= 0.15
+KOL_SKIP_STRAIN ?= 0.03
+VAL_PHI_LIST    ?= 0.55
+VAL_LY          ?= 14
+LX              ?= 7
+SAMPLE_STRAIN   ?= 0.01
+REALIZATIONS    ?= 2
+BANDS           ?= 10
+FIG1_LY         ?= 14
+FIG1_PHI        ?= 0.55
+else ifeq ($(SIZE),demo)       # make demo: a few minutes on a loaded laptop
+ST              ?= 0.1
+HOM_PHI_LIST    ?=
+HOM_BOX         ?= 8,8,8
+HOM_STRAIN      ?= 0.5
+HOM_SKIP_STRAIN ?= 0.1
+KOL_PHI_LIST    ?= 0.55
+KOL_LY_LIST     ?= 20
+KOL_STRAIN      ?= 1.5
+KOL_SKIP_STRAIN ?= 0.5
+VAL_PHI_LIST    ?= 0.55
+VAL_LY          ?= 20
+LX              ?= 7
+SAMPLE_STRAIN   ?= 0.02
+REALIZATIONS    ?= 1
+BANDS           ?= 50
+FIG1_LY         ?= 20
+FIG1_PHI        ?= 0.55
+else ifeq ($(SIZE),small)      # about an hour on 2 idle cores (make -j2)
+ST              ?= 0.05
+HOM_PHI_LIST    ?= 0.48 0.52 0.55 0.58 0.60 0.62 0.64
+HOM_BOX         ?= 10,10,10
+HOM_STRAIN      ?= 2
+HOM_SKIP_STRAIN ?= 0.5
+KOL_PHI_LIST    ?= 0.50 0.55 0.60
+KOL_LY_LIST     ?= 25 50
+KOL_STRAIN      ?= 4
+KOL_SKIP_STRAIN ?= 2
+VAL_PHI_LIST    ?= 0.55 0.57
+VAL_LY          ?= 50
+LX              ?= 8
+SAMPLE_STRAIN   ?= 0.02
+REALIZATIONS    ?= 2
+BANDS           ?= 200
+FIG1_LY         ?= 50
+FIG1_PHI        ?= 0.60
+else ifeq ($(SIZE),paper)      # the paper's boxes and sample counts (weeks of CPU)
+ST              ?= 0.01
+HOM_PHI_LIST    ?= 0.48 0.50 0.52 0.55 0.58 0.60 0.61 0.62 0.63 0.64 0.65
+HOM_BOX         ?= 20,20,20
+HOM_STRAIN      ?= 20
+HOM_SKIP_STRAIN ?= 5
+KOL_PHI_LIST    ?= 0.50 0.55 0.58 0.60 0.63
+KOL_LY_LIST     ?= 50 100 200
+KOL_STRAIN      ?= 40
+KOL_SKIP_STRAIN ?= 20
+VAL_PHI_LIST    ?= 0.55 0.57
+VAL_LY          ?= 100
+LX              ?= 20
+SAMPLE_STRAIN   ?= 0.04
+REALIZATIONS    ?= 6
+BANDS           ?= 500
+FIG1_LY         ?= 100
+FIG1_PHI        ?= 0.60
+GZIP            ?= -z
+FIT_FALLBACK    ?= none
+else
+$(error SIZE must be tiny, demo, small or paper, not '$(SIZE)')
+endif
+
+# ---- physics and numerics (SPEC 1-2; defaults = pipelines/ACCURACY.md) ----
+INTEGRATOR   ?= verlet
+DT_OVER_TAU  ?= 0.2
+OD_METHOD    ?= heun
+DISP_MAX     ?= 0.002
+# overdamped: the timestep is adaptive, so frames are every OD_EVERY steps
+OD_EVERY     ?= 50
+STIFFNESS    ?= 1e4
+H_C          ?= 0.001
+H_MAX        ?= 0.05
+CUTOFF       ?= hard
+TANGENTIAL   ?= on
+DRAG_RADIUS  ?= own
+LZ           ?= $(LX)
+SEED0        ?= 1
+THREADS      ?= 1
+RUN_FLAGS    ?=
+# sampling and coarse-graining
+BLOCK_WIDTH  ?= 1
+FLUCT_EPS    ?= 0.1
+FLUCT_FLAGS  ?=
+BIN_FLAGS    ?=
+GZIP         ?=
+# fit and prediction
+FIT_FLAGS    ?=
+# FIT_FALLBACK=paper: if the fit fails (too few or too narrow data), use the
+# paper's constants and say so; none: fail.
+FIT_FALLBACK ?= paper
+PREDICT_DRAG ?= bidisperse
+PREDICT_FLAGS ?= --least-squares
+
+SEEDS := $(shell seq $(SEED0) $$(( $(SEED0) + $(REALIZATIONS) - 1 )))
+
+# ---- derived numbers -----------------------------------------------------
+# tau_lub (small-small) = (4/9) rho h_c a / eta; dt = DT_OVER_TAU tau_lub
+DT := $(shell awk 'BEGIN{printf "%.10g", $(DT_OVER_TAU)*4/9*$(H_C)}')
+ifeq ($(INTEGRATOR),overdamped)
+EVERY ?= $(OD_EVERY)
+else
+EVERY ?= $(shell awk 'BEGIN{n=int($(SAMPLE_STRAIN)/($(ST)*$(DT))+0.5); print (n<1?1:n)}')
+endif
+# Kolmogorov amplitude for a largest shear rate ST: 2 pi kappa/Ly (sin),
+# (2/sqrt 3) 2 pi kappa/Ly (sin3), SPEC 1.6
+kol_amp  = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)/(2*3.14159265358979)}')
+sin3_amp = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)*sqrt(3)/(4*3.14159265358979)}')
+
+# ---- scenes, generated from the knobs above --------------------------------
+# $(OUT)/scenes/FLOW-VALUE.scene. Rewritten only when its text changes, so
+# changing a knob reruns exactly the runs that use it.
+scene_integrator = $(if $(filter overdamped,$(INTEGRATOR)),'integrator overdamped' '  method $(OD_METHOD)' '  disp_max $(DISP_MAX)','integrator verlet' '  dt_over_tau_lub $(DT_OVER_TAU)')
+scene_text = printf '%s\n' '\# generated by pipelines/common.mk (SIZE=$(SIZE)); knobs in pipelines/README.md' \
+	'flow $(1)' '  $(if $(filter shear,$(1)),shear_rate,amplitude) $(2)' \
+	$(scene_integrator) \
+	'effect contact' '  stiffness $(STIFFNESS)' \
+	'effect lubrication' '  h_c $(H_C)' '  h_max $(H_MAX)' '  cutoff $(CUTOFF)' \
+	$(if $(filter on,$(TANGENTIAL)),'effect lubrication_tangential') \
+	'effect drag' '  radius $(DRAG_RADIUS)'
+
+$(OUT)/scenes/%.scene: FORCE
+	@mkdir -p $(@D)
+	@$(call scene_text,$(word 1,$(subst -, ,$*)),$(word 2,$(subst -, ,$*))) > $@.tmp
+	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; echo "scene   $@"; fi
+
+comma := ,
+FORCE:
+.PHONY: FORCE
+
+# ---- one realization: init -> run -> fluct, and the profile over realizations
+# run_template DIR FLOW VALUE BOX PHI SEED STRAIN
+#   DIR/rSEED.sf    trajectory with delta_u (sf stream), DIR/rSEED.sf.time
+define run_template
+$(1)/r$(6).sf: $(OUT)/scenes/$(2)-$(3).scene
+	@mkdir -p $(1)
+	@echo "run     $$@  ($(2) $(3), phi $(5), box $(4), strain $(7), frame every $(EVERY) steps)"
+	@$(NICE) $(SF_INIT) $(QUIET) --phi $(5) --box $(4) --seed $(6) \
+	  $(if $(filter shear,$(2)),--shear-rate $(3),--flow $(2) --amplitude $(3)) -o $(1)/r$(6).init.sf
+	@$(NICE) $(TIME) -f '%e %U %S' -o $$@.time.tmp $(SF_RUN) $(QUIET) -j $(THREADS) $(RUN_FLAGS) \
+	  --strain $(7) --every $(EVERY) -i $(1)/r$(6).init.sf $$< \
+	  | $(NICE) $(SF_FLUCT) $(QUIET) -e $(FLUCT_EPS) $(FLUCT_FLAGS) $(GZIP) > $$@.tmp
+	@mv $$@.time.tmp $$@.time && mv $$@.tmp $$@
+endef
+
+# profile_template TABLE DIR SKIP_STRAIN: TABLE from DIR/r*.sf (realizations)
+define profile_template
+$(1): $(foreach s,$(SEEDS),$(2)/r$(s).sf)
+	@echo "bin     $$@"
+	@$(NICE) $(SF_BIN) $(QUIET) -w $(BLOCK_WIDTH) --skip-strain $(3) $(BIN_FLAGS) -o $$@ $$^
+endef
+
+# sum of the wall and CPU seconds in .time files: $(call sum_time,FILES)
+sum_time = cat $(1) | awk '{w+=$$1; c+=$$2+$$3} END{printf "%.2f\t%.2f\n", w, c}'
+
+endif # SF_COMMON_MK

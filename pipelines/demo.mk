@@ -1,0 +1,18 @@
+# pipelines/demo.mk — `make demo`: the whole chain at a toy size, in a few
+# minutes: sf-init, sf-run (Kolmogorov sin and sin^3), sf-fluct, sf-bin,
+# sf-fit (the paper's law: the demo has no homogeneous data), sf-predict and the
+# three figures, with each tool's progress shown. Knobs as in common.mk, e.g.
+#   make -f pipelines/demo.mk OUT=/tmp/demo KOL_STRAIN=3 DEMO_JOBS=4
+SIZE      ?= demo
+QUIET     ?=
+DEMO_JOBS ?= 2
+OUT       ?= out/demo
+include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
+
+.DEFAULT_GOAL := demo
+.PHONY: demo
+demo:
+	@echo "sf demo: SIZE=$(SIZE), output in $(abspath $(OUT)) ($(DEMO_JOBS) jobs)"
+	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) tables
+	@$(MAKE) --no-print-directory -f $(PIPE)/figures.mk SIZE=$(SIZE) OUT=$(OUT) figures
+	@echo "prediction vs simulation: $(abspath $(OUT))/val/comparison.tsv"

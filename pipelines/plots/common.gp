@@ -1,0 +1,14 @@
+# pipelines/plots/common.gp — helpers shared by the figure scripts: read sf
+# tables (tab-separated, '#' headers, '-' = undefined) by column name.
+set datafile separator "\t"
+set datafile missing "-"
+set datafile commentschars "#"
+# col(FILE, NAME): 1-based index of column NAME in the '# columns' line (0 if absent)
+col(f, name) = int(system(sprintf("awk -F'\t' '/^# columns/{for(i=2;i<=NF;i++) if($i==\"%s\"){print i-1; k=1; exit}} END{if(!k) print 0}' '%s'", name, f)))
+# hdr(FILE, KEY): the value of the header line '# KEY VALUE'
+hdr(f, key) = system(sprintf("awk '$1==\"#\" && $2==\"%s\" {print $3; exit}' '%s'", key, f))
+# lawv(FILE, NAME): a parameter of an sf-law file ('NAME = VALUE +- SIGMA')
+lawv(f, name) = real(system(sprintf("awk '$1==\"%s\" && $2==\"=\" {print $3; exit}' '%s'", name, f)))
+# terminal: pngcairo if this gnuplot has it, else png (libgd)
+if (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) { set terminal pngcairo enhanced size W, H font "Sans,10" } else { set terminal png size W, H }
+set output out

@@ -1,0 +1,54 @@
+# pipelines/plots/fig2.gp — Fig. 2: (a) phi(J), (b) mu(J), (c) Theta(J) for the
+# homogeneous (black triangles) and inhomogeneous blocks, and the three collapses
+# (d) J/mu vs phi, (e) Theta^a mu^b vs J, (f) J/(Theta^p mu^q) vs phi, with the law.
+#   gnuplot -e "hom='h1.tsv h2.tsv'; inh='k1.tsv k2.tsv'; collapse='collapse.tsv'; law='law.txt'; out='fig2.png'" fig2.gp
+if (!exists("hom")) { hom = "" }
+if (!exists("inh")) { inh = "" }
+if (!exists("collapse") || !exists("law")) { print "fig2.gp: set collapse='collapse.tsv' and law='law.txt'"; exit status 2 }
+if (!exists("out")) { out = "fig2.png" }
+W = 1200; H = 760
+load "common.gp"
+
+f0 = (words(hom) > 0) ? word(hom, 1) : word(inh, 1)
+cJ = col(f0, "J"); cphi = col(f0, "phi"); cmu = col(f0, "mu"); cT = col(f0, "Theta")
+alpha = lawv(law, "alpha"); phiJ = lawv(law, "phi_J"); beta = lawv(law, "beta"); vth = lawv(law, "vartheta")
+n1 = lawv(law, "n1"); n2 = lawv(law, "n2"); Js = lawv(law, "J_switch")
+eps = lawv(law, "epsilon"); phim = lawv(law, "phi_m"); zeta = lawv(law, "zeta"); lam = lawv(law, "lambda")
+rel1(p) = (p < phiJ) ? alpha*(phiJ - p)**2 : 1/0
+rel2(J) = (J > Js) ? beta*J**n1 : vth*J**n2
+F2(p) = eps*((p - phim) + sqrt((p - phim)**2 + zeta)) + lam*p
+label(f) = sprintf("L=%s {/Symbol f}=%.2f", hdr(f, "Ly"), real(hdr(f, "phi_mean")))
+
+set multiplot layout 2,3 title "Homogeneous (black) and inhomogeneous blocks; collapses with the fitted law (line)"
+set grid; set key bottom right font ",7" spacing 0.8
+set logscale x; set format x "10^{%L}"; set xlabel "J"
+set ylabel "{/Symbol f}"
+plot for [f in hom] f u cJ:cphi w p pt 9 lc "black" ps 0.7 t "", \
+     for [f in inh] f u cJ:cphi w p pt 7 ps 0.4 t label(f)
+set ylabel "{/Symbol m}"; set logscale y; set format y "10^{%L}"
+plot for [f in hom] f u cJ:cmu w p pt 9 lc "black" ps 0.7 t "", \
+     for [f in inh] f u cJ:cmu w p pt 7 ps 0.4 t ""
+set ylabel "{/Symbol Q}"
+plot for [f in hom] f u cJ:cT w p pt 9 lc "black" ps 0.7 t "", \
+     for [f in inh] f u cJ:cT w p pt 7 ps 0.4 t ""
+
+ch = col(collapse, "homogeneous"); cp = col(collapse, "phi"); cj = col(collapse, "J")
+l1 = col(collapse, "lhs1"); l2 = col(collapse, "lhs2"); l3 = col(collapse, "lhs3")
+set key top right
+unset logscale x; set format x "%g"; set xlabel "{/Symbol f}"; set xrange [0.4:0.68]
+set ylabel "J/{/Symbol m}"
+plot collapse u cp:(column(ch) == 1 ? column(l1) : 1/0) w p pt 9 lc "black" ps 0.7 t "homogeneous", \
+     collapse u cp:(column(ch) == 0 ? column(l1) : 1/0) w p pt 7 lc 2 ps 0.4 t "inhomogeneous", \
+     rel1(x) w l lw 2 lc "red" t sprintf("%.3g ({/Symbol f}_J - {/Symbol f})^2, {/Symbol f}_J = %.4f", alpha, phiJ)
+set xrange [*:*]; set logscale x; set format x "10^{%L}"; set xlabel "J"
+set ylabel "{/Symbol Q}^a {/Symbol m}^b"
+plot collapse u cj:(column(ch) == 1 ? column(l2) : 1/0) w p pt 9 lc "black" ps 0.7 t "", \
+     collapse u cj:(column(ch) == 0 ? column(l2) : 1/0) w p pt 7 lc 2 ps 0.4 t "", \
+     rel2(x) w l lw 2 lc "red" t "relation (2)"
+unset logscale x; set format x "%g"; set xlabel "{/Symbol f}"; set xrange [0.4:0.68]
+unset logscale y; set format y "%g"
+set ylabel "J / ({/Symbol Q}^p {/Symbol m}^q)"
+plot collapse u cp:(column(ch) == 1 ? column(l3) : 1/0) w p pt 9 lc "black" ps 0.7 t "", \
+     collapse u cp:(column(ch) == 0 ? column(l3) : 1/0) w p pt 7 lc 2 ps 0.4 t "", \
+     F2(x) w l lw 2 lc "red" t "F_2({/Symbol f})"
+unset multiplot

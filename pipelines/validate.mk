@@ -1,0 +1,49 @@
+# pipelines/validate.mk — the paper's Fig. 3 test: sin^3 forcing at each mean
+# phi of VAL_PHI_LIST in a box LX x VAL_LY x LZ (data not used in the fit),
+# simulated, then predicted by sf-predict from the fitted law, with the band
+# from the law's uncertainties (BANDS samples) and the comparison.
+#   make -f pipelines/validate.mk [SIZE=...]
+# Output: $(OUT)/val/LLY-phiPHI.tsv (simulated profile),
+#         $(OUT)/val/pred-LLY-phiPHI.tsv (prediction; '# compare_*' header lines),
+#         $(OUT)/val/comparison.tsv (one row per case: RMS/max errors of phi, J, mu, Theta).
+include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
+include $(PIPE)/fit.mk
+
+VAL_DIR    ?= $(OUT)/val
+VAL_TABLES := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv)
+VAL_PREDS  := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/pred-L$(VAL_LY)-phi$(p).tsv)
+VAL_COMPARISON := $(VAL_DIR)/comparison.tsv
+
+ifndef SF_TABLES_ONLY
+$(foreach p,$(VAL_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p),sin3,$(call sin3_amp,$(VAL_LY)),$(LX)$(comma)$(VAL_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN)))))
+$(foreach p,$(VAL_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv,$(VAL_DIR)/L$(VAL_LY)-phi$(p),$(KOL_SKIP_STRAIN))))
+
+# The prediction uses the simulated box's actual mean phi (header phi_mean);
+# bands only when the law carries uncertainties.
+$(VAL_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW)
+	@echo "predict $@"
+	@phi=$$(awk '$$1=="#" && $$2=="phi_mean" {print $$3; exit}' $<); \
+	ly=$$(awk '$$1=="#" && $$2=="Ly" {print $$3; exit}' $<); \
+	bands=$$(awk '$$4=="+-" && $$5+0 > 0 {print "--bands $(BANDS)"; exit}' $(LAW)); \
+	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) --forcing sin3 --Ly $$ly --phi $$phi \
+	  --block-width $(BLOCK_WIDTH) --drag $(PREDICT_DRAG) $$bands $(PREDICT_FLAGS) \
+	  --compare $< -o $@
+
+$(VAL_COMPARISON): $(VAL_PREDS)
+	@echo "compare $@"
+	@{ printf '# sf-table 1\n# kind comparison\n# law %s\n' "$(LAW)"; \
+	   printf '# columns\tcase\tphi_mean\tLambda\tresidual_norm\tphi_rms\tphi_max\tJ_rms\tJ_max\tmu_rms\tmu_max\tTheta_rms\tTheta_max\tlog10_J_rms\n'; \
+	   for f in $^; do awk -v f="$$(basename $$f .tsv)" ' \
+	     $$1=="#" && $$2=="phi_mean" {pm=$$3} \
+	     $$1=="#" && $$2=="Lambda" {L=$$3} $$1=="#" && $$2=="residual_norm" {R=$$3} \
+	     $$1=="#" && $$2 ~ /^compare_/ {k=substr($$2,9); rms[k]=$$4; mx[k]=$$6} \
+	     END {printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", f, pm, L, R, \
+	          rms["phi"], mx["phi"], rms["J"], mx["J"], rms["mu"], mx["mu"], rms["Theta"], mx["Theta"], rms["log10_J"]}' $$f; done; \
+	} > $@.tmp && mv $@.tmp $@
+
+endif
+
+.PHONY: validate
+validate: $(VAL_PREDS) $(VAL_COMPARISON)
+
+.DEFAULT_GOAL := validate
