@@ -32,7 +32,6 @@ const struct sf_effect_desc *sf_effect_find(const char *name)
 const struct sf_integrator_desc *sf_integrator_find(const char *name)
 {
     if (!strcmp(name, sf_integrator_verlet.name)) return &sf_integrator_verlet;
-    if (&sf_integrator_overdamped && sf_integrator_overdamped.name && !strcmp(name, sf_integrator_overdamped.name))
-        return &sf_integrator_overdamped;
+    if (!strcmp(name, sf_integrator_overdamped.name)) return &sf_integrator_overdamped;
     return NULL;
 }

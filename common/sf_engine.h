@@ -119,6 +119,12 @@ struct sf_effect_desc {
     enum sf_err (*init)(void **state, const struct sf_scene_component *c, const struct sf_engine *e, double *range);
     void (*compute)(const void *state, const struct sf_engine *e, const struct sf_eval *ev);
     void (*free)(void *state);
+    /* Optional, resistive effects (the overdamped preconditioner): add each
+     * particle's diagonal block of the resistance matrix R (F = -R v with
+     * affine = 0) to blocks[w*w*i ...], row-major, w = 6 when e->rotation
+     * (unknowns u_x u_y u_z w_x w_y w_z), else w = 3. NULL: not included in
+     * the preconditioner (the solve stays exact, only slower). */
+    void (*diagonal)(const void *state, const struct sf_engine *e, double *blocks);
 };
 /* The registered effects (common/sf_effect.c). */
 size_t sf_effect_count(void);
@@ -139,7 +145,7 @@ struct sf_integrator_desc {
 };
 const struct sf_integrator_desc *sf_integrator_find(const char *name);
 extern const struct sf_integrator_desc sf_integrator_verlet;
-extern const struct sf_integrator_desc sf_integrator_overdamped __attribute__((weak));
+extern const struct sf_integrator_desc sf_integrator_overdamped;
 
 struct sf_effect_instance {
     const struct sf_effect_desc *desc;
@@ -206,6 +212,9 @@ struct sf_engine {
     char limit_name[64];         /* what sets dt_limit */
     double dt_override;          /* > 0: use this dt (sf-run --dt) */
     int threads;
+    int adaptive_dt;             /* 1: the integrator changes e->dt every step (overdamped):
+                                    run by time, not by a step count */
+    char integrator_status[128]; /* short text for the progress line, e.g. solver iterations */
 };
 
 /* Set up from a validated scene and an input frame (radius, position needed;

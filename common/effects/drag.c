@@ -36,7 +36,18 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     }
 }
 
+/* diagonal block of R (overdamped preconditioner): c I on the translations */
+static void diagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    const struct drag *s = state;
+    const int w = e->rotation ? 6 : 3;
+    for (size_t i = 0; i < e->n; i++) {
+        double c = s->six_pi_eta * (s->small ? e->a_small : e->radius[i]);
+        for (int d = 0; d < 3; d++) blocks[(size_t)w * w * i + (size_t)(w + 1) * d] += c;
+    }
+}
+
 const struct sf_effect_desc sf_effect_drag = {
     .name = "drag", .classes = SF_EFFECT_RESISTIVE, .pairwise = 0, .torque = 0,
-    .init = init, .compute = compute, .free = free,
+    .init = init, .compute = compute, .free = free, .diagonal = diagonal,
 };

@@ -1,0 +1,527 @@
+/* The overdamped (inertia-free) integrator, LF-DEM style (SPEC §2.3).
+ *
+ * Every solve finds the velocities at which the forces balance,
+ *     F_C + F_ext + F_R(U) = 0,   F_R(U) = -R (U - U_inf)  (resistive class),
+ * i.e. R U = F_C + F_ext + R v_inf: [D + L(h)] U = F^c + D U_inf, with
+ * angular velocities as unknowns too when an effect makes torques (6n
+ * unknowns). It is solved for the fluctuating part U' = U - U_inf(y), where
+ * U_inf = (u_inf(y_i) x, omega_inf(y_i) z) per particle:
+ *     R U' = b',   b' = F_total(U_inf) = sf_engine_eval(ALL, affine=1, U_inf) + F_ext,
+ * by matrix-free preconditioned conjugate gradients, the mat-vec being
+ * R x = -sf_engine_eval(RESISTIVE, affine=0, x). Convergence:
+ * |b' - R U'|_2 <= tolerance |b'|_2, checked on the true residual (recomputed
+ * with a fresh mat-vec once the recursive one has converged); |b'| = 0 gives
+ * U' = 0 exactly (a lone sphere moves with the flow). Not converging within
+ * max_iterations is an error naming the step and the residual.
+ * The preconditioner is the diagonal (jacobi) or the 3x3/6x6 per-particle
+ * blocks of R (block, Cholesky-factored), assembled from the effects'
+ * `diagonal` hooks. The warm start is the previous step's U', i.e. the
+ * frame's velocities minus U_inf at the new positions.
+ *
+ * Stepping: at the end of every step e->v/e->omega hold the solved U at the
+ * current positions (so frames are consistent, and the stress uses them).
+ *   euler:  x_{n+1} = x_n + dt U(x_n)
+ *   heun:   x* = x_n + dt U(x_n);  x_{n+1} = x_n + dt/2 (U(x_n) + U(x*))
+ * then U(x_{n+1}) is solved. Euler costs one solve per step, Heun two.
+ * Adaptive dt (before the step, from U(x_n)):
+ *     dt = min(dt_max, disp_max a / max(max_i |u_i - u_inf(y_i)|, gmax a))
+ * with a the small radius and gmax = max |du_inf/dy|: no particle moves more
+ * than disp_max relative to the imposed flow, and the affine motion across
+ * one radius is bounded likewise. sf-run --dt fixes dt instead.
+ * Stability (explicit in positions): an isolated contact relaxes with rate
+ * 2k/(c_d + 2 c(h_c)), so Euler/Heun need dt < (c_d + 2c(h_c))/k; a caged
+ * particle roughly halves it (SPEC §2.3): dt_max (or --dt) above
+ * 0.5 (c_d + 2 c(h_c))/k is refused unless --force.
+ *
+ * Restart: everything a step needs is in the frame (positions, velocities,
+ * angular velocities, LE offset, time); dt is recomputed from them, so a
+ * restarted run continues bit for bit. Solver statistics are carried in the
+ * sf.run.solver_* metadata. Reductions are summed in fixed-size chunks in a
+ * fixed order: results do not depend on the thread count. */
+#include "sf_engine.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { METHOD_EULER = 0, METHOD_HEUN = 1 };
+enum { PRECOND_JACOBI = 0, PRECOND_BLOCK = 1 };
+#define CHUNK 2048
+
+struct overdamped {
+    int method, precond;
+    double disp_max;        /* [a] */
+    double dt_max;          /* [time] */
+    double tolerance;
+    long max_iterations;
+    size_t m;               /* unknowns: 3n or 6n */
+    int w;                  /* block width 3 or 6 */
+    /* work vectors (m) */
+    double *x, *r, *z, *p, *q, *b, *uinf;
+    double *blocks;         /* w*w*n: factored blocks (block) */
+    double *inv_diag;       /* m (jacobi) */
+    double *partial;        /* chunk sums */
+    /* Heun backup */
+    double *x0, *disp0, *u0, *vn;
+    /* statistics */
+    long last_iterations, step_iterations, max_seen;
+    double last_residual;
+    long long solves, total_iterations;
+    const char *dt_by;
+};
+
+/* ---- deterministic vector operations (chunked, fixed summation order) ---- */
+
+static double sum_chunks(const struct overdamped *s, size_t nc)
+{
+    double t = 0;
+    for (size_t c = 0; c < nc; c++) t += s->partial[c];
+    return t;
+}
+
+static double dot(struct overdamped *s, const double *a, const double *b)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+#pragma omp parallel for schedule(static) if (nc > 1)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) t += a[k] * b[k];
+        s->partial[c] = t;
+    }
+    return sum_chunks(s, nc);
+}
+
+/* x += alpha p; r -= alpha q; returns |r|^2 */
+static double update(struct overdamped *s, double alpha)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    double *x = s->x, *r = s->r;
+    const double *p = s->p, *q = s->q;
+#pragma omp parallel for schedule(static) if (nc > 1)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) {
+            x[k] += alpha * p[k];
+            r[k] -= alpha * q[k];
+            t += r[k] * r[k];
+        }
+        s->partial[c] = t;
+    }
+    return sum_chunks(s, nc);
+}
+
+/* out = R in (out = -F_R(in) with the imposed flow off) */
+static void matvec(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+{
+    const size_t n3 = 3 * e->n;
+    sf_engine_eval(e, SF_EFFECT_RESISTIVE, in, e->rotation ? in + n3 : NULL, 0, out, e->rotation ? out + n3 : NULL,
+                   NULL);
+    const size_t m = s->m;
+    for (size_t k = 0; k < m; k++) out[k] = -out[k];
+}
+
+/* ---- preconditioner ---- */
+
+/* In-place Cholesky of a w x w SPD block (lower triangle); 0 on success. */
+static int cholesky(double *A, int w)
+{
+    for (int j = 0; j < w; j++) {
+        double d = A[w * j + j];
+        for (int k = 0; k < j; k++) d -= A[w * j + k] * A[w * j + k];
+        if (!(d > 0)) return 1;
+        d = sqrt(d);
+        A[w * j + j] = d;
+        for (int i = j + 1; i < w; i++) {
+            double t = A[w * i + j];
+            for (int k = 0; k < j; k++) t -= A[w * i + k] * A[w * j + k];
+            A[w * i + j] = t / d;
+        }
+    }
+    return 0;
+}
+
+/* The diagonal blocks of R from the effects' hooks (unfactored). */
+static void assemble_blocks(const struct sf_engine *e, int w, double *blocks)
+{
+    memset(blocks, 0, (size_t)w * w * e->n * sizeof *blocks);
+    for (size_t k = 0; k < e->n_effects; k++) {
+        const struct sf_effect_desc *d = e->effects[k].desc;
+        if ((d->classes & SF_EFFECT_RESISTIVE) && d->diagonal) d->diagonal(e->effects[k].state, e, blocks);
+    }
+}
+
+static void build_preconditioner(const struct sf_engine *e, struct overdamped *s)
+{
+    const int w = s->w;
+    const size_t n = e->n, n3 = 3 * n;
+    assemble_blocks(e, w, s->blocks);
+#pragma omp parallel for schedule(static) if (n > CHUNK)
+    for (size_t i = 0; i < n; i++) {
+        double *B = s->blocks + (size_t)w * w * i;
+        for (int d = 0; d < w; d++) {
+            double v = B[(w + 1) * d];
+            size_t k = d < 3 ? 3 * i + (size_t)d : n3 + 3 * i + (size_t)(d - 3);
+            s->inv_diag[k] = v > 0 ? 1.0 / v : 1.0;
+        }
+        if (s->precond == PRECOND_BLOCK && cholesky(B, w)) B[0] = NAN; /* marks: use the diagonal */
+    }
+}
+
+/* z = M^-1 r; returns r . z */
+static double precondition(const struct sf_engine *e, struct overdamped *s)
+{
+    const int w = s->w;
+    const size_t n = e->n, n3 = 3 * n;
+    const size_t nc = (n + CHUNK - 1) / CHUNK;
+    const double *r = s->r;
+    double *z = s->z;
+#pragma omp parallel for schedule(static) if (nc > 1)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < n ? lo + CHUNK : n;
+        double t = 0;
+        for (size_t i = lo; i < hi; i++) {
+            size_t idx[6];
+            for (int d = 0; d < w; d++) idx[d] = d < 3 ? 3 * i + (size_t)d : n3 + 3 * i + (size_t)(d - 3);
+            const double *L = s->blocks + (size_t)w * w * i;
+            if (s->precond == PRECOND_BLOCK && !isnan(L[0])) {
+                double y[6];
+                for (int a = 0; a < w; a++) {
+                    double v = r[idx[a]];
+                    for (int k = 0; k < a; k++) v -= L[w * a + k] * y[k];
+                    y[a] = v / L[w * a + a];
+                }
+                for (int a = w - 1; a >= 0; a--) {
+                    double v = y[a];
+                    for (int k = a + 1; k < w; k++) v -= L[w * k + a] * y[k];
+                    y[a] = v / L[w * a + a];
+                }
+                for (int a = 0; a < w; a++) z[idx[a]] = y[a];
+            } else {
+                for (int a = 0; a < w; a++) z[idx[a]] = r[idx[a]] * s->inv_diag[idx[a]];
+            }
+            for (int a = 0; a < w; a++) t += r[idx[a]] * z[idx[a]];
+        }
+        s->partial[c] = t;
+    }
+    return sum_chunks(s, nc);
+}
+
+/* ---- the solve ---- */
+
+/* U_inf per particle into s->uinf (translations, and omega_inf z). */
+static void imposed(const struct sf_engine *e, struct overdamped *s)
+{
+    const size_t n = e->n, n3 = 3 * n;
+    memset(s->uinf, 0, s->m * sizeof *s->uinf);
+#pragma omp parallel for schedule(static) if (n > CHUNK)
+    for (size_t i = 0; i < n; i++) {
+        s->uinf[3 * i] = sf_engine_u_inf(e, i);
+        if (e->rotation) s->uinf[n3 + 3 * i + 2] = sf_engine_omega_inf_z(e, i);
+    }
+}
+
+/* Solve at the current positions (pairs up to date), warm-started from e->v,
+ * e->omega; leaves U = U_inf + U' in e->v, e->omega. */
+static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long step)
+{
+    const size_t n3 = 3 * e->n, m = s->m;
+    imposed(e, s);
+    /* b' = F_total(U_inf) */
+    sf_engine_eval(e, SF_EFFECT_ALL, s->uinf, e->rotation ? s->uinf + n3 : NULL, 1, s->b,
+                   e->rotation ? s->b + n3 : NULL, NULL);
+    if (e->external_force)
+        for (size_t k = 0; k < n3; k++) s->b[k] += e->external_force[k];
+    double bnorm = sqrt(dot(s, s->b, s->b));
+    long it = 0;
+    double res = 0;
+    s->solves++;
+    if (bnorm == 0) {
+        memset(s->x, 0, m * sizeof *s->x);
+    } else {
+        for (size_t k = 0; k < n3; k++) s->x[k] = e->v[k] - s->uinf[k];
+        if (e->rotation)
+            for (size_t k = 0; k < n3; k++) s->x[n3 + k] = e->omega[k] - s->uinf[n3 + k];
+        build_preconditioner(e, s);
+        const double goal = s->tolerance * bnorm;
+        for (;;) {
+            /* (re)start from the true residual */
+            matvec(e, s, s->x, s->q);
+            for (size_t k = 0; k < m; k++) s->r[k] = s->b[k] - s->q[k];
+            double rr = dot(s, s->r, s->r);
+            res = sqrt(rr);
+            if (res <= goal || !isfinite(res) || it >= s->max_iterations) break;
+            double rz = precondition(e, s);
+            memcpy(s->p, s->z, m * sizeof *s->p);
+            while (it < s->max_iterations) {
+                matvec(e, s, s->p, s->q);
+                double pq = dot(s, s->p, s->q);
+                if (!(pq > 0)) { rr = NAN; break; }
+                double alpha = rz / pq;
+                rr = update(s, alpha);
+                it++;
+                if (!(sqrt(rr) > goal)) break;
+                double rz_new = precondition(e, s);
+                double beta = rz_new / rz;
+                rz = rz_new;
+                for (size_t k = 0; k < m; k++) s->p[k] = s->z[k] + beta * s->p[k];
+            }
+            if (!isfinite(rr)) { res = NAN; break; }
+        }
+        res /= bnorm;
+    }
+    s->last_iterations = it;
+    s->last_residual = res;
+    s->total_iterations += it;
+    s->step_iterations += it;
+    if (it > s->max_seen) s->max_seen = it;
+    if (!(res <= s->tolerance))
+        return sf_err_set(SF_ERR_NUMERIC,
+                          "step %lld: the resistance solve did not converge: relative residual %.3g after %ld "
+                          "iterations (tolerance %g, max_iterations %ld)",
+                          step, res, it, s->tolerance, s->max_iterations);
+    for (size_t k = 0; k < n3; k++) e->v[k] = s->uinf[k] + s->x[k];
+    if (e->rotation)
+        for (size_t k = 0; k < n3; k++) e->omega[k] = s->uinf[n3 + k] + s->x[n3 + k];
+    return SF_OK;
+}
+
+/* Forces (the residual of the balance), torques and stress with the solved velocities. */
+static void finish(struct sf_engine *e, struct overdamped *s)
+{
+    sf_engine_forces(e);
+    snprintf(e->integrator_status, sizeof e->integrator_status, "dt %.3g (%s) CG %ld it residual %.2g", e->dt,
+             s->dt_by, s->step_iterations, s->last_residual);
+}
+
+/* ---- stepping ---- */
+
+static double choose_dt(struct sf_engine *e, struct overdamped *s)
+{
+    if (e->dt_override > 0) {
+        s->dt_by = "fixed";
+        return e->dt_override;
+    }
+    double vmax2 = 0;
+    for (size_t i = 0; i < e->n; i++) {
+        double ux = e->v[3 * i] - sf_engine_u_inf(e, i), uy = e->v[3 * i + 1], uz = e->v[3 * i + 2];
+        double v2 = ux * ux + uy * uy + uz * uz;
+        if (v2 > vmax2) vmax2 = v2;
+    }
+    double vref = sqrt(vmax2), g = fabs(sf_flow_max_gradient(&e->flow)) * e->a_small;
+    if (g > vref) vref = g;
+    double dt = vref > 0 ? s->disp_max * e->a_small / vref : HUGE_VAL;
+    s->dt_by = "disp_max";
+    if (!(dt < s->dt_max)) {
+        dt = s->dt_max;
+        s->dt_by = "dt_max";
+    }
+    return dt;
+}
+
+static enum sf_err overdamped_step(struct sf_engine *e)
+{
+    struct overdamped *s = e->integrator_state;
+    const size_t n3 = 3 * e->n;
+    enum sf_err err;
+    s->step_iterations = 0;
+    double dt = choose_dt(e, s);
+    e->dt = dt;
+    if (s->method == METHOD_EULER) {
+        sf_engine_advance(e, dt, e->v);
+        if ((err = sf_engine_update_pairs(e))) return err;
+    } else {
+        /* predictor x* = x_n + dt U_n. vn keeps U_n as it is at x_n; u0 is the
+         * copy the advance moves with, remapped (with e->v) for particles
+         * crossing the Lees–Edwards boundary */
+        memcpy(s->x0, e->x, n3 * sizeof *e->x);
+        memcpy(s->disp0, e->disp, n3 * sizeof *e->disp);
+        memcpy(s->vn, e->v, n3 * sizeof *e->v);
+        memcpy(s->u0, e->v, n3 * sizeof *e->v);
+        const double off0 = e->le_offset, tsb0 = e->time_since_build;
+        const long builds0 = e->n_builds;
+        sf_engine_advance(e, dt, s->u0);
+        if ((err = sf_engine_update_pairs(e))) return err;
+        if ((err = solve(e, s, (long long)e->step + 1))) return err;
+        /* corrector: x_{n+1} = x_n + dt (U_n + (U* - U_n)/2); the difference
+         * U* - U_n is the same in either Lees–Edwards frame */
+        for (size_t k = 0; k < n3; k++) e->v[k] = s->vn[k] + 0.5 * (e->v[k] - s->u0[k]);
+        memcpy(e->x, s->x0, n3 * sizeof *e->x);
+        e->le_offset = off0;
+        if (e->n_builds == builds0) {
+            memcpy(e->disp, s->disp0, n3 * sizeof *e->disp);
+            e->time_since_build = tsb0;
+        } else {
+            /* the list was rebuilt at x*: mark it exhausted so that x_{n+1} rebuilds */
+            e->disp[0] = e->skin + e->range + 1;
+        }
+        sf_engine_advance(e, dt, e->v);
+        if ((err = sf_engine_update_pairs(e))) return err;
+    }
+    if ((err = solve(e, s, (long long)e->step + 1))) return err;
+    e->step++;
+    e->time += dt;
+    finish(e, s);
+    return SF_OK;
+}
+
+/* ---- life cycle ---- */
+
+static void overdamped_free(struct sf_engine *e)
+{
+    struct overdamped *s = e->integrator_state;
+    if (!s) return;
+    free(s->x);
+    free(s->r);
+    free(s->z);
+    free(s->p);
+    free(s->q);
+    free(s->b);
+    free(s->uinf);
+    free(s->blocks);
+    free(s->inv_diag);
+    free(s->partial);
+    free(s->x0);
+    free(s->disp0);
+    free(s->u0);
+    free(s->vn);
+    free(s);
+    e->integrator_state = NULL;
+}
+
+static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_component *c)
+{
+    const struct sf_scene_component *drag = sf_scene_effect(e->scene, "drag");
+    if (!drag)
+        return sf_err_set(SF_ERR_USAGE, "integrator overdamped needs effect drag (without it the resistance matrix "
+                                        "is singular: nothing resists a rigid translation)");
+    struct overdamped *s = calloc(1, sizeof *s);
+    if (!s) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    e->integrator_state = s;
+    e->adaptive_dt = e->dt_override > 0 ? 0 : 1;
+    const char *method = sf_scene_text(c, "method");
+    s->method = method && !strcmp(method, "euler") ? METHOD_EULER : METHOD_HEUN;
+    const char *pre = sf_scene_text(c, "preconditioner");
+    s->precond = pre && !strcmp(pre, "jacobi") ? PRECOND_JACOBI : PRECOND_BLOCK;
+    s->disp_max = sf_scene_number(c, "disp_max");
+    s->dt_max = sf_scene_number(c, "dt_max");
+    s->tolerance = sf_scene_number(c, "tolerance");
+    s->max_iterations = (long)sf_scene_number(c, "max_iterations");
+    s->dt_by = "none";
+    const size_t n = e->n;
+    s->w = e->rotation ? 6 : 3;
+    s->m = (size_t)(e->rotation ? 6 : 3) * n;
+    size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    int bad = 0;
+    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag};
+    for (size_t k = 0; k < sizeof vecs / sizeof *vecs; k++) bad |= !(*vecs[k] = calloc(m, sizeof(double)));
+    bad |= !(s->blocks = calloc((size_t)s->w * s->w * n, sizeof(double)));
+    bad |= !(s->partial = calloc(nc ? nc : 1, sizeof(double)));
+    bad |= !(s->x0 = calloc(3 * n, sizeof(double)));
+    bad |= !(s->disp0 = calloc(3 * n, sizeof(double)));
+    bad |= !(s->u0 = calloc(3 * n, sizeof(double)));
+    bad |= !(s->vn = calloc(3 * n, sizeof(double)));
+    if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
+
+    /* stability of the explicit position update (SPEC §2.3) */
+    const double a = e->a_small;
+    const struct sf_scene_component *lub = sf_scene_effect(e->scene, "lubrication");
+    double h_c = (lub ? sf_scene_number(lub, "h_c") : 0.001) * a;
+    e->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, h_c, a, a);
+    e->dt_limit = HUGE_VAL;
+    snprintf(e->limit_name, sizeof e->limit_name, "none");
+    const struct sf_scene_component *con = sf_scene_effect(e->scene, "contact");
+    if (con) {
+        double c_d = 6 * M_PI * e->viscosity * a;
+        double c_hc = lub ? 6 * M_PI * e->viscosity * 0.25 * a * a / h_c : 0.0;
+        e->dt_limit = 0.5 * (c_d + 2 * c_hc) / sf_scene_number(con, "stiffness");
+        snprintf(e->limit_name, sizeof e->limit_name, "contact relaxation (overdamped)");
+    }
+    double top = e->dt_override > 0 ? e->dt_override : s->dt_max;
+    if (top > e->dt_limit && !e->force_unstable)
+        return sf_err_set(SF_ERR_USAGE,
+                          "%s = %g is above the stability limit %g of the explicit overdamped update "
+                          "(0.5 (c_d + 2 c(h_c))/k); use --force to run anyway",
+                          e->dt_override > 0 ? "dt" : "dt_max", top, e->dt_limit);
+    e->dt = top;
+    return SF_OK;
+}
+
+static long long meta_ll(const struct sf_frame *f, const char *key)
+{
+    const char *v = sf_frame_meta_get(f, key);
+    return v ? strtoll(v, NULL, 10) : 0;
+}
+
+static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *frame, int restart)
+{
+    struct overdamped *s = e->integrator_state;
+    if (restart) {
+        /* e->v, e->omega are the solved velocities at these positions */
+        s->solves = meta_ll(frame, "sf.run.solver_solves");
+        s->total_iterations = meta_ll(frame, "sf.run.solver_iterations_total");
+        s->max_seen = (long)meta_ll(frame, "sf.run.solver_iterations_max");
+        s->last_iterations = (long)meta_ll(frame, "sf.run.solver_iterations");
+        s->step_iterations = (long)meta_ll(frame, "sf.run.solver_iterations_step");
+        const char *r = sf_frame_meta_get(frame, "sf.run.solver_residual");
+        s->last_residual = r ? strtod(r, NULL) : 0;
+        const char *by = sf_frame_meta_get(frame, "sf.run.dt_by");
+        s->dt_by = by && !strcmp(by, "disp_max") ? "disp_max" : by && !strcmp(by, "dt_max") ? "dt_max"
+                   : by && !strcmp(by, "fixed") ? "fixed" : "none";
+        const char *dt = sf_frame_meta_get(frame, "sf.run.dt");
+        if (dt) e->dt = strtod(dt, NULL);
+        return SF_OK;
+    }
+    enum sf_err err = solve(e, s, (long long)e->step);
+    if (err) return err;
+    s->step_iterations = s->last_iterations;
+    int want = e->want_stress;
+    e->want_stress = 1;
+    finish(e, s);
+    e->want_stress = want;
+    return SF_OK;
+}
+
+static enum sf_err put(struct sf_frame *f, const char *key, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static enum sf_err put(struct sf_frame *f, const char *key, const char *fmt, ...)
+{
+    char buf[128];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    return sf_frame_meta_set(f, key, buf);
+}
+
+static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_frame *f)
+{
+    const struct overdamped *s = e->integrator_state;
+    enum sf_err err;
+    if ((err = put(f, "sf.run.method", "%s", s->method == METHOD_EULER ? "euler" : "heun"))) return err;
+    if ((err = put(f, "sf.run.preconditioner", "%s", s->precond == PRECOND_JACOBI ? "jacobi" : "block"))) return err;
+    if ((err = put(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
+    if ((err = put(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;
+    if ((err = put(f, "sf.run.dt_by", "%s", s->dt_by))) return err;
+    if ((err = put(f, "sf.run.solver_tolerance", "%.17g", s->tolerance))) return err;
+    if ((err = put(f, "sf.run.solver_max_iterations", "%ld", s->max_iterations))) return err;
+    if ((err = put(f, "sf.run.solver_iterations", "%ld", s->last_iterations))) return err;
+    if ((err = put(f, "sf.run.solver_iterations_step", "%ld", s->step_iterations))) return err;
+    if ((err = put(f, "sf.run.solver_iterations_max", "%ld", s->max_seen))) return err;
+    if ((err = put(f, "sf.run.solver_iterations_total", "%lld", s->total_iterations))) return err;
+    if ((err = put(f, "sf.run.solver_solves", "%lld", s->solves))) return err;
+    if ((err = put(f, "sf.run.solver_residual", "%.17g", s->last_residual))) return err;
+    if ((err = put(f, "sf.run.solver_unknowns", "%zu", s->m))) return err;
+    return SF_OK;
+}
+
+const struct sf_integrator_desc sf_integrator_overdamped = {
+    .name = "overdamped",
+    .init = overdamped_init,
+    .start = overdamped_start,
+    .step = overdamped_step,
+    .to_frame = overdamped_to_frame,
+    .free = overdamped_free,
+};

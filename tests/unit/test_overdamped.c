@@ -1,0 +1,482 @@
+/* The overdamped integrator (sf_overdamped.c) against exact oracles:
+ * the squeeze law of SPEC §6.1 item 3, a lone sphere moving with u_inf in
+ * every flow, the solve against a dense Cholesky solve of the probed
+ * resistance matrix, symmetry and positive definiteness of R, the effects'
+ * diagonal blocks against the probed ones, force balance to the tolerance,
+ * Lees–Edwards invariance of a pair, restart and thread-count equality, and
+ * the errors (no convergence, no drag, dt above the stability limit). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "check.h"
+#include "sf_engine.h"
+
+struct sys {
+    struct sf_scene scene;
+    struct sf_frame frame;
+    struct sf_engine *e;
+};
+
+static void make_frame(struct sf_frame *f, size_t n, const double box[3], const double *radius, const double *x)
+{
+    sf_frame_init(f);
+    sf_frame_resize(f, n);
+    sf_frame_add_standard(f);
+    memcpy(f->box, box, 3 * sizeof(double));
+    memcpy(sf_frame_f64(f, SF_FIELD_RADIUS, 1), radius, n * sizeof(double));
+    memcpy(sf_frame_f64(f, SF_FIELD_POSITION, 3), x, 3 * n * sizeof(double));
+}
+
+/* create (and start unless external forces must come first); 0 on success */
+static int sys_open(struct sys *s, const char *text, size_t n, const double box[3], const double *r, const double *x,
+                    int start)
+{
+    memset(s, 0, sizeof *s);
+    make_frame(&s->frame, n, box, r, x);
+    if (sf_scene_parse(text, "test", &s->scene)) {
+        for (size_t k = 0; k < s->scene.n_errors; k++) fprintf(stderr, "%s\n", s->scene.errors[k]);
+        return 1;
+    }
+    if (sf_engine_create(&s->e, &s->scene, &s->frame, 0, 0)) {
+        fprintf(stderr, "engine: %s\n", sf_err_message());
+        return 1;
+    }
+    if (start && sf_engine_start(s->e, &s->frame)) {
+        fprintf(stderr, "start: %s\n", sf_err_message());
+        return 1;
+    }
+    return 0;
+}
+
+static void sys_close(struct sys *s)
+{
+    sf_engine_destroy(s->e);
+    sf_scene_free(&s->scene);
+    sf_frame_free(&s->frame);
+}
+
+static double urand(unsigned long long *state)
+{
+    *state = *state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (double)(*state >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* A jittered simple-cubic lattice with every third sphere large. */
+static void lattice(size_t side, double spacing, unsigned long long seed, double *r, double *x)
+{
+    size_t k = 0;
+    for (size_t a = 0; a < side; a++)
+        for (size_t b = 0; b < side; b++)
+            for (size_t c = 0; c < side; c++, k++) {
+                r[k] = (k % 3 == 0) ? 1.2 : 1.0;
+                x[3 * k] = (a + 0.5) * spacing + 0.06 * (urand(&seed) - 0.5);
+                x[3 * k + 1] = (b + 0.5) * spacing + 0.06 * (urand(&seed) - 0.5);
+                x[3 * k + 2] = (c + 0.5) * spacing + 0.06 * (urand(&seed) - 0.5);
+            }
+}
+
+static const double BOX[3] = {20, 20, 20};
+
+static void threads(int k)
+{
+#ifdef _OPENMP
+    omp_set_num_threads(k);
+#else
+    (void)k;
+#endif
+}
+
+/* ---- squeeze law (SPEC §6.1 item 3) ---- */
+static void test_squeeze(const char *method)
+{
+    char scene[512];
+    snprintf(scene, sizeof scene,
+             "flow rest\nintegrator overdamped\n  method %s\n  dt_max 0.01\n  tolerance 1e-12\n"
+             "effect contact\n  stiffness 1e4\neffect lubrication\neffect drag\n",
+             method);
+    /* h0 just inside h_max (10.05 - 8 - 2 rounds above 0.05) */
+    double r[2] = {1, 1}, x[6] = {8, 10, 10, 10.05 - 1e-13, 10, 10}, fext[6] = {1, 0, 0, -1, 0, 0};
+    struct sys s;
+    threads(1); /* two particles: thread start-up would dominate */
+    CHECK(sys_open(&s, scene, 2, BOX, r, x, 0) == 0);
+    s.e->external_force = fext;
+    CHECK(sf_engine_start(s.e, &s.frame) == SF_OK);
+    /* the solved approach speed is the closed form 2F / (6 pi a + 3 pi a^2 / h) */
+    CHECK_CLOSE(s.e->v[3] - s.e->v[0], -2.0 / (6 * M_PI + 3 * M_PI / 0.05), 1e-11, 0);
+    double t_hc = -1, t_0 = -1, h_prev = 0.05, t_prev = 0, rate = 0, delta_tau = -1;
+    const double tau = (6 * M_PI + 3 * M_PI / 1e-3) / 2e4; /* 0.472 */
+    while (s.e->time < 40) {
+        double t_old = s.e->time, d_old = 2 - (s.e->x[3] - s.e->x[0]);
+        CHECK(sf_engine_step(s.e) == SF_OK);
+        double h = s.e->x[3] - s.e->x[0] - 2;
+        if (t_hc < 0 && h <= 1e-3) t_hc = t_prev + (s.e->time - t_prev) * (h_prev - 1e-3) / (h_prev - h);
+        if (h < 0.8e-3 && h > 0.2e-3) rate = s.e->v[3] - s.e->v[0];
+        if (t_0 < 0 && h <= 0) t_0 = t_prev + (s.e->time - t_prev) * h_prev / (h_prev - h);
+        if (t_0 > 0 && delta_tau < 0 && s.e->time >= t_0 + tau) {
+            double d = -h;
+            delta_tau = d_old + (d - d_old) * (t_0 + tau - t_old) / (s.e->time - t_old);
+        }
+        h_prev = h;
+        t_prev = s.e->time;
+    }
+    /* 2Ft = 6 pi a (h0 - h) + 3 pi a^2 ln(h0/h) */
+    const int heun = !strcmp(method, "heun"); /* second order; euler first order */
+    CHECK_CLOSE(t_hc, 6 * M_PI * 0.049 / 2 + 3 * M_PI * log(50) / 2, heun ? 2e-5 : 2e-3, 0); /* 18.897 */
+    CHECK_CLOSE(t_hc, 18.897, heun ? 3e-5 : 2e-3, 0);
+    CHECK_CLOSE(rate, -2.1178e-4, 5e-5, 0);
+    CHECK_CLOSE(rate, -2.0 / (6 * M_PI + 3 * M_PI / 1e-3), 1e-10, 0);
+    CHECK_CLOSE(t_0 - t_hc, 4.722, heun ? 2e-4 : 2e-3, 0);
+    /* overlap F/k approached with time constant tau */
+    CHECK_CLOSE(delta_tau, 1e-4 * (1 - exp(-1.0)), heun ? 2e-3 : 1e-2, 0);
+    CHECK_CLOSE(2 - (s.e->x[3] - s.e->x[0]), 1e-4, 1e-9, 0);
+    CHECK(s.e->step > 100);
+    sys_close(&s);
+    threads(2);
+}
+
+/* ---- a lone sphere moves with u_inf exactly ---- */
+static void test_single_sphere(void)
+{
+    static const char *flows[] = {"flow shear\n  shear_rate 0.3\n", "flow kolmogorov\n  amplitude 0.2\n",
+                                  "flow sin3\n  amplitude 0.2\n"};
+    for (int k = 0; k < 3; k++)
+        for (int heun = 0; heun < 2; heun++) {
+            char scene[512];
+            snprintf(scene, sizeof scene,
+                     "%sintegrator overdamped\n  method %s\neffect contact\neffect lubrication\n"
+                     "effect lubrication_tangential\neffect drag\n",
+                     flows[k], heun ? "heun" : "euler");
+            double r[1] = {1.4}, x[3] = {3, 3.7, 7};
+            struct sys s;
+            CHECK(sys_open(&s, scene, 1, BOX, r, x, 1) == 0);
+            for (int q = 0; q < 20; q++) {
+                double u = sf_engine_u_inf(s.e, 0), x0 = s.e->x[0];
+                CHECK(s.e->v[0] == u && s.e->v[1] == 0 && s.e->v[2] == 0);
+                CHECK(s.e->omega[0] == 0 && s.e->omega[1] == 0 && s.e->omega[2] == sf_engine_omega_inf_z(s.e, 0));
+                CHECK(sf_engine_step(s.e) == SF_OK);
+                CHECK(s.e->x[1] == 3.7 && s.e->x[2] == 7);
+                double want = fmod(x0 + s.e->dt * u + 20, 20);
+                CHECK_CLOSE(s.e->x[0], want, 0, 1e-13);
+            }
+            CHECK_CLOSE(s.e->omega[2], -0.5 * sf_flow_gradient(&s.e->flow, 3.7), 1e-15, 0);
+            sys_close(&s);
+        }
+}
+
+/* ---- the resistance matrix, probed column by column ---- */
+static double *probe(struct sf_engine *e, size_t m)
+{
+    double *R = calloc(m * m, sizeof *R), *u = calloc(m, sizeof *u), *f = calloc(m, sizeof *f);
+    const size_t n3 = 3 * e->n;
+    for (size_t c = 0; c < m; c++) {
+        u[c] = 1;
+        sf_engine_eval(e, SF_EFFECT_RESISTIVE, u, e->rotation ? u + n3 : NULL, 0, f, e->rotation ? f + n3 : NULL, NULL);
+        for (size_t k = 0; k < m; k++) R[k * m + c] = -f[k];
+        u[c] = 0;
+    }
+    free(u);
+    free(f);
+    return R;
+}
+
+static int dense_cholesky(double *A, size_t m)
+{
+    for (size_t j = 0; j < m; j++) {
+        double d = A[j * m + j];
+        for (size_t k = 0; k < j; k++) d -= A[j * m + k] * A[j * m + k];
+        if (!(d > 0)) return 1;
+        d = sqrt(d);
+        A[j * m + j] = d;
+        for (size_t i = j + 1; i < m; i++) {
+            double t = A[i * m + j];
+            for (size_t k = 0; k < j; k++) t -= A[i * m + k] * A[j * m + k];
+            A[i * m + j] = t / d;
+        }
+    }
+    return 0;
+}
+
+static void dense_solve(const double *L, size_t m, double *b)
+{
+    for (size_t i = 0; i < m; i++) {
+        for (size_t k = 0; k < i; k++) b[i] -= L[i * m + k] * b[k];
+        b[i] /= L[i * m + i];
+    }
+    for (size_t i = m; i-- > 0;) {
+        for (size_t k = i + 1; k < m; k++) b[i] -= L[k * m + i] * b[k];
+        b[i] /= L[i * m + i];
+    }
+}
+
+static const char *DENSE = "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  tolerance 1e-10\n"
+                           "  preconditioner %s\neffect contact\n  stiffness 1e4\neffect lubrication\n"
+                           "effect lubrication_tangential\n  pump %s\neffect drag\n";
+
+static void test_matrix(int pump)
+{
+    enum { S = 4, N = S * S * S, M = 6 * N };
+    double spacing = 2.23, L = S * spacing, box[3] = {L, L, L};
+    static double r[N], x[3 * N];
+    lattice(S, spacing, 11 + (unsigned)pump, r, x);
+    char scene[512];
+    snprintf(scene, sizeof scene, DENSE, "block", pump ? "on" : "off");
+    struct sys s;
+    CHECK(sys_open(&s, scene, N, box, r, x, 1) == 0);
+    struct sf_engine *e = s.e;
+    CHECK(e->rotation == 1);
+    double *R = probe(e, M);
+    /* symmetric to rounding, and lubricated pairs exist (off-diagonal terms) */
+    double big = 0, asym = 0;
+    size_t offdiag = 0;
+    for (size_t i = 0; i < M; i++)
+        for (size_t j = 0; j < M; j++) {
+            if (fabs(R[i * M + j]) > big) big = fabs(R[i * M + j]);
+            if (fabs(R[i * M + j] - R[j * M + i]) > asym) asym = fabs(R[i * M + j] - R[j * M + i]);
+            if (i / 3 % N != j / 3 % N && R[i * M + j] != 0) offdiag++;
+        }
+    CHECK(asym <= 1e-13 * big);
+    CHECK(offdiag > 100);
+    /* random vectors: u.(R v) = v.(R u), u.(R u) > 0 through the engine's mat-vec */
+    unsigned long long seed = 5;
+    static double u[M], v[M], Ru[M], Rv[M];
+    for (int trial = 0; trial < 3; trial++) {
+        for (size_t k = 0; k < M; k++) {
+            u[k] = urand(&seed) - 0.5;
+            v[k] = urand(&seed) - 0.5;
+        }
+        sf_engine_eval(e, SF_EFFECT_RESISTIVE, u, u + 3 * N, 0, Ru, Ru + 3 * N, NULL);
+        sf_engine_eval(e, SF_EFFECT_RESISTIVE, v, v + 3 * N, 0, Rv, Rv + 3 * N, NULL);
+        double uRv = 0, vRu = 0, uRu = 0, scale = 0;
+        for (size_t k = 0; k < M; k++) {
+            uRv -= u[k] * Rv[k];
+            vRu -= v[k] * Ru[k];
+            uRu -= u[k] * Ru[k];
+            scale += fabs(u[k] * Rv[k]);
+        }
+        CHECK_CLOSE(uRv, vRu, 0, 1e-13 * scale);
+        CHECK(uRu > 0);
+    }
+    /* the effects' diagonal blocks equal the probed ones */
+    static double B[36 * N];
+    memset(B, 0, sizeof B);
+    for (size_t k = 0; k < e->n_effects; k++)
+        if (e->effects[k].desc->diagonal) e->effects[k].desc->diagonal(e->effects[k].state, e, B);
+    double bdiff = 0;
+    for (size_t i = 0; i < N; i++)
+        for (int a = 0; a < 6; a++)
+            for (int b = 0; b < 6; b++) {
+                size_t ra = a < 3 ? 3 * i + a : 3 * N + 3 * i + a - 3, cb = b < 3 ? 3 * i + b : 3 * N + 3 * i + b - 3;
+                double d = fabs(B[36 * i + 6 * a + b] - R[ra * M + cb]);
+                if (d > bdiff) bdiff = d;
+            }
+    CHECK(bdiff <= 1e-12 * big);
+    /* positive definite, and the CG solution equals the dense solve */
+    static double rhs[M], uinf[M], F[M];
+    memset(uinf, 0, sizeof uinf);
+    for (size_t i = 0; i < N; i++) {
+        uinf[3 * i] = sf_engine_u_inf(e, i);
+        uinf[3 * N + 3 * i + 2] = sf_engine_omega_inf_z(e, i);
+    }
+    sf_engine_eval(e, SF_EFFECT_ALL, uinf, uinf + 3 * N, 1, rhs, rhs + 3 * N, NULL);
+    double bn = 0;
+    for (size_t k = 0; k < M; k++) bn += rhs[k] * rhs[k];
+    CHECK(bn > 0);
+    CHECK(dense_cholesky(R, M) == 0);
+    dense_solve(R, M, rhs);
+    double err = 0, un = 0;
+    for (size_t i = 0; i < 3 * N; i++) {
+        double d1 = e->v[i] - (uinf[i] + rhs[i]), d2 = e->omega[i] - (uinf[3 * N + i] + rhs[3 * N + i]);
+        err += d1 * d1 + d2 * d2;
+        un += rhs[i] * rhs[i] + rhs[3 * N + i] * rhs[3 * N + i];
+    }
+    CHECK(sqrt(err) <= 1e-6 * sqrt(un)); /* cond(R) ~ 1e3-1e4 times tolerance 1e-10 */
+    /* force balance computed independently: |F_total| <= tolerance |b'| */
+    sf_engine_eval(e, SF_EFFECT_ALL, e->v, e->omega, 1, F, F + 3 * N, NULL);
+    double fn = 0;
+    for (size_t k = 0; k < M; k++) fn += F[k] * F[k];
+    CHECK(sqrt(fn) <= 1.0001e-10 * sqrt(bn));
+    const char *it = NULL;
+    struct sf_frame fr;
+    sf_frame_init(&fr);
+    sf_frame_copy(&fr, &s.frame);
+    CHECK(sf_engine_to_frame(e, &fr) == SF_OK);
+    CHECK((it = sf_frame_meta_get(&fr, "sf.run.solver_iterations")) && atol(it) > 3);
+    CHECK((it = sf_frame_meta_get(&fr, "sf.run.solver_residual")) && strtod(it, NULL) <= 1e-10);
+    sf_frame_free(&fr);
+    free(R);
+    sys_close(&s);
+}
+
+/* jacobi and block reach the same balance; block needs fewer iterations */
+static void test_preconditioners(void)
+{
+    enum { S = 5, N = S * S * S };
+    double spacing = 2.22, L = S * spacing, box[3] = {L, L, L};
+    static double r[N], x[3 * N];
+    lattice(S, spacing, 3, r, x);
+    long its[2];
+    double v[2][3 * N];
+    for (int k = 0; k < 2; k++) {
+        char scene[512];
+        snprintf(scene, sizeof scene, DENSE, k ? "block" : "jacobi", "off");
+        struct sys s;
+        CHECK(sys_open(&s, scene, N, box, r, x, 1) == 0);
+        struct sf_frame fr;
+        sf_frame_init(&fr);
+        sf_frame_copy(&fr, &s.frame);
+        CHECK(sf_engine_to_frame(s.e, &fr) == SF_OK);
+        its[k] = atol(sf_frame_meta_get(&fr, "sf.run.solver_iterations"));
+        memcpy(v[k], s.e->v, sizeof v[k]);
+        sf_frame_free(&fr);
+        sys_close(&s);
+    }
+    double d = 0, m = 0;
+    for (size_t k = 0; k < 3 * N; k++) {
+        d = fmax(d, fabs(v[0][k] - v[1][k]));
+        m = fmax(m, fabs(v[1][k]));
+    }
+    CHECK(d <= 1e-6 * m);
+    CHECK(its[1] < its[0]);
+    fprintf(stderr, "iterations: jacobi %ld, block %ld\n", its[0], its[1]);
+}
+
+/* A squeezed pair in shear, in the bulk and straddling the Lees–Edwards boundary. */
+static void test_lees_edwards_pair(void)
+{
+    const char *scene = "flow shear\n  shear_rate 0.2\nintegrator overdamped\n  tolerance 1e-12\neffect contact\n"
+                        "effect lubrication\neffect lubrication_tangential\neffect drag\n";
+    double r[2] = {1, 1.4}, fext[6] = {0.3, 0.6, 0, -0.3, -0.6, 0};
+    double xb[6] = {9, 9, 10, 9.5, 11.41, 10}, xs[6] = {9, 19.2, 10, 9.5, 21.61 - 20, 10};
+    double rel[2][3];
+    threads(1);
+    for (int k = 0; k < 2; k++) {
+        struct sys s;
+        CHECK(sys_open(&s, scene, 2, BOX, r, k ? xs : xb, 0) == 0);
+        s.e->external_force = fext;
+        CHECK(sf_engine_start(s.e, &s.frame) == SF_OK);
+        for (int q = 0; q < 60; q++) CHECK(sf_engine_step(s.e) == SF_OK);
+        CHECK(s.e->n_builds >= 1);
+        double d[3] = {s.e->x[3] - s.e->x[0], s.e->x[4] - s.e->x[1], s.e->x[5] - s.e->x[2]};
+        if (d[1] < -10) { d[1] += 20; d[0] += s.e->le_offset; }
+        if (d[1] > 10) { d[1] -= 20; d[0] -= s.e->le_offset; }
+        d[0] -= 20 * round(d[0] / 20);
+        memcpy(rel[k], d, sizeof d);
+        /* relative slip velocity u_j - u_i - gamma dy: frame independent */
+        sys_close(&s);
+    }
+    threads(2);
+    for (int d = 0; d < 3; d++) CHECK_CLOSE(rel[1][d], rel[0][d], 0, 1e-9);
+    CHECK(fabs(rel[0][1] - 2.41) > 1e-3); /* the pair did move */
+}
+
+/* 2N steps == N + checkpoint + N, bit for bit; and thread count independence */
+static void run_dense(const char *method, int steps, int nthreads, int restart_at, struct sys *out)
+{
+    enum { S = 4, N = S * S * S };
+    double spacing = 2.25, L = S * spacing, box[3] = {L, L, L};
+    static double r[N], x[3 * N];
+    lattice(S, spacing, 9, r, x);
+    char scene[512];
+    snprintf(scene, sizeof scene,
+             "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  method %s\n  disp_max 0.002\neffect contact\n"
+             "  stiffness 1e4\neffect lubrication\neffect lubrication_tangential\neffect drag\n",
+             method);
+    threads(nthreads);
+    CHECK(sys_open(out, scene, N, box, r, x, 1) == 0);
+    for (int k = 0; k < steps; k++) {
+        if (k == restart_at) {
+            struct sf_frame fr;
+            sf_frame_init(&fr);
+            sf_frame_copy(&fr, &out->frame);
+            out->e->want_stress = 1;
+            CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
+            sf_engine_destroy(out->e);
+            out->e = NULL;
+            CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
+            CHECK(sf_engine_start(out->e, &fr) == SF_OK);
+            sf_frame_free(&out->frame);
+            out->frame = fr;
+        }
+        CHECK(sf_engine_step(out->e) == SF_OK);
+    }
+}
+
+static void test_restart(const char *method)
+{
+    struct sys a, b, c;
+    run_dense(method, 30, 2, -1, &a);
+    run_dense(method, 30, 2, 15, &b);
+    run_dense(method, 30, 1, -1, &c);
+    size_t n3 = 3 * a.e->n;
+    CHECK(a.e->step == 30 && b.e->step == 30);
+    CHECK(a.e->time == b.e->time && a.e->time == c.e->time);
+    CHECK(a.e->le_offset == b.e->le_offset && a.e->le_offset == c.e->le_offset);
+    CHECK(memcmp(a.e->x, b.e->x, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->v, b.e->v, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->omega, b.e->omega, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->x, c.e->x, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->v, c.e->v, n3 * sizeof(double)) == 0);
+    CHECK(a.e->max_overlap > 0);
+    CHECK(a.e->dt < 0.1); /* adaptive, set by disp_max */
+    sys_close(&a);
+    sys_close(&b);
+    sys_close(&c);
+    threads(2);
+}
+
+static void test_errors(void)
+{
+    enum { S = 4, N = S * S * S };
+    double spacing = 2.23, L = S * spacing, box[3] = {L, L, L};
+    static double r[N], x[3 * N];
+    lattice(S, spacing, 11, r, x);
+    struct sys s;
+    memset(&s, 0, sizeof s);
+    make_frame(&s.frame, N, box, r, x);
+    CHECK(sf_scene_parse("flow shear\n  shear_rate 0.05\nintegrator overdamped\n  max_iterations 1\n  tolerance "
+                         "1e-10\neffect contact\neffect lubrication\neffect drag\n",
+                         "t", &s.scene) == SF_OK);
+    CHECK(sf_engine_create(&s.e, &s.scene, &s.frame, 0, 0) == SF_OK);
+    CHECK(sf_engine_start(s.e, &s.frame) == SF_ERR_NUMERIC);
+    CHECK(strstr(sf_err_message(), "did not converge") != NULL);
+    CHECK(strstr(sf_err_message(), "after 1 iterations") != NULL);
+    sys_close(&s);
+    /* no drag: singular */
+    memset(&s, 0, sizeof s);
+    make_frame(&s.frame, N, box, r, x);
+    CHECK(sf_scene_parse("flow rest\nintegrator overdamped\neffect contact\neffect lubrication\n", "t", &s.scene) == SF_OK);
+    CHECK(sf_engine_create(&s.e, &s.scene, &s.frame, 0, 0) == SF_ERR_USAGE);
+    CHECK(strstr(sf_err_message(), "needs effect drag") != NULL);
+    sys_close(&s);
+    /* dt_max above 0.5 (c_d + 2 c(h_c)) / k = 0.472 */
+    memset(&s, 0, sizeof s);
+    make_frame(&s.frame, N, box, r, x);
+    CHECK(sf_scene_parse("flow rest\nintegrator overdamped\n  dt_max 1\neffect contact\neffect lubrication\neffect drag\n",
+                         "t", &s.scene) == SF_OK);
+    CHECK(sf_engine_create(&s.e, &s.scene, &s.frame, 0, 0) == SF_ERR_USAGE);
+    CHECK(strstr(sf_err_message(), "stability limit 0.472") != NULL);
+    sys_close(&s);
+}
+
+/* argument: run only the tests whose name contains it */
+int main(int argc, char **argv)
+{
+    const char *only = argc > 1 ? argv[1] : "";
+#define RUN(name, call) if (strstr(name, only)) { call; }
+    RUN("squeeze heun", test_squeeze("heun"));
+    RUN("squeeze euler", test_squeeze("euler"));
+    RUN("single", test_single_sphere());
+    RUN("matrix", test_matrix(0));
+    RUN("matrix pump", test_matrix(1));
+    RUN("preconditioners", test_preconditioners());
+    RUN("lees-edwards", test_lees_edwards_pair());
+    RUN("restart heun", test_restart("heun"));
+    RUN("restart euler", test_restart("euler"));
+    RUN("errors", test_errors());
+    CHECK_DONE();
+}
