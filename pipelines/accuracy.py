@@ -131,7 +131,8 @@ def main():
             data = None
             if st == "ok":
                 if flow == "shear":
-                    t = read_table(os.path.join(d, "summary.tsv"))
+                    p = os.path.join(d, "summary.tsv")
+                    t = read_table(p) if os.path.exists(p) else ({}, [])
                     data = t[1][0] if t[1] else None
                 else:
                     p = os.path.join(d, "kol", "L%s-phi%s.tsv" % (a.ly, a.kphi))
