@@ -22,15 +22,15 @@ label(f) = sprintf("L=%s {/Symbol f}=%.2f", hdr(f, "Ly"), real(hdr(f, "phi_mean"
 set multiplot layout 2,3 title "Homogeneous (black) and inhomogeneous blocks; collapses with the fitted law (line)"
 set grid; set key bottom right font ",7" spacing 0.8
 set logscale x; set format x "10^{%L}"; set xlabel "J"
+# the homogeneous clause only when there are homogeneous tables (gnuplot's
+# plot-for over an empty range still opens a file named " ")
+homclause(c) = (words(hom) > 0) ? sprintf("for [i=1:words(hom)] word(hom, i) u cJ:%s w p pt 9 lc 'black' ps 0.7 t '', ", c) : ""
 set ylabel "{/Symbol f}"
-plot for [f in hom] f u cJ:cphi w p pt 9 lc "black" ps 0.7 t "", \
-     for [f in inh] f u cJ:cphi w p pt 7 ps 0.4 t label(f)
+eval "plot ".homclause("cphi")."for [i=1:words(inh)] word(inh, i) u cJ:cphi w p pt 7 ps 0.4 t label(word(inh, i))"
 set ylabel "{/Symbol m}"; set logscale y; set format y "10^{%L}"
-plot for [f in hom] f u cJ:cmu w p pt 9 lc "black" ps 0.7 t "", \
-     for [f in inh] f u cJ:cmu w p pt 7 ps 0.4 t ""
+eval "plot ".homclause("cmu")."for [i=1:words(inh)] word(inh, i) u cJ:cmu w p pt 7 ps 0.4 t ''"
 set ylabel "{/Symbol Q}"
-plot for [f in hom] f u cJ:cT w p pt 9 lc "black" ps 0.7 t "", \
-     for [f in inh] f u cJ:cT w p pt 7 ps 0.4 t ""
+eval "plot ".homclause("cT")."for [i=1:words(inh)] word(inh, i) u cJ:cT w p pt 7 ps 0.4 t ''"
 
 ch = col(collapse, "homogeneous"); cp = col(collapse, "phi"); cj = col(collapse, "J")
 l1 = col(collapse, "lhs1"); l2 = col(collapse, "lhs2"); l3 = col(collapse, "lhs3")

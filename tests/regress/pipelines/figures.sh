@@ -17,7 +17,7 @@ cd "$P"
 gnuplot -e "file='$F/kol-L14-phi0.55.tsv'; out='$here/fig1.png'" fig1.gp
 gnuplot -e "file='$F/val-L14-phi0.55.tsv'; out='$here/fig1-sin3.png'" fig1.gp
 gnuplot -e "hom='$F/hom-phi0.58.tsv'; inh='$F/kol-L14-phi0.55.tsv $F/val-L14-phi0.55.tsv'; collapse='$F/collapse.tsv'; law='$F/law.txt'; out='$here/fig2.png'" fig2.gp
-gnuplot -e "hom=''; inh='$F/kol-L14-phi0.55.tsv'; collapse='$F/collapse.tsv'; law='$F/law.txt'; out='$here/fig2-inh.png'" fig2.gp
+gnuplot -e "hom=''; inh='$F/kol-L14-phi0.55.tsv'; collapse='$F/collapse.tsv'; law='$F/law.txt'; out='$here/fig2-inh.png'" fig2.gp 2>> err.txt
 gnuplot -e "sim='$F/val-L14-phi0.55.tsv'; pred='$F/pred-L14-phi0.55.tsv'; out='$here/fig3.png'" fig3.gp 2> err.txt
 cd "$here"
 for f in fig1.png fig1-sin3.png fig2.png fig2-inh.png fig3.png; do check_png $f; done
