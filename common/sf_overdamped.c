@@ -473,6 +473,14 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
                    : by && !strcmp(by, "fixed") ? "fixed" : "none";
         const char *dt = sf_frame_meta_get(frame, "sf.run.dt");
         if (dt) e->dt = strtod(dt, NULL);
+        /* the time origin of the run is bookkeeping only here (time is summed
+         * step by step), but it travels in the metadata: keep it */
+        const char *ostep = sf_frame_meta_get(frame, "sf.run.origin_step");
+        const char *otime = sf_frame_meta_get(frame, "sf.run.origin_time");
+        if (ostep && otime) {
+            e->origin_step = strtoll(ostep, NULL, 10);
+            e->origin_time = strtod(otime, NULL);
+        }
         return SF_OK;
     }
     enum sf_err err = solve(e, s, (long long)e->step);
