@@ -249,7 +249,7 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
     const double range = e->range;
     double max_overlap = 0;
     const size_t n = e->n;
-#pragma omp parallel for schedule(static) reduction(max : max_overlap)
+#pragma omp parallel for schedule(static) reduction(max : max_overlap) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         struct sf_pair *p = e->pairs + nl->start[i];
         int32_t m = 0;
@@ -317,7 +317,7 @@ void sf_engine_advance(struct sf_engine *e, double dt, double *v)
     const double off = e->le_offset, lev = e->le_velocity;
     const int le = e->lees_edwards, track = e->has_pair_effects;
     double *ev = e->v;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         double *x = e->x + 3 * i;
         double *vi = v + 3 * i;

@@ -87,6 +87,11 @@ struct sf_neighbor;
 struct sf_engine;
 
 enum { SF_EFFECT_CONSERVATIVE = 1, SF_EFFECT_RESISTIVE = 2, SF_EFFECT_ALL = 3 };
+/* Loops over fewer particles than this run on one thread (OpenMP start-up
+ * costs more than it saves, and the result does not depend on it). */
+#ifndef SF_OMP_MIN
+#define SF_OMP_MIN 256
+#endif
 
 /* One interacting pair seen from particle i. */
 struct sf_pair {

@@ -102,7 +102,7 @@ enum sf_err sf_neighbor_build(struct sf_neighbor *nl, const double *x, const dou
 
     /* two passes: count, then fill (the same loop) */
     for (int pass = 0; pass < 2; pass++) {
-#pragma omp parallel for schedule(dynamic, 64)
+#pragma omp parallel for schedule(dynamic, 64) if (n >= SF_OMP_MIN)
         for (size_t i = 0; i < n; i++) {
             int32_t cell = nl->particle_cell[i];
             int cx = cell % nc[0], cy = (cell / nc[0]) % nc[1], cz = cell / (nc[0] * nc[1]);

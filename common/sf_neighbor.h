@@ -13,6 +13,10 @@
 #include <stdint.h>
 #include "sf_err.h"
 
+#ifndef SF_OMP_MIN
+#define SF_OMP_MIN 256 /* see sf_engine.h */
+#endif
+
 struct sf_neighbor {
     size_t n;
     size_t *start;     /* n + 1: list of i is list[start[i] .. start[i+1]) */

@@ -66,7 +66,7 @@ static void kick(struct sf_engine *e)
 {
     const size_t n = e->n;
     const double hdt = 0.5 * e->dt;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         double s = hdt * e->inv_mass[i];
         for (int d = 0; d < 3; d++) e->v[3 * i + d] += s * e->force[3 * i + d];

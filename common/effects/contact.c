@@ -23,7 +23,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     const struct contact *s = state;
     const double k = s->k;
     const size_t n = e->n;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t m = e->pair_count[i];

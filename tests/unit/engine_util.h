@@ -1,0 +1,62 @@
+/* Helpers for the engine tests: build a frame from arrays and an engine from
+ * scene text. */
+#ifndef SF_ENGINE_UTIL_H
+#define SF_ENGINE_UTIL_H
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sf_engine.h"
+
+struct sys {
+    struct sf_scene scene;
+    struct sf_frame frame;
+    struct sf_engine *e;
+};
+
+static void sys_frame(struct sf_frame *f, size_t n, const double box[3], const double *radius, const double *x,
+                      const double *v)
+{
+    sf_frame_init(f);
+    sf_frame_resize(f, n);
+    sf_frame_add_standard(f);
+    memcpy(f->box, box, 3 * sizeof(double));
+    memcpy(sf_frame_f64(f, SF_FIELD_RADIUS, 1), radius, n * sizeof(double));
+    memcpy(sf_frame_f64(f, SF_FIELD_POSITION, 3), x, 3 * n * sizeof(double));
+    if (v) memcpy(sf_frame_f64(f, SF_FIELD_VELOCITY, 3), v, 3 * n * sizeof(double));
+}
+
+/* Returns 0 on success; prints the error otherwise. */
+static int sys_open(struct sys *s, const char *scene_text, size_t n, const double box[3], const double *radius,
+                    const double *x, const double *v, int force, double dt)
+{
+    memset(s, 0, sizeof *s);
+    sys_frame(&s->frame, n, box, radius, x, v);
+    if (sf_scene_parse(scene_text, "test", &s->scene)) {
+        for (size_t k = 0; k < s->scene.n_errors; k++) fprintf(stderr, "%s\n", s->scene.errors[k]);
+        return 1;
+    }
+    if (sf_engine_create(&s->e, &s->scene, &s->frame, force, dt) || sf_engine_start(s->e, &s->frame)) {
+        fprintf(stderr, "engine: %s\n", sf_err_message());
+        return 1;
+    }
+    return 0;
+}
+
+static void sys_close(struct sys *s)
+{
+    sf_engine_destroy(s->e);
+    sf_scene_free(&s->scene);
+    sf_frame_free(&s->frame);
+}
+
+/* Deterministic uniform numbers in [0, 1). */
+static double urand(unsigned long long *state)
+{
+    *state = *state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (double)(*state >> 11) * (1.0 / 9007199254740992.0);
+}
+
+#endif
