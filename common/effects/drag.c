@@ -26,7 +26,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     const struct drag *s = state;
     const size_t n = e->n;
     const double *v = ev->v;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         double c = s->six_pi_eta * (s->small ? e->a_small : e->radius[i]);
         double u = ev->affine ? sf_engine_u_inf(e, i) : 0.0;

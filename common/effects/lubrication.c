@@ -38,7 +38,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     const size_t n = e->n;
     const double lev = ev->affine ? e->le_velocity : 0.0;
     const double *v = ev->v, *rad = e->radius;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t m = e->pair_count[i];

@@ -47,7 +47,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     const double *v = ev->v, *w = ev->omega, *rad = e->radius;
     const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
     const double rot0 = 8 * M_PI * s->eta;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t m = e->pair_count[i];
