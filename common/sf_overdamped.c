@@ -471,8 +471,6 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         const char *by = sf_frame_meta_get(frame, "sf.run.dt_by");
         s->dt_by = by && !strcmp(by, "disp_max") ? "disp_max" : by && !strcmp(by, "dt_max") ? "dt_max"
                    : by && !strcmp(by, "fixed") ? "fixed" : "none";
-        const char *dt = sf_frame_meta_get(frame, "sf.run.dt");
-        if (dt) e->dt = strtod(dt, NULL);
         /* the time origin of the run is bookkeeping only here (time is summed
          * step by step), but it travels in the metadata: keep it */
         const char *ostep = sf_frame_meta_get(frame, "sf.run.origin_step");
@@ -481,6 +479,7 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
             e->origin_step = strtoll(ostep, NULL, 10);
             e->origin_time = strtod(otime, NULL);
         }
+        e->dt = choose_dt(e, s); /* the next step's dt: what sf-run sizes --strain/--time with */
         return SF_OK;
     }
     enum sf_err err = solve(e, s, (long long)e->step);
@@ -488,6 +487,7 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
     s->step_iterations = s->last_iterations;
     int want = e->want_stress;
     e->want_stress = 1;
+    e->dt = choose_dt(e, s);
     finish(e, s);
     e->want_stress = want;
     return SF_OK;
