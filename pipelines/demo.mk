@@ -13,6 +13,5 @@ include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
 .PHONY: demo
 demo:
 	@echo "sf demo: SIZE=$(SIZE), output in $(abspath $(OUT)) ($(DEMO_JOBS) jobs)"
-	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) tables
-	@$(MAKE) --no-print-directory -f $(PIPE)/figures.mk SIZE=$(SIZE) OUT=$(OUT) figures
+	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) paper
 	@echo "prediction vs simulation: $(abspath $(OUT))/val/comparison.tsv"

@@ -4,7 +4,11 @@
 # Fig. 1  profiles of one Kolmogorov run (FIG1_LY, FIG1_PHI)
 # Fig. 2  phi(J), mu(J), Theta(J) homogeneous vs inhomogeneous; the three collapses
 # Fig. 3  predicted vs simulated phi, J, mu, Theta for sin^3, with the band
+# Included by paper.mk (SF_PAPER_MK set) the tables keep their rules, so
+# `paper` builds tables then figures in one make; alone, only the figures.
+ifndef SF_PAPER_MK
 SF_TABLES_ONLY := 1
+endif
 include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
 include $(PIPE)/validate.mk
 
@@ -31,8 +35,11 @@ $(FIG_DIR)/fig3.png: $(VAL_TABLES) $(VAL_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common
 	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(VAL_TABLES))'; pred='$(abspath $(VAL_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
 	@mv $@.tmp $@
 
-.PHONY: figures
-figures: $(FIGURES)
+.PHONY: figures figures-list
+ifndef SF_PAPER_MK
+figures: figures-list
+endif
+figures-list: $(FIGURES)
 	@echo "figures in $(abspath $(FIG_DIR)):"; for f in $(FIGURES); do echo "  $$f"; done
 
-.DEFAULT_GOAL := figures
+.DEFAULT_GOAL := $(if $(SF_PAPER_MK),paper,figures)
