@@ -35,7 +35,7 @@ for phi in ${VALIDATE_PHI:-0.55 0.60}; do
     sf-run -q --strain "$S" -e "$ve" "$d/v.scene" < "$d/pre.sf" > "$d/v.sf"
     set -- $($rheo "$d/o.sf" 0); o_mu=$3 o_emu=$4 o_p=$5 o_ep=$6 o_j=$7 o_ej=$8
     set -- $($rheo "$d/v.sf" 0); v_mu=$3 v_emu=$4 v_p=$5 v_ep=$6 v_j=$7 v_ej=$8
-    for q in "mu $o_mu $o_emu $v_mu $v_emu" "P/(eta gdot) $o_p $o_ep $v_p $v_ep" "J $o_j $o_ej $v_j $v_ej"; do
+    for q in "mu $o_mu $o_emu $v_mu $v_emu" "P/(eta*gdot) $o_p $o_ep $v_p $v_ep" "J $o_j $o_ej $v_j $v_ej"; do
         set -- $q
         ok=$(awk -v a="$2" -v ea="$3" -v b="$4" -v eb="$5" 'BEGIN { print ((a - b)^2 <= 4 * (ea^2 + eb^2)) ? "ok" : "DIFFER" }')
         echo "$lub phi=$phi $1: overdamped $2 ± $3, verlet $4 ± $5: $ok"
