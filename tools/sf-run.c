@@ -161,6 +161,7 @@ int main(int argc, char **argv)
                    eng->dt / eng->tau_lub, eng->dt_limit, eng->limit_name, eng->threads, eng->rotation ? "on" : "off");
 
     long long total = steps;
+    double t_end = HUGE_VAL; /* adaptive-dt integrators run by time */
     if (n_len && steps < 0) {
         double t = run_time;
         if (strain >= 0) {
@@ -172,6 +173,10 @@ int main(int argc, char **argv)
             t = strain / g;
         }
         total = (long long)ceil(t / eng->dt * (1 - 1e-12));
+        if (eng->adaptive_dt) {
+            t_end = eng->time + t;
+            total = 1LL << 62;
+        }
     }
 
     struct sf_sink *sink = NULL;
@@ -185,7 +190,8 @@ int main(int argc, char **argv)
     long long done = 0;
     for (long long s = 1; s <= total; s++) {
         int stop = sf_tool_interrupted();
-        int out = s == total || stop || (every > 0 && s % every == 0);
+        int last = s == total || (t_end < HUGE_VAL && eng->time + eng->dt >= t_end * (1 - 1e-12));
+        int out = last || stop || (every > 0 && s % every == 0);
         eng->want_stress = out;
         if ((err = sf_engine_step(eng))) break;
         if ((err = sf_engine_check_finite(eng))) break;
@@ -199,6 +205,7 @@ int main(int argc, char **argv)
             if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) break;
         }
         if (stop) { stopped = 1; break; }
+        if (last) break;
         if (sf_tool_progress_due()) {
             double el = sf_tool_now() - t0, rate = (double)s / (el > 0 ? el : 1e-9);
             sf_tool_progress("step %lld/%lld strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
