@@ -48,7 +48,7 @@ ACC_ST_LIST  ?= 0.025 0.05 0.2
 ACC_K_LIST   ?= 3e3 3e4 1e5
 ACC_HC_LIST  ?= 0.0005 0.002 0.005
 ACC_BOX_LIST ?= 7 10
-ACC_OD_LIST  ?= 0.002 0.001
+ACC_OD_LIST  ?= 0.002
 endif
 ACC_PHI      ?= 0.58
 ACC_KPHI     ?= 0.58
@@ -66,7 +66,8 @@ acc_set_st  = ST=$(1)
 acc_set_k   = STIFFNESS=$(1)
 acc_set_hc  = H_C=$(1)
 acc_set_box = HOM_BOX=$(1),$(1),$(1) LX=$(1)
-acc_set_od  = INTEGRATOR=overdamped DISP_MAX=$(1)
+# dt_max = disp_max (numerically): dt is then fixed at that value for velocities < 1 a/time
+acc_set_od  = INTEGRATOR=overdamped DISP_MAX=$(1) OD_DT_MAX=$(1) OD_EVERY=$(shell awk 'BEGIN{print int($(ACC_SAMPLE)/($(ACC_ST)*$(1))+0.5)}')
 ACC_VARIANTS := base $(foreach v,$(ACC_DT_LIST),dt-$(v)) $(foreach v,$(ACC_ST_LIST),st-$(v)) \
   $(foreach v,$(ACC_K_LIST),k-$(v)) $(foreach v,$(ACC_HC_LIST),hc-$(v)) \
   $(foreach v,$(ACC_BOX_LIST),box-$(v)) $(foreach v,$(ACC_OD_LIST),od-$(v))

@@ -100,8 +100,10 @@ def p_mean(tab):
     ps = [(r["P"], r.get("P_err") or 0.0) for r in tab[1] if r.get("P") is not None]
     if not ps:
         return None, None
-    m = sum(p for p, _ in ps) / len(ps)
-    e = math.sqrt(sum(e * e for _, e in ps)) / len(ps)
+    # in units of eta kappa / a, so that runs at different St compare
+    kappa = float(tab[0].get("amplitude", 1) or 1)
+    m = sum(p for p, _ in ps) / len(ps) / kappa
+    e = math.sqrt(sum(e * e for _, e in ps)) / len(ps) / kappa
     return m, e
 
 
@@ -223,7 +225,7 @@ def main():
             "err_mu", "err_J", "err_Theta", "noise_mu", "noise_J", "noise_Theta",
             "P", "err_P", "noise_P", "err_phi", "noise_phi", "err_max", "resolved", "status"]
     units = ["-", "-", "-", "-", "s", "s", "-", "-", "-", "rel", "rel", "rel", "rel", "rel", "rel",
-             "eta/time", "rel", "rel", "abs", "abs", "rel", "-", "-"]
+             "eta*kappa/a", "rel", "rel", "abs", "abs", "rel", "-", "-"]
     with open(a.output, "w") as f:
         f.write("# sf-table 1\n# kind accuracy\n")
         f.write("# shear phi %s; kolmogorov sin phi_mean %s Ly %s\n" % (a.phi, a.kphi, a.ly))
