@@ -5,7 +5,7 @@
 if (!exists("file")) { print "fig1.gp: set file='profile.tsv'"; exit status 2 }
 if (!exists("out")) { out = "fig1.png" }
 W = 1200; H = 760
-load "common.gp"
+load system("dirname '" . ARG0 . "'") . "/common.gp"  # beside this script, whatever the working directory
 
 flow = hdr(file, "flow"); kappa = real(hdr(file, "amplitude")); Ly = real(hdr(file, "Ly"))
 phibar = real(hdr(file, "phi_mean")); nreal = hdr(file, "realizations"); nfr = hdr(file, "frames")

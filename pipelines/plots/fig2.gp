@@ -7,7 +7,7 @@ if (!exists("inh")) { inh = "" }
 if (!exists("collapse") || !exists("law")) { print "fig2.gp: set collapse='collapse.tsv' and law='law.txt'"; exit status 2 }
 if (!exists("out")) { out = "fig2.png" }
 W = 1200; H = 760
-load "common.gp"
+load system("dirname '" . ARG0 . "'") . "/common.gp"  # beside this script, whatever the working directory
 
 f0 = (words(hom) > 0) ? word(hom, 1) : word(inh, 1)
 cJ = col(f0, "J"); cphi = col(f0, "phi"); cmu = col(f0, "mu"); cT = col(f0, "Theta")

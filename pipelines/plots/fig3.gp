@@ -5,7 +5,7 @@
 if (!exists("sim") || !exists("pred")) { print "fig3.gp: set sim='...' and pred='...'"; exit status 2 }
 if (!exists("out")) { out = "fig3.png" }
 W = 1000; H = 800
-load "common.gp"
+load system("dirname '" . ARG0 . "'") . "/common.gp"  # beside this script, whatever the working directory
 
 n = words(pred)
 s0 = word(sim, 1); p0 = word(pred, 1)

@@ -7,7 +7,7 @@
 if (!exists("file")) { print "pareto.gp: set file='accuracy.tsv'"; exit status 2 }
 if (!exists("out")) { out = "pareto.png" }
 W = 1200; H = 560
-load "common.gp"
+load system("dirname '" . ARG0 . "'") . "/common.gp"  # beside this script, whatever the working directory
 cf = col(file, "flow"); ck = col(file, "knob"); cv = col(file, "value"); cr = col(file, "ref")
 cc = col(file, "cpu"); ce = col(file, "err_max"); cres = col(file, "resolved")
 cnm = col(file, "noise_mu"); cnp = col(file, "noise_P")
