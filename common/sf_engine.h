@@ -130,6 +130,13 @@ struct sf_effect_desc {
      * (unknowns u_x u_y u_z w_x w_y w_z), else w = 3. NULL: not included in
      * the preconditioner (the solve stays exact, only slower). */
     void (*diagonal)(const void *state, const struct sf_engine *e, double *blocks);
+    /* Optional, resistive pair effects (the overdamped assembled matrix): add
+     * the off-diagonal block R_ij of every pair entry q of particle i (the
+     * coupling of i's force/torque to j's velocity/angular velocity, with the
+     * sign of R) to blocks[w*w*(pair_start[i] + q) ...], row-major, w as for
+     * `diagonal`. A pair effect without it makes the overdamped solver fall
+     * back to the matrix-free product (exact, only slower). */
+    void (*offdiagonal)(const void *state, const struct sf_engine *e, double *blocks);
 };
 /* The registered effects (common/sf_effect.c). */
 size_t sf_effect_count(void);

@@ -47,7 +47,12 @@
 #include <string.h>
 
 enum { METHOD_EULER = 0, METHOD_HEUN = 1 };
-enum { PRECOND_JACOBI = 0, PRECOND_BLOCK = 1 };
+enum { PRECOND_JACOBI = 0, PRECOND_BLOCK = 1, PRECOND_IC = 2 };
+enum { WARM_PREVIOUS = 0, WARM_LINEAR = 1 };
+enum { GUESS_PREVIOUS = 0, GUESS_EXTRAPOLATE = 1, GUESS_STAR = 2 };
+/* checkpoint fields of the linear warm start: U' of the step before the last */
+#define FIELD_PREV_V "overdamped_previous_velocity"
+#define FIELD_PREV_W "overdamped_previous_angular_velocity"
 #define CHUNK 2048
 
 struct overdamped {
@@ -65,6 +70,26 @@ struct overdamped {
     double *partial;        /* chunk sums */
     /* Heun backup */
     double *x0, *disp0, *u0, *vn;
+    /* the assembled matrix R (block sparse rows, w x w blocks, both
+     * triangles, columns ascending; unknowns particle-major) */
+    int assembled;          /* every resistive pair effect has an offdiagonal hook */
+    size_t *row;            /* n + 1 */
+    size_t *dpos;           /* n: position of the diagonal block of row i */
+    int32_t *col;           /* blocks */
+    double *val;            /* w*w per block */
+    double *fac;            /* w*w per block: block IC(0) factor (diagonal and upper) */
+    double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
+    size_t cap_blocks, cap_pairs;
+    double *xa, *ya;        /* m, particle-major work vectors */
+    int ic_ok;              /* the IC(0) factor of this solve exists */
+    double ic_shift;        /* diagonal shift the last IC(0) factor needed */
+    long long ic_failures;  /* factorisations that fell back to the block diagonal */
+    /* warm start */
+    int warm;
+    int have_prev;          /* prev holds U' of the step before the last */
+    double *cur, *prev;     /* m: U' = U - U_inf at the last two accepted steps */
+    double last_dt;         /* [time] dt of the last step (prev -> cur) */
+    double *ustar;          /* m: U' solved at the Heun predictor */
     /* statistics */
     long last_iterations, step_iterations, max_seen;
     double last_residual;
@@ -114,8 +139,14 @@ static double update(struct overdamped *s, double alpha)
     return sum_chunks(s, nc);
 }
 
-/* out = R in (out = -F_R(in) with the imposed flow off) */
-static void matvec(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+/* index of unknown d (0..w-1) of particle i in the solver layout [u (3n) | omega (3n)] */
+static inline size_t uidx(size_t n3, size_t i, int d)
+{
+    return d < 3 ? 3 * i + (size_t)d : n3 + 3 * i + (size_t)(d - 3);
+}
+
+/* out = R in (out = -F_R(in) with the imposed flow off), matrix-free */
+static void matvec_free(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n3 = 3 * e->n;
     sf_engine_eval(e, SF_EFFECT_RESISTIVE, in, e->rotation ? in + n3 : NULL, 0, out, e->rotation ? out + n3 : NULL,
@@ -124,10 +155,54 @@ static void matvec(const struct sf_engine *e, const struct overdamped *s, const 
     for (size_t k = 0; k < m; k++) out[k] = -out[k];
 }
 
+/* The block kernels below take the block width w as an argument and are
+ * always inlined with a constant w (3 or 6), so that the compiler unrolls them. */
+#define SF_INLINE static inline __attribute__((always_inline))
+
+/* out = R in with the assembled matrix (same layout as matvec_free) */
+SF_INLINE void matvec_bsr_w(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out,
+                            const int w)
+{
+    const int ww = w * w;
+    const size_t n = e->n, n3 = 3 * n;
+    double *xa = s->ya; /* in, particle-major */
+    if (w == 3) xa = (double *)in;
+    else
+        for (size_t i = 0; i < n; i++)
+            for (int d = 0; d < w; d++) xa[(size_t)w * i + (size_t)d] = in[uidx(n3, i, d)];
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        double acc[6] = {0, 0, 0, 0, 0, 0};
+        for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
+            const size_t j = (size_t)s->col[q];
+            const double *B = s->val + (size_t)ww * q;
+            const double *xj = xa + (size_t)w * j;
+            for (int a = 0; a < w; a++) {
+                double t = 0;
+                for (int b = 0; b < w; b++) t += B[w * a + b] * xj[b];
+                acc[a] += t;
+            }
+        }
+        for (int d = 0; d < w; d++) out[uidx(n3, i, d)] = acc[d];
+    }
+}
+
+static void matvec_bsr(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+{
+    if (s->w == 6) matvec_bsr_w(e, s, in, out, 6);
+    else matvec_bsr_w(e, s, in, out, 3);
+}
+
+static void matvec(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+{
+    if (s->assembled) matvec_bsr(e, s, in, out);
+    else matvec_free(e, s, in, out);
+}
+
 /* ---- preconditioner ---- */
 
 /* In-place Cholesky of a w x w SPD block (lower triangle); 0 on success. */
-static int cholesky(double *A, int w)
+static inline __attribute__((always_inline)) int cholesky_w(double *A, const int w)
 {
     for (int j = 0; j < w; j++) {
         double d = A[w * j + j];
@@ -144,6 +219,11 @@ static int cholesky(double *A, int w)
     return 0;
 }
 
+static int cholesky(double *A, int w)
+{
+    return w == 6 ? cholesky_w(A, 6) : cholesky_w(A, 3);
+}
+
 /* The diagonal blocks of R from the effects' hooks (unfactored). */
 static void assemble_blocks(const struct sf_engine *e, int w, double *blocks)
 {
@@ -154,11 +234,197 @@ static void assemble_blocks(const struct sf_engine *e, int w, double *blocks)
     }
 }
 
-static void build_preconditioner(const struct sf_engine *e, struct overdamped *s)
+/* R in block sparse rows: the diagonal blocks (in s->blocks, unfactored)
+ * and the effects' pair blocks, the entries of a particle seen through two
+ * images merged; columns ascending. */
+static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped *s)
+{
+    const int w = s->w;
+    const size_t ww = (size_t)w * w, n = e->n, np = e->pair_start[n];
+    if (np > s->cap_pairs) {
+        double *t = realloc(s->pblk, ww * np * sizeof *t);
+        if (!t) return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
+        s->pblk = t;
+        s->cap_pairs = np;
+    }
+    if (np + n > s->cap_blocks) {
+        size_t cap = (np + n) + (np + n) / 4;
+        int32_t *c = realloc(s->col, cap * sizeof *c);
+        if (c) s->col = c;
+        double *v = realloc(s->val, ww * cap * sizeof *v);
+        if (v) s->val = v;
+        double *f = realloc(s->fac, ww * cap * sizeof *f);
+        if (f) s->fac = f;
+        if (!c || !v || !f) return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
+        s->cap_blocks = cap;
+    }
+    if (np) memset(s->pblk, 0, ww * np * sizeof *s->pblk);
+    for (size_t k = 0; k < e->n_effects; k++) {
+        const struct sf_effect_desc *d = e->effects[k].desc;
+        if ((d->classes & SF_EFFECT_RESISTIVE) && d->offdiagonal) d->offdiagonal(e->effects[k].state, e, s->pblk);
+    }
+    size_t pos = 0;
+    for (size_t i = 0; i < n; i++) {
+        s->row[i] = pos;
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const int32_t cnt = e->pair_count[i];
+        int diag = 0;
+        for (int32_t q = 0; q <= cnt; q++) {
+            const int32_t j = q < cnt ? p[q].j : INT32_MAX;
+            if (!diag && (size_t)j >= i) { /* the diagonal block in its place */
+                s->dpos[i] = pos;
+                s->col[pos] = (int32_t)i;
+                memcpy(s->val + ww * pos, s->blocks + ww * i, ww * sizeof *s->val);
+                pos++;
+                diag = 1;
+            }
+            if (q == cnt) break;
+            const double *B = s->pblk + ww * (e->pair_start[i] + (size_t)q);
+            if (pos > s->row[i] && s->col[pos - 1] == j) { /* same particle through another image */
+                for (size_t a = 0; a < ww; a++) s->val[ww * (pos - 1) + a] += B[a];
+            } else if (pos > s->row[i] && s->col[pos - 1] > j) {
+                return sf_err_set(SF_ERR_NUMERIC, "pair list of particle %zu is not in increasing j", i);
+            } else {
+                s->col[pos] = j;
+                memcpy(s->val + ww * pos, B, ww * sizeof *s->val);
+                pos++;
+            }
+        }
+    }
+    s->row[n] = pos;
+    if (getenv("SF_OD_DEBUG")) fprintf(stderr, "bsr: n %zu pairs %zu blocks %zu\n", n, np, pos);
+    return SF_OK;
+}
+
+/* B = L^-1 B for a lower-triangular L (w x w, from cholesky) */
+SF_INLINE void lower_solve_block(const double *L, double *B, const int w)
+{
+    for (int c = 0; c < w; c++)
+        for (int a = 0; a < w; a++) {
+            double v = B[w * a + c];
+            for (int k = 0; k < a; k++) v -= L[w * a + k] * B[w * k + c];
+            B[w * a + c] = v / L[w * a + a];
+        }
+}
+
+/* Block incomplete Cholesky IC(0) on the pattern of R: R ~ U^T U with
+ * U_ii = L_i^T (L_i lower, in the diagonal block) and U_ij (j > i) in the
+ * upper blocks. shift scales the diagonal (1 + shift). 0 on success. */
+SF_INLINE int ic_factor_w(const struct sf_engine *e, struct overdamped *s, double shift, const int w)
+{
+    const size_t ww = (size_t)w * w, n = e->n;
+    for (size_t i = 0; i < n; i++) {
+        memcpy(s->fac + ww * s->dpos[i], s->val + ww * s->dpos[i], ww * (s->row[i + 1] - s->dpos[i]) * sizeof *s->fac);
+        if (shift > 0)
+            for (int d = 0; d < w; d++) s->fac[ww * s->dpos[i] + (size_t)(w + 1) * d] *= 1 + shift;
+    }
+    for (size_t i = 0; i < n; i++) {
+        double *D = s->fac + ww * s->dpos[i];
+        if (cholesky_w(D, w)) return 1;
+        const size_t end = s->row[i + 1];
+        for (size_t q = s->dpos[i] + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
+        for (size_t q1 = s->dpos[i] + 1; q1 < end; q1++) {
+            const size_t j = (size_t)s->col[q1];
+            const double *Ua = s->fac + ww * q1;
+            size_t p = s->dpos[j];
+            for (size_t q2 = q1; q2 < end; q2++) {
+                const int32_t k = s->col[q2];
+                while (p < s->row[j + 1] && s->col[p] < k) p++;
+                if (p == s->row[j + 1]) break;
+                if (s->col[p] != k) continue;
+                const double *Ub = s->fac + ww * q2;
+                double *T = s->fac + ww * p;
+                for (int a = 0; a < w; a++)
+                    for (int b = 0; b < w; b++) {
+                        double t = 0;
+                        for (int c = 0; c < w; c++) t += Ua[w * c + a] * Ub[w * c + b];
+                        T[w * a + b] -= t;
+                    }
+            }
+        }
+    }
+    return 0;
+}
+
+static int ic_factor(const struct sf_engine *e, struct overdamped *s, double shift)
+{
+    return s->w == 6 ? ic_factor_w(e, s, shift, 6) : ic_factor_w(e, s, shift, 3);
+}
+
+/* z = (U^T U)^-1 r through the particle-major work vectors; returns r . z */
+SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, const int w)
+{
+    const size_t ww = (size_t)w * w, n = e->n, n3 = 3 * n;
+    double *t = s->xa;
+    for (size_t i = 0; i < n; i++)
+        for (int d = 0; d < w; d++) t[(size_t)w * i + (size_t)d] = s->r[uidx(n3, i, d)];
+    /* U^T y = r: y_i = L_i^-1 t_i, then t_j -= U_ij^T y_i */
+    for (size_t i = 0; i < n; i++) {
+        const double *L = s->fac + ww * s->dpos[i];
+        double *y = t + (size_t)w * i;
+        for (int a = 0; a < w; a++) {
+            double v = y[a];
+            for (int k = 0; k < a; k++) v -= L[w * a + k] * y[k];
+            y[a] = v / L[w * a + a];
+        }
+        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
+            const double *U = s->fac + ww * q;
+            double *tj = t + (size_t)w * (size_t)s->col[q];
+            for (int b = 0; b < w; b++) {
+                double v = 0;
+                for (int a = 0; a < w; a++) v += U[w * a + b] * y[a];
+                tj[b] -= v;
+            }
+        }
+    }
+    /* U z = y: z_i = L_i^-T (y_i - sum_j U_ij z_j), i descending */
+    for (size_t i = n; i-- > 0;) {
+        const double *L = s->fac + ww * s->dpos[i];
+        double *z = t + (size_t)w * i;
+        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
+            const double *U = s->fac + ww * q;
+            const double *zj = t + (size_t)w * (size_t)s->col[q];
+            for (int a = 0; a < w; a++) {
+                double v = 0;
+                for (int b = 0; b < w; b++) v += U[w * a + b] * zj[b];
+                z[a] -= v;
+            }
+        }
+        for (int a = w - 1; a >= 0; a--) {
+            double v = z[a];
+            for (int k = a + 1; k < w; k++) v -= L[w * k + a] * z[k];
+            z[a] = v / L[w * a + a];
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        for (int d = 0; d < w; d++) s->z[uidx(n3, i, d)] = t[(size_t)w * i + (size_t)d];
+    return dot(s, s->r, s->z);
+}
+
+static double ic_apply(const struct sf_engine *e, struct overdamped *s)
+{
+    return s->w == 6 ? ic_apply_w(e, s, 6) : ic_apply_w(e, s, 3);
+}
+
+static enum sf_err build_preconditioner(const struct sf_engine *e, struct overdamped *s)
 {
     const int w = s->w;
     const size_t n = e->n, n3 = 3 * n;
     assemble_blocks(e, w, s->blocks);
+    s->ic_ok = 0;
+    if (s->assembled) {
+        enum sf_err err = assemble_matrix(e, s);
+        if (err) return err;
+        if (s->precond == PRECOND_IC) {
+            static const double shifts[] = {0, 1e-3, 1e-2, 1e-1, 1};
+            for (size_t k = 0; k < sizeof shifts / sizeof *shifts && !s->ic_ok; k++)
+                if (!ic_factor(e, s, shifts[k])) {
+                    s->ic_ok = 1;
+                    s->ic_shift = shifts[k];
+                }
+            if (!s->ic_ok) s->ic_failures++;
+        }
+    }
 #pragma omp parallel for schedule(static) if (n > CHUNK)
     for (size_t i = 0; i < n; i++) {
         double *B = s->blocks + (size_t)w * w * i;
@@ -167,8 +433,9 @@ static void build_preconditioner(const struct sf_engine *e, struct overdamped *s
             size_t k = d < 3 ? 3 * i + (size_t)d : n3 + 3 * i + (size_t)(d - 3);
             s->inv_diag[k] = v > 0 ? 1.0 / v : 1.0;
         }
-        if (s->precond == PRECOND_BLOCK && cholesky(B, w)) B[0] = NAN; /* marks: use the diagonal */
+        if (s->precond != PRECOND_JACOBI && cholesky(B, w)) B[0] = NAN; /* marks: use the diagonal */
     }
+    return SF_OK;
 }
 
 /* z = M^-1 r; returns r . z */
@@ -179,6 +446,7 @@ static double precondition(const struct sf_engine *e, struct overdamped *s)
     const size_t nc = (n + CHUNK - 1) / CHUNK;
     const double *r = s->r;
     double *z = s->z;
+    if (s->ic_ok) return ic_apply(e, s);
 #pragma omp parallel for schedule(static) if (nc > 1)
     for (size_t c = 0; c < nc; c++) {
         size_t lo = c * CHUNK, hi = lo + CHUNK < n ? lo + CHUNK : n;
@@ -187,7 +455,7 @@ static double precondition(const struct sf_engine *e, struct overdamped *s)
             size_t idx[6];
             for (int d = 0; d < w; d++) idx[d] = d < 3 ? 3 * i + (size_t)d : n3 + 3 * i + (size_t)(d - 3);
             const double *L = s->blocks + (size_t)w * w * i;
-            if (s->precond == PRECOND_BLOCK && !isnan(L[0])) {
+            if (s->precond != PRECOND_JACOBI && !isnan(L[0])) {
                 double y[6];
                 for (int a = 0; a < w; a++) {
                     double v = r[idx[a]];
@@ -224,9 +492,11 @@ static void imposed(const struct sf_engine *e, struct overdamped *s)
     }
 }
 
-/* Solve at the current positions (pairs up to date), warm-started from e->v,
- * e->omega; leaves U = U_inf + U' in e->v, e->omega. */
-static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long step)
+/* Solve at the current positions (pairs up to date), warm-started from
+ * guess: GUESS_PREVIOUS U' = e->v - U_inf; GUESS_EXTRAPOLATE that plus
+ * ratio (cur - prev); GUESS_STAR the predictor's U'. Leaves U = U_inf + U'
+ * in e->v, e->omega. */
+static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long step, int guess, double ratio)
 {
     const size_t n3 = 3 * e->n, m = s->m;
     imposed(e, s);
@@ -242,14 +512,21 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
     if (bnorm == 0) {
         memset(s->x, 0, m * sizeof *s->x);
     } else {
-        for (size_t k = 0; k < n3; k++) s->x[k] = e->v[k] - s->uinf[k];
-        if (e->rotation)
-            for (size_t k = 0; k < n3; k++) s->x[n3 + k] = e->omega[k] - s->uinf[n3 + k];
-        build_preconditioner(e, s);
+        if (guess == GUESS_STAR) {
+            memcpy(s->x, s->ustar, m * sizeof *s->x);
+        } else {
+            for (size_t k = 0; k < n3; k++) s->x[k] = e->v[k] - s->uinf[k];
+            if (e->rotation)
+                for (size_t k = 0; k < n3; k++) s->x[n3 + k] = e->omega[k] - s->uinf[n3 + k];
+            if (guess == GUESS_EXTRAPOLATE)
+                for (size_t k = 0; k < m; k++) s->x[k] += ratio * (s->cur[k] - s->prev[k]);
+        }
+        enum sf_err err = build_preconditioner(e, s);
+        if (err) return err;
         const double goal = s->tolerance * bnorm;
         for (;;) {
-            /* (re)start from the true residual */
-            matvec(e, s, s->x, s->q);
+            /* (re)start from the true residual, always matrix-free */
+            matvec_free(e, s, s->x, s->q);
             for (size_t k = 0; k < m; k++) s->r[k] = s->b[k] - s->q[k];
             double rr = dot(s, s->r, s->r);
             res = sqrt(rr);
@@ -322,6 +599,21 @@ static double choose_dt(struct sf_engine *e, struct overdamped *s)
     return dt;
 }
 
+/* The accepted step's U' = U - U_inf into the warm-start history (computed
+ * from e->v, e->omega, so that a restart recomputes it bit for bit). */
+static void remember(const struct sf_engine *e, struct overdamped *s, double dt, int have_prev)
+{
+    const size_t n3 = 3 * e->n;
+    double *t = s->prev;
+    s->prev = s->cur;
+    s->cur = t;
+    for (size_t k = 0; k < n3; k++) s->cur[k] = e->v[k] - s->uinf[k];
+    if (e->rotation)
+        for (size_t k = 0; k < n3; k++) s->cur[n3 + k] = e->omega[k] - s->uinf[n3 + k];
+    s->last_dt = dt;
+    s->have_prev = have_prev;
+}
+
 static enum sf_err overdamped_step(struct sf_engine *e)
 {
     struct overdamped *s = e->integrator_state;
@@ -330,6 +622,10 @@ static enum sf_err overdamped_step(struct sf_engine *e)
     s->step_iterations = 0;
     double dt = choose_dt(e, s);
     e->dt = dt;
+    const int linear = s->warm == WARM_LINEAR;
+    const int first = linear && s->have_prev ? GUESS_EXTRAPOLATE : GUESS_PREVIOUS;
+    const double ratio = first == GUESS_EXTRAPOLATE ? dt / s->last_dt : 0.0;
+    int last = first;
     if (s->method == METHOD_EULER) {
         sf_engine_advance(e, dt, e->v);
         if ((err = sf_engine_update_pairs(e))) return err;
@@ -345,7 +641,11 @@ static enum sf_err overdamped_step(struct sf_engine *e)
         const long builds0 = e->n_builds;
         sf_engine_advance(e, dt, s->u0);
         if ((err = sf_engine_update_pairs(e))) return err;
-        if ((err = solve(e, s, (long long)e->step + 1))) return err;
+        if ((err = solve(e, s, (long long)e->step + 1, first, ratio))) return err;
+        /* the corrector's solve starts from the predictor's U' (x* and x_{n+1}
+         * differ by O(dt^2)) */
+        memcpy(s->ustar, s->x, s->m * sizeof *s->x);
+        last = GUESS_STAR;
         /* corrector: x_{n+1} = x_n + dt (U_n + (U* - U_n)/2); the difference
          * U* - U_n is the same in either Lees–Edwards frame */
         for (size_t k = 0; k < n3; k++) e->v[k] = s->vn[k] + 0.5 * (e->v[k] - s->u0[k]);
@@ -361,9 +661,10 @@ static enum sf_err overdamped_step(struct sf_engine *e)
         sf_engine_advance(e, dt, e->v);
         if ((err = sf_engine_update_pairs(e))) return err;
     }
-    if ((err = solve(e, s, (long long)e->step + 1))) return err;
+    if ((err = solve(e, s, (long long)e->step + 1, last, ratio))) return err;
     e->step++;
     e->time += dt;
+    remember(e, s, dt, 1);
     finish(e, s);
     return SF_OK;
 }
@@ -388,6 +689,17 @@ static void overdamped_free(struct sf_engine *e)
     free(s->disp0);
     free(s->u0);
     free(s->vn);
+    free(s->row);
+    free(s->dpos);
+    free(s->col);
+    free(s->val);
+    free(s->fac);
+    free(s->pblk);
+    free(s->xa);
+    free(s->ya);
+    free(s->cur);
+    free(s->prev);
+    free(s->ustar);
     free(s);
     e->integrator_state = NULL;
 }
@@ -405,7 +717,16 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     const char *method = sf_scene_text(c, "method");
     s->method = method && !strcmp(method, "euler") ? METHOD_EULER : METHOD_HEUN;
     const char *pre = sf_scene_text(c, "preconditioner");
-    s->precond = pre && !strcmp(pre, "jacobi") ? PRECOND_JACOBI : PRECOND_BLOCK;
+    s->precond = pre && !strcmp(pre, "jacobi") ? PRECOND_JACOBI : pre && !strcmp(pre, "block") ? PRECOND_BLOCK
+                                                                                                : PRECOND_IC;
+    const char *warm = sf_scene_text(c, "warm_start");
+    s->warm = warm && !strcmp(warm, "previous") ? WARM_PREVIOUS : WARM_LINEAR;
+    /* the assembled matrix needs every resistive pair effect's off-diagonal blocks */
+    s->assembled = 1;
+    for (size_t k = 0; k < e->n_effects; k++) {
+        const struct sf_effect_desc *d = e->effects[k].desc;
+        if ((d->classes & SF_EFFECT_RESISTIVE) && d->pairwise && !d->offdiagonal) s->assembled = 0;
+    }
     s->disp_max = sf_scene_number(c, "disp_max");
     s->dt_max = sf_scene_number(c, "dt_max");
     s->tolerance = sf_scene_number(c, "tolerance");
@@ -416,7 +737,8 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     s->m = (size_t)(e->rotation ? 6 : 3) * n;
     size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
     int bad = 0;
-    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag};
+    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag,
+                       &s->xa, &s->ya, &s->cur, &s->prev, &s->ustar};
     for (size_t k = 0; k < sizeof vecs / sizeof *vecs; k++) bad |= !(*vecs[k] = calloc(m, sizeof(double)));
     bad |= !(s->blocks = calloc((size_t)s->w * s->w * n, sizeof(double)));
     bad |= !(s->partial = calloc(nc ? nc : 1, sizeof(double)));
@@ -424,6 +746,8 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     bad |= !(s->disp0 = calloc(3 * n, sizeof(double)));
     bad |= !(s->u0 = calloc(3 * n, sizeof(double)));
     bad |= !(s->vn = calloc(3 * n, sizeof(double)));
+    bad |= !(s->row = calloc(n + 1, sizeof(size_t)));
+    bad |= !(s->dpos = calloc(n ? n : 1, sizeof(size_t)));
     if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
 
     /* stability of the explicit position update (SPEC §2.3) */
@@ -466,6 +790,9 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         s->max_seen = (long)meta_ll(frame, "sf.run.solver_iterations_max");
         s->last_iterations = (long)meta_ll(frame, "sf.run.solver_iterations");
         s->step_iterations = (long)meta_ll(frame, "sf.run.solver_iterations_step");
+        s->ic_failures = meta_ll(frame, "sf.run.ic_failures");
+        const char *sh = sf_frame_meta_get(frame, "sf.run.ic_shift");
+        s->ic_shift = sh ? strtod(sh, NULL) : 0;
         const char *r = sf_frame_meta_get(frame, "sf.run.solver_residual");
         s->last_residual = r ? strtod(r, NULL) : 0;
         const char *by = sf_frame_meta_get(frame, "sf.run.dt_by");
@@ -479,11 +806,25 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
             e->origin_step = strtoll(ostep, NULL, 10);
             e->origin_time = strtod(otime, NULL);
         }
+        /* the warm-start history: U' now from the velocities, the step
+         * before from the checkpoint fields */
+        imposed(e, s);
+        remember(e, s, 0, 0);
+        const double *pv = sf_frame_f64(frame, FIELD_PREV_V, 3);
+        const double *pw = e->rotation ? sf_frame_f64(frame, FIELD_PREV_W, 3) : NULL;
+        const char *pdt = sf_frame_meta_get(frame, "sf.run.previous_dt");
+        if (pv && (pw || !e->rotation) && pdt) {
+            memcpy(s->prev, pv, 3 * e->n * sizeof *s->prev);
+            if (pw) memcpy(s->prev + 3 * e->n, pw, 3 * e->n * sizeof *s->prev);
+            s->last_dt = strtod(pdt, NULL);
+            s->have_prev = s->last_dt > 0;
+        }
         e->dt = choose_dt(e, s); /* the next step's dt: what sf-run sizes --strain/--time with */
         return SF_OK;
     }
-    enum sf_err err = solve(e, s, (long long)e->step);
+    enum sf_err err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0);
     if (err) return err;
+    remember(e, s, 0, 0);
     s->step_iterations = s->last_iterations;
     int want = e->want_stress;
     e->want_stress = 1;
@@ -509,7 +850,29 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
     const struct overdamped *s = e->integrator_state;
     enum sf_err err;
     if ((err = put(f, "sf.run.method", "%s", s->method == METHOD_EULER ? "euler" : "heun"))) return err;
-    if ((err = put(f, "sf.run.preconditioner", "%s", s->precond == PRECOND_JACOBI ? "jacobi" : "block"))) return err;
+    if ((err = put(f, "sf.run.preconditioner", "%s",
+                   s->precond == PRECOND_JACOBI ? "jacobi" : s->precond == PRECOND_BLOCK ? "block" : "ic")))
+        return err;
+    if ((err = put(f, "sf.run.matrix", "%s", s->assembled ? "assembled" : "matrix-free"))) return err;
+    if ((err = put(f, "sf.run.warm_start", "%s", s->warm == WARM_LINEAR ? "linear" : "previous"))) return err;
+    if ((err = put(f, "sf.run.ic_shift", "%.17g", s->ic_shift))) return err;
+    if ((err = put(f, "sf.run.ic_failures", "%lld", s->ic_failures))) return err;
+    /* the warm-start history (linear): restart continues bit for bit */
+    const size_t n = e->n;
+    if (s->warm == WARM_LINEAR && s->have_prev) {
+        struct sf_field *fv, *fw = NULL;
+        if ((err = sf_frame_add_field(f, FIELD_PREV_V, SF_DTYPE_F64, 3, "a/time", &fv))) return err;
+        memcpy(fv->data, s->prev, 3 * n * sizeof *s->prev);
+        if (e->rotation) {
+            if ((err = sf_frame_add_field(f, FIELD_PREV_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
+            memcpy(fw->data, s->prev + 3 * n, 3 * n * sizeof *s->prev);
+        }
+        if ((err = put(f, "sf.run.previous_dt", "%.17g", s->last_dt))) return err;
+    } else {
+        sf_frame_remove_field(f, FIELD_PREV_V);
+        sf_frame_remove_field(f, FIELD_PREV_W);
+        if ((err = sf_frame_meta_set(f, "sf.run.previous_dt", "0"))) return err;
+    }
     if ((err = put(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
     if ((err = put(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;
     if ((err = put(f, "sf.run.dt_by", "%s", s->dt_by))) return err;

@@ -102,7 +102,29 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
     }
 }
 
+/* off-diagonal block of R per pair entry (overdamped assembled matrix): -c_ij n n^T */
+static void offdiagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    const struct lubrication *s = state;
+    const int w = e->rotation ? 6 : 3;
+    const double *rad = e->radius;
+#pragma omp parallel for schedule(static) if (e->n >= SF_OMP_MIN)
+    for (size_t i = 0; i < e->n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (p[q].gap > s->h_max) continue;
+            double *B = blocks + (size_t)w * w * (e->pair_start[i] + (size_t)q);
+            const double ai = rad[i], aj = rad[p[q].j];
+            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
+            double ar = ai * aj / (ai + aj);
+            double c = s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) B[w * a + b] -= c * p[q].n[a] * p[q].n[b];
+        }
+    }
+}
+
 const struct sf_effect_desc sf_effect_lubrication = {
     .name = "lubrication", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 0,
-    .init = init, .compute = compute, .free = free, .diagonal = diagonal,
+    .init = init, .compute = compute, .free = free, .diagonal = diagonal, .offdiagonal = offdiagonal,
 };

@@ -146,7 +146,42 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
     }
 }
 
+/* off-diagonal 6x6 block of R per pair entry (overdamped assembled matrix):
+ *   uu: -c_t P    uw: c_t a_j [n]x    wu: c_t a_i [n]x    ww: c_t a_i a_j P (- c_p P) */
+static void offdiagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    const struct tangential *s = state;
+    const double *rad = e->radius;
+    const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
+#pragma omp parallel for schedule(static) if (e->n >= SF_OMP_MIN)
+    for (size_t i = 0; i < e->n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const double ai = rad[i];
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (p[q].gap > s->h_max) continue;
+            double *B = blocks + 36 * (e->pair_start[i] + (size_t)q);
+            const double aj = rad[p[q].j];
+            const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
+            const double sum = lo + hi;
+            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
+            double lg = log(sum / (2 * h));
+            double ct = ct0 * lo * hi * (2 * lo * lo + lo * hi + 2 * hi * hi) / (sum * sum * sum) * lg;
+            double cw = ct * ai * aj - (s->pump ? cp0 * lo * lo * hi * hi / sum * lg : 0.0);
+            const double *nn = p[q].n;
+            const double X[9] = {0, -nn[2], nn[1], nn[2], 0, -nn[0], -nn[1], nn[0], 0};
+            for (int a = 0; a < 3; a++)
+                for (int b = 0; b < 3; b++) {
+                    double P = (a == b) - nn[a] * nn[b];
+                    B[6 * a + b] += -ct * P;
+                    B[6 * a + 3 + b] += ct * aj * X[3 * a + b];
+                    B[6 * (3 + a) + b] += ct * ai * X[3 * a + b];
+                    B[6 * (3 + a) + 3 + b] += cw * P;
+                }
+        }
+    }
+}
+
 const struct sf_effect_desc sf_effect_lubrication_tangential = {
     .name = "lubrication_tangential", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 1,
-    .init = init, .compute = compute, .free = free, .diagonal = diagonal,
+    .init = init, .compute = compute, .free = free, .diagonal = diagonal, .offdiagonal = offdiagonal,
 };
