@@ -292,7 +292,6 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         }
     }
     s->row[n] = pos;
-    if (getenv("SF_OD_DEBUG")) fprintf(stderr, "bsr: n %zu pairs %zu blocks %zu\n", n, np, pos);
     return SF_OK;
 }
 

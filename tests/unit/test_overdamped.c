@@ -275,6 +275,55 @@ static void test_matrix(int pump)
                 if (d > bdiff) bdiff = d;
             }
     CHECK(bdiff <= 1e-12 * big);
+    /* the matrix assembled from the effects' diagonal and offdiagonal hooks (what
+     * the overdamped solver's block-sparse R is built from) equals the probed
+     * one, and its product with random vectors equals the matrix-free product */
+    {
+        size_t np = e->pair_start[N];
+        double *P = calloc(36 * (np ? np : 1), sizeof *P), *A = calloc((size_t)M * M, sizeof *A);
+        for (size_t k = 0; k < e->n_effects; k++)
+            if (e->effects[k].desc->offdiagonal) e->effects[k].desc->offdiagonal(e->effects[k].state, e, P);
+        size_t nonzero = 0;
+        for (size_t i = 0; i < N; i++) {
+            for (int a = 0; a < 6; a++)
+                for (int b = 0; b < 6; b++) {
+                    size_t ra = a < 3 ? 3 * i + a : 3 * N + 3 * i + a - 3, cb = b < 3 ? 3 * i + b : 3 * N + 3 * i + b - 3;
+                    A[ra * M + cb] += B[36 * i + 6 * a + b];
+                }
+            for (int32_t q = 0; q < e->pair_count[i]; q++) {
+                size_t j = (size_t)e->pairs[e->pair_start[i] + q].j;
+                const double *Q = P + 36 * (e->pair_start[i] + (size_t)q);
+                for (int a = 0; a < 6; a++)
+                    for (int b = 0; b < 6; b++) {
+                        size_t ra = a < 3 ? 3 * i + a : 3 * N + 3 * i + a - 3;
+                        size_t cb = b < 3 ? 3 * j + b : 3 * N + 3 * j + b - 3;
+                        A[ra * M + cb] += Q[6 * a + b];
+                        nonzero += Q[6 * a + b] != 0;
+                    }
+            }
+        }
+        CHECK(nonzero > 100);
+        double adiff = 0;
+        for (size_t k = 0; k < (size_t)M * M; k++) adiff = fmax(adiff, fabs(A[k] - R[k]));
+        CHECK(adiff <= 1e-12 * big);
+        for (int trial = 0; trial < 3; trial++) {
+            for (size_t k = 0; k < M; k++) u[k] = urand(&seed) - 0.5;
+            sf_engine_eval(e, SF_EFFECT_RESISTIVE, u, u + 3 * N, 0, Ru, Ru + 3 * N, NULL);
+            double dmax = 0, scale = 0;
+            for (size_t a = 0; a < M; a++) {
+                double t = 0, ts = 0;
+                for (size_t b = 0; b < M; b++) {
+                    t += A[a * M + b] * u[b];
+                    ts += fabs(A[a * M + b] * u[b]);
+                }
+                dmax = fmax(dmax, fabs(t + Ru[a]));
+                scale = fmax(scale, ts);
+            }
+            CHECK(dmax <= 1e-13 * scale);
+        }
+        free(P);
+        free(A);
+    }
     /* positive definite, and the CG solution equals the dense solve */
     static double rhs[M], uinf[M], F[M];
     memset(uinf, 0, sizeof uinf);
@@ -312,18 +361,20 @@ static void test_matrix(int pump)
     sys_close(&s);
 }
 
-/* jacobi and block reach the same balance; block needs fewer iterations */
+/* jacobi, block and ic reach the same balance; block needs fewer iterations
+ * than jacobi, ic (on the assembled matrix) fewer than block */
 static void test_preconditioners(void)
 {
+    static const char *names[3] = {"jacobi", "block", "ic"};
     enum { S = 5, N = S * S * S };
     double spacing = 2.22, L = S * spacing, box[3] = {L, L, L};
     static double r[N], x[3 * N];
     lattice(S, spacing, 3, r, x);
-    long its[2];
-    double v[2][3 * N];
-    for (int k = 0; k < 2; k++) {
+    long its[3];
+    static double v[3][3 * N], w[3][3 * N];
+    for (int k = 0; k < 3; k++) {
         char scene[512];
-        snprintf(scene, sizeof scene, DENSE, k ? "block" : "jacobi", "off");
+        snprintf(scene, sizeof scene, DENSE, names[k], "off");
         struct sys s;
         CHECK(sys_open(&s, scene, N, box, r, x, 1) == 0);
         struct sf_frame fr;
@@ -331,18 +382,28 @@ static void test_preconditioners(void)
         sf_frame_copy(&fr, &s.frame);
         CHECK(sf_engine_to_frame(s.e, &fr) == SF_OK);
         its[k] = atol(sf_frame_meta_get(&fr, "sf.run.solver_iterations"));
+        CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.matrix"), "assembled"));
+        CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.preconditioner"), names[k]));
+        if (k == 2) CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.ic_failures"), "0"));
         memcpy(v[k], s.e->v, sizeof v[k]);
+        memcpy(w[k], s.e->omega, sizeof w[k]);
         sf_frame_free(&fr);
         sys_close(&s);
     }
-    double d = 0, m = 0;
-    for (size_t k = 0; k < 3 * N; k++) {
-        d = fmax(d, fabs(v[0][k] - v[1][k]));
-        m = fmax(m, fabs(v[1][k]));
+    for (int k = 0; k < 3; k += 2) {
+        double d = 0, m = 0, dw = 0, mw = 0;
+        for (size_t q = 0; q < 3 * N; q++) {
+            d = fmax(d, fabs(v[k][q] - v[1][q]));
+            m = fmax(m, fabs(v[1][q]));
+            dw = fmax(dw, fabs(w[k][q] - w[1][q]));
+            mw = fmax(mw, fabs(w[1][q]));
+        }
+        CHECK(d <= 1e-6 * m);
+        CHECK(dw <= 1e-6 * mw);
     }
-    CHECK(d <= 1e-6 * m);
     CHECK(its[1] < its[0]);
-    fprintf(stderr, "iterations: jacobi %ld, block %ld\n", its[0], its[1]);
+    CHECK(its[2] < its[1]);
+    fprintf(stderr, "iterations: jacobi %ld, block %ld, ic %ld\n", its[0], its[1], its[2]);
 }
 
 /* A squeezed pair in shear, in the bulk and straddling the Lees–Edwards boundary. */
@@ -375,7 +436,7 @@ static void test_lees_edwards_pair(void)
 }
 
 /* 2N steps == N + checkpoint + N, bit for bit; and thread count independence */
-static void run_dense(const char *method, int steps, int nthreads, int restart_at, struct sys *out)
+static void run_dense(const char *method, const char *warm, int steps, int nthreads, int restart_at, struct sys *out)
 {
     enum { S = 4, N = S * S * S };
     double spacing = 2.25, L = S * spacing, box[3] = {L, L, L};
@@ -383,9 +444,9 @@ static void run_dense(const char *method, int steps, int nthreads, int restart_a
     lattice(S, spacing, 9, r, x);
     char scene[512];
     snprintf(scene, sizeof scene,
-             "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  method %s\n  disp_max 0.002\neffect contact\n"
-             "  stiffness 1e4\neffect lubrication\neffect lubrication_tangential\neffect drag\n",
-             method);
+             "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  method %s\n  warm_start %s\n  disp_max 0.002\n"
+             "effect contact\n  stiffness 1e4\neffect lubrication\neffect lubrication_tangential\neffect drag\n",
+             method, warm);
     threads(nthreads);
     CHECK(sys_open(out, scene, N, box, r, x, 1) == 0);
     for (int k = 0; k < steps; k++) {
@@ -395,6 +456,8 @@ static void run_dense(const char *method, int steps, int nthreads, int restart_a
             sf_frame_copy(&fr, &out->frame);
             out->e->want_stress = 1;
             CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
+            /* the linear warm start's history travels in the checkpoint */
+            CHECK((sf_frame_f64(&fr, "overdamped_previous_velocity", 3) != NULL) == !strcmp(warm, "linear"));
             sf_engine_destroy(out->e);
             out->e = NULL;
             CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
@@ -406,12 +469,12 @@ static void run_dense(const char *method, int steps, int nthreads, int restart_a
     }
 }
 
-static void test_restart(const char *method)
+static void test_restart(const char *method, const char *warm)
 {
     struct sys a, b, c;
-    run_dense(method, 30, 2, -1, &a);
-    run_dense(method, 30, 2, 15, &b);
-    run_dense(method, 30, 1, -1, &c);
+    run_dense(method, warm, 30, 2, -1, &a);
+    run_dense(method, warm, 30, 2, 15, &b);
+    run_dense(method, warm, 30, 1, -1, &c);
     size_t n3 = 3 * a.e->n;
     CHECK(a.e->step == 30 && b.e->step == 30);
     CHECK(a.e->time == b.e->time && a.e->time == c.e->time);
@@ -475,8 +538,10 @@ int main(int argc, char **argv)
     RUN("matrix pump", test_matrix(1));
     RUN("preconditioners", test_preconditioners());
     RUN("lees-edwards", test_lees_edwards_pair());
-    RUN("restart heun", test_restart("heun"));
-    RUN("restart euler", test_restart("euler"));
+    RUN("restart heun", test_restart("heun", "previous"));
+    RUN("restart euler", test_restart("euler", "previous"));
+    RUN("restart heun linear", test_restart("heun", "linear"));
+    RUN("restart euler linear", test_restart("euler", "linear"));
     RUN("errors", test_errors());
     CHECK_DONE();
 }
