@@ -37,13 +37,13 @@ static const struct sf_param_desc verlet_params[] = {
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };
 static const struct sf_param_desc overdamped_params[] = {
-    {"method", SF_PARAM_CHOICE, "", "heun", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
-    {"disp_max", SF_PARAM_NUMBER, "a", "0.002", 0, 1e-9, 1, NULL, "largest particle displacement per step (adaptive dt)"},
+    {"method", SF_PARAM_CHOICE, "", "euler", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
+    {"disp_max", SF_PARAM_NUMBER, "a", "0.005", 0, 1e-9, 1, NULL, "largest particle displacement per step (adaptive dt)"},
     {"dt_max", SF_PARAM_NUMBER, "time", "0.1", 0, 1e-300, INF, NULL, "upper bound on the adaptive timestep"},
-    {"tolerance", SF_PARAM_NUMBER, "", "1e-6", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
+    {"tolerance", SF_PARAM_NUMBER, "", "1e-3", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
     {"max_iterations", SF_PARAM_INTEGER, "", "2000", 0, 1, 1e9, NULL, "conjugate-gradient iterations before the solve fails"},
     {"preconditioner", SF_PARAM_CHOICE, "", "ic", 0, 0, 0, "jacobi|block|ic", "diagonal, 3x3/6x6 block-diagonal, or block incomplete Cholesky IC(0) of the assembled matrix"},
-    {"warm_start", SF_PARAM_CHOICE, "", "linear", 0, 0, 0, "previous|linear", "first guess of each solve: the last solution, or extrapolated linearly in time from the last two"},
+    {"warm_start", SF_PARAM_CHOICE, "", "previous", 0, 0, 0, "previous|linear", "first guess of each solve: the last solution, or extrapolated linearly in time from the last two"},
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };
 

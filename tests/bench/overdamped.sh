@@ -19,8 +19,10 @@
 #   BENCH_STRAIN=0.1       measured strain window of every setting
 #   BENCH_FRAMES=40        frames per window (the averages use all of them)
 #   BENCH_VERLET_STRAIN=0.005
-#   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner ..." (see below)
+#   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner[:dt_max] ..." (see below;
+#                          dt_max defaults to the scene's 0.1)
 #   REF_DISP=0.0005 REF_TOL=1e-6
+#   BENCH_REUSE=1          keep the runs already in BENCH_WORK (add settings, rebuild the table)
 #   BENCH_JOBS=2           settings run in parallel (CPU time is per process)
 #   BENCH_THREADS=1        OpenMP threads per run
 # Timing is user+sys CPU seconds (wall time on a loaded machine is noise).
@@ -43,7 +45,8 @@ settings=${BENCH_SETTINGS:-"euler:0.002:1e-6:block euler:0.002:1e-6:ic
 euler:0.001:1e-4:ic euler:0.002:1e-4:ic euler:0.005:1e-4:ic euler:0.01:1e-4:ic
 euler:0.001:1e-3:ic euler:0.002:1e-3:ic euler:0.005:1e-3:ic euler:0.01:1e-3:ic
 euler:0.002:1e-2:ic euler:0.005:1e-2:ic euler:0.005:1e-2:block euler:0.01:1e-2:block
-heun:0.002:1e-4:ic heun:0.005:1e-4:ic heun:0.005:1e-3:ic heun:0.01:1e-3:ic heun:0.01:1e-3:block"}
+heun:0.002:1e-4:ic heun:0.005:1e-4:ic heun:0.005:1e-3:ic heun:0.01:1e-3:ic heun:0.01:1e-3:block
+euler:0.01:1e-3:ic:0.3 euler:0.02:1e-3:ic:0.3 euler:0.01:1e-2:block:0.3 heun:0.01:1e-3:ic:0.3 heun:0.02:1e-3:ic:0.3"}
 
 scene() { # integrator-lines
     printf 'flow shear\n  shear_rate %s\n%b' "$st" "$1"
@@ -67,10 +70,11 @@ s0=$(hdr "$start" step)
 # one setting: method:disp:tol:precond -> $work/<tag>.{scene,sf,time}
 one() {
     tag=$(echo "$1" | tr ':' '_')
-    IFS=: read -r m d t p <<EOF
+    [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/$tag.time" ] && return 0
+    IFS=: read -r m d t p x <<EOF
 $1
 EOF
-    scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n  max_iterations 20000\n" \
+    scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n  dt_max ${x:-0.1}\n  max_iterations 20000\n" \
         > "$work/$tag.scene"
     # steps per frame from the disp_max estimate of steps per strain (adaptive dt)
     every=$(awk -v d="$d" -v w="$win" -v f="$nframes" 'BEGIN { e = int(4.8 / d * w / f); print e < 1 ? 1 : e }')
@@ -95,6 +99,7 @@ wait
 scene 'integrator verlet\n' > "$work/verlet.scene"
 vs=${BENCH_VERLET_STRAIN:-0.005}
 vsteps=$(awk -v s="$st" 'BEGIN { printf "%.0f", 1 / (s * 0.2 * 4 / 9 * 1e-3) }')
+[ -n "${BENCH_REUSE:-}" ] && [ -s "$work/verlet.time" ] ||
 /usr/bin/time -f '%U %S' -o "$work/verlet.time" \
     sf-run -q --strain "$vs" -e "$(awk -v v="$vsteps" -v s="$vs" -v f="$nframes" 'BEGIN { print int(v * s / f) }')" \
     "$work/verlet.scene" < "$start" > "$work/verlet.sf"
@@ -111,7 +116,9 @@ tmp="$out.tmp"
     echo "full lubrication model (squeeze + tangential + rotation), k = 1e4, OMP_NUM_THREADS=$OMP_NUM_THREADS."
     echo "Every setting runs the same strain window of $win from one checkpoint ($(hdr "$start" step) steps, pre-sheared);"
     echo "mu = |sigma_xy|/P and P/(eta gdot) are averaged over the window's frames (± from 4 blocks)."
-    echo "Error = relative difference from the reference ($ref). CPU = user+sys seconds per unit strain."
+    echo "Error = relative difference from the reference ($ref), paired: the reference interpolated to the"
+    echo "setting's frame times, ± from 4 blocks of the frame-by-frame difference (overdamped_rheo.py FILE 0 REF)."
+    echo "CPU = user+sys seconds per unit strain."
     echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vs strain (exact: constant per step)."
     echo
     echo "| setting (method disp_max tol precond) | CG it/solve | steps/strain | CPU s/strain | speed-up vs Verlet | mu | P/(eta gdot) | err mu | err P |"
@@ -129,9 +136,12 @@ tmp="$out.tmp"
             'BEGIN { printf "%.1f", a / b }')
         up=$(awk -v a="$vper" -v b="$per" 'BEGIN { printf "%.0f", a / b }')
         set -- $($rheo "$f" 0)
-        em=$(awk -v a="$3" -v b="$rmu" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }')
-        ep=$(awk -v a="$5" -v b="$rp" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }')
+        mu=$3 dmu=$4 p=$5 dp=$6
+        set -- $($rheo "$f" 0 "$work/$(echo "$ref" | tr ':' '_').sf")
+        em=$(awk -v a="$1" -v b="$2" 'BEGIN { printf "%+.2f ± %.2f%%", 100 * a, 100 * b }')
+        ep=$(awk -v a="$3" -v b="$4" 'BEGIN { printf "%+.2f ± %.2f%%", 100 * a, 100 * b }')
         [ "$s" = "$ref" ] && em="ref" && ep="ref"
+        set -- x x "$mu" "$dmu" "$p" "$dp"
         echo "| $(echo "$s" | tr ':' ' ') | $ips | $sps | $per | $up | $3 ± $4 | $5 ± $6 | $em | $ep |"
     done < "$work/list"
 } > "$tmp"
