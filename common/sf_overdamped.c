@@ -7,16 +7,24 @@
  * unknowns). It is solved for the fluctuating part U' = U - U_inf(y), where
  * U_inf = (u_inf(y_i) x, omega_inf(y_i) z) per particle:
  *     R U' = b',   b' = F_total(U_inf) = sf_engine_eval(ALL, affine=1, U_inf) + F_ext,
- * by matrix-free preconditioned conjugate gradients, the mat-vec being
- * R x = -sf_engine_eval(RESISTIVE, affine=0, x). Convergence:
+ * by preconditioned conjugate gradients. The mat-vec is R x =
+ * -sf_engine_eval(RESISTIVE, affine=0, x) (matrix-free), or, when every
+ * resistive pair effect has an `offdiagonal` hook, the product with R
+ * assembled per solve in block sparse rows (w x w blocks, w = 3 or 6:
+ * the diagonal hooks plus one block per interacting pair). Convergence:
  * |b' - R U'|_2 <= tolerance |b'|_2, checked on the true residual (recomputed
  * with a fresh mat-vec once the recursive one has converged); |b'| = 0 gives
  * U' = 0 exactly (a lone sphere moves with the flow). Not converging within
  * max_iterations is an error naming the step and the residual.
- * The preconditioner is the diagonal (jacobi) or the 3x3/6x6 per-particle
- * blocks of R (block, Cholesky-factored), assembled from the effects'
- * `diagonal` hooks. The warm start is the previous step's U', i.e. the
- * frame's velocities minus U_inf at the new positions.
+ * The preconditioner is the diagonal (jacobi), the 3x3/6x6 per-particle
+ * blocks of R (block, Cholesky-factored), or the block incomplete Cholesky
+ * IC(0) of the assembled R on its own pattern (ic; sequential, so thread
+ * independent; on breakdown retried with the diagonal scaled by 1 + shift,
+ * then block). The warm start is the previous step's U', i.e. the frame's
+ * velocities minus U_inf at the new positions (previous), or that plus the
+ * linear extrapolation dt_n/dt_{n-1} (U'_n - U'_{n-1}) (linear, whose
+ * history is carried in checkpoint fields); the Heun corrector starts from
+ * the predictor's U'. Measured choices: tests/bench/RESULTS-overdamped.md.
  *
  * Stepping: at the end of every step e->v/e->omega hold the solved U at the
  * current positions (so frames are consistent, and the stress uses them).
