@@ -1,0 +1,15 @@
+# The pipeline shown in README.md works as written: run its code block with
+# the strain cut to 0.02 and frames every 500 steps (so it takes seconds),
+# from the repository root's scenes, and check every stage made its output.
+set -e
+awk '/^## A pipeline/{p=1} p&&/^```sh/{c=1;next} c&&/^```/{exit} c' "$SF_TOP/README.md" > pipeline.sh
+[ -s pipeline.sh ] || { echo "no pipeline block in README.md"; exit 1; }
+grep -q 'sf-run' pipeline.sh
+sed -e 's/--strain 2 /--strain 0.02 /' -e 's/--every 20000/--every 500/' -e 's/--skip 10/--skip 2/' \
+    -e "s|pipelines/|$SF_TOP/pipelines/|g" pipeline.sh > short.sh
+sh -e short.sh 2> stderr.txt || { cat stderr.txt; exit 1; }
+for f in init.sf profile.tsv law.txt predicted.tsv fig1.png; do
+    [ -s "$f" ] || { echo "README pipeline made no $f"; cat stderr.txt; exit 1; }
+done
+grep -q '^# columns' profile.tsv && grep -q '^# columns' predicted.tsv
+echo ok
