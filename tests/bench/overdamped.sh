@@ -2,29 +2,37 @@
 # Benchmark of the overdamped integrator (issue 7): accuracy against cost.
 # Simple shear at volume fraction PHI, Stokes number ST (= shear rate in sf
 # units), full lubrication model, k = 1e4. One pre-shear with the overdamped
-# integrator makes a checkpoint; every setting then runs the same strain window
-# from that same checkpoint, so that differences between settings are
-# systematic over the window (the trajectories stay correlated) rather than
-# independent samples. Reference: heun, disp_max REF_DISP, tolerance REF_TOL.
-# Verlet's cost per strain is its CPU per step (constant) times its steps per
-# strain; its mu and P come from a short run (VERLET_STRAIN) with error bars.
+# integrator (its default setting) makes a checkpoint; every setting then runs
+# the same strain window from that same checkpoint, so that differences between
+# settings are systematic over the window (the trajectories stay correlated)
+# rather than independent samples. Reference: heun, disp_max REF_DISP,
+# tolerance REF_TOL. Verlet's cost per strain is its CPU per step (constant)
+# times its steps per strain; its mu and P come from a short run
+# (VERLET_STRAIN) with error bars. At each Stokes number in BENCH_COST_ST
+# Verlet is also run for BENCH_COST_STEPS steps from the same checkpoint, for
+# its cost only (the overdamped cost does not depend on St): one more
+# speed-up column per value.
 # Writes tests/bench/RESULTS-overdamped.md (or BENCH_OUT).
 #
-# Knobs (environment), defaults are the reduced run; the full one in
-# RESULTS-overdamped.md used BENCH_N=800 BENCH_PRESHEAR=1.5 BENCH_STRAIN=0.5
-# BENCH_VERLET_STRAIN=0.05:
+# Knobs (environment), defaults are the reduced run; the full runs are listed
+# with their commands in RESULTS-overdamped.md:
 #   BENCH_N=200  BENCH_PHI=0.55  BENCH_ST=0.01
-#   BENCH_PRESHEAR=0.3     overdamped pre-shear strain (euler, tol 1e-4)
+#   BENCH_PRESHEAR=0.3     overdamped pre-shear strain (default setting)
 #   BENCH_START=FILE       use this checkpoint instead of pre-shearing
 #   BENCH_STRAIN=0.1       measured strain window of every setting
+#   BENCH_REF_STRAIN=      a shorter window for the reference (default BENCH_STRAIN);
+#                          the paired errors then cover the reference's window only
 #   BENCH_FRAMES=40        frames per window (the averages use all of them)
 #   BENCH_VERLET_STRAIN=0.005
+#   BENCH_COST_ST=""       e.g. "0.001": Verlet cost only at these Stokes numbers
+#   BENCH_COST_STEPS=5000  steps of each of those cost runs
 #   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner[:dt_max] ..." (see below;
 #                          dt_max defaults to the scene's 0.1)
 #   REF_DISP=0.0005 REF_TOL=1e-6
 #   BENCH_REUSE=1          keep the runs already in BENCH_WORK (add settings, rebuild the table)
 #   BENCH_JOBS=2           settings run in parallel (CPU time is per process)
 #   BENCH_THREADS=1        OpenMP threads per run
+#   BENCH_BIN=DIR          binaries to run (a frozen copy of bin/; default bin/)
 # Timing is user+sys CPU seconds (wall time on a loaded machine is noise).
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
@@ -48,8 +56,8 @@ euler:0.002:1e-2:ic euler:0.005:1e-2:ic euler:0.005:1e-2:block euler:0.01:1e-2:b
 heun:0.002:1e-4:ic heun:0.005:1e-4:ic heun:0.005:1e-3:ic heun:0.01:1e-3:ic heun:0.01:1e-3:block
 euler:0.01:1e-3:ic:0.3 euler:0.02:1e-3:ic:0.3 euler:0.01:1e-2:block:0.3 heun:0.01:1e-3:ic:0.3 heun:0.02:1e-3:ic:0.3"}
 
-scene() { # integrator-lines
-    printf 'flow shear\n  shear_rate %s\n%b' "$st" "$1"
+scene() { # integrator-lines [shear-rate]
+    printf 'flow shear\n  shear_rate %s\n%b' "${2:-$st}" "$1"
     printf 'effect contact\n  stiffness 1e4\neffect lubrication\neffect lubrication_tangential\neffect drag\n'
 }
 cpu() { awk 'END { print $1 + $2 }' "$1"; }
@@ -60,7 +68,7 @@ if [ -n "${BENCH_START:-}" ]; then
     start=$BENCH_START
 else
     sf-init -q -n "$n" -p "$phi" -s 1 --shear-rate "$st" -o "$work/init.sf"
-    scene 'integrator overdamped\n  method euler\n  tolerance 1e-4\n' > "$work/pre.scene"
+    scene 'integrator overdamped\n' > "$work/pre.scene"
     sf-run -q --strain "${BENCH_PRESHEAR:-0.3}" "$work/pre.scene" < "$work/init.sf" > "$work/pre.sf"
     start=$work/pre.sf
 fi
@@ -77,15 +85,17 @@ EOF
     scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n  dt_max ${x:-0.1}\n  max_iterations 20000\n" \
         > "$work/$tag.scene"
     # steps per frame from the disp_max estimate of steps per strain (adaptive dt)
-    every=$(awk -v d="$d" -v w="$win" -v f="$nframes" 'BEGIN { e = int(4.8 / d * w / f); print e < 1 ? 1 : e }')
+    w=$win
+    [ "$1" = "$ref" ] && w=${BENCH_REF_STRAIN:-$win}
+    every=$(awk -v d="$d" -v w="$w" -v f="$nframes" 'BEGIN { e = int(4.8 / d * w / f); print e < 1 ? 1 : e }')
     /usr/bin/time -f '%U %S' -o "$work/$tag.time" \
-        sf-run -q --strain "$win" -e "$every" "$work/$tag.scene" < "$start" > "$work/$tag.sf"
+        sf-run -q --strain "$w" -e "$every" "$work/$tag.scene" < "$start" > "$work/$tag.sf"
 }
 {
     echo "$ref"
     for s in $settings; do echo "$s"; done
 } > "$work/list"
-export work win nframes st
+export work win nframes st ref
 # run the list, $jobs at a time
 i=0
 while read -r s; do
@@ -104,7 +114,21 @@ vsteps=$(awk -v s="$st" 'BEGIN { printf "%.0f", 1 / (s * 0.2 * 4 / 9 * 1e-3) }')
     sf-run -q --strain "$vs" -e "$(awk -v v="$vsteps" -v s="$vs" -v f="$nframes" 'BEGIN { print int(v * s / f) }')" \
     "$work/verlet.scene" < "$start" > "$work/verlet.sf"
 vt=$(cpu "$work/verlet.time")
-vper=$(awk -v t="$vt" -v s="$vs" 'BEGIN { printf "%.4g", t / s }')
+vstrain=$(awk -v a="$t0" -v b="$(hdr "$work/verlet.sf" time)" -v g="$st" 'BEGIN { printf "%.6g", (b - a) * g }')
+vper=$(awk -v t="$vt" -v s="$vstrain" 'BEGIN { printf "%.4g", t / s }')
+vsteps=$(awk -v a="$(hdr "$work/verlet.sf" step)" -v b="$s0" -v s="$vstrain" 'BEGIN { printf "%.0f", (a - b) / s }')
+# Verlet at other Stokes numbers: cost per strain only
+costcols=""
+for cst in ${BENCH_COST_ST:-}; do
+    scene 'integrator verlet\n' "$cst" > "$work/verlet-$cst.scene"
+    [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/verlet-$cst.time" ] ||
+    /usr/bin/time -f '%U %S' -o "$work/verlet-$cst.time" \
+        sf-run -q -n "${BENCH_COST_STEPS:-5000}" "$work/verlet-$cst.scene" < "$start" > "$work/verlet-$cst.sf"
+    cs=$(awk -v a="$t0" -v b="$(hdr "$work/verlet-$cst.sf" time)" -v g="$cst" 'BEGIN { printf "%.6g", (b - a) * g }')
+    cper=$(awk -v t="$(cpu "$work/verlet-$cst.time")" -v s="$cs" 'BEGIN { printf "%.4g", t / s }')
+    csteps=$(awk -v a="$(hdr "$work/verlet-$cst.sf" step)" -v b="$s0" -v s="$cs" 'BEGIN { printf "%.0f", (a - b) / s }')
+    costcols="$costcols $cst:$cper:$csteps"
+done
 
 set -- $($rheo "$work/$(echo "$ref" | tr ':' '_').sf" 0)
 rmu=$3 rp=$5
@@ -119,12 +143,26 @@ tmp="$out.tmp"
     echo "Error = relative difference from the reference ($ref), paired: the reference interpolated to the"
     echo "setting's frame times, ± from 4 blocks of the frame-by-frame difference (overdamped_rheo.py FILE 0 REF)."
     echo "CPU = user+sys seconds per unit strain."
-    echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vs strain (exact: constant per step)."
+    echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vstrain strain (exact: constant per step)."
+    [ "${BENCH_REF_STRAIN:-$win}" = "$win" ] || echo "The reference ran a shorter window, ${BENCH_REF_STRAIN} strain: the paired errors cover that window."
+    [ -n "$costcols" ] && echo "Verlet at St = ${BENCH_COST_ST}: cost only, from ${BENCH_COST_STEPS:-5000} steps (same checkpoint); the overdamped cost does not depend on St."
     echo
-    echo "| setting (method disp_max tol precond) | CG it/solve | steps/strain | CPU s/strain | speed-up vs Verlet | mu | P/(eta gdot) | err mu | err P |"
-    echo "|---|---|---|---|---|---|---|---|---|"
+    hx="" hl=""
+    for c in $costcols; do hx="$hx speed-up vs Verlet St ${c%%:*} |"; hl="$hl---|"; done
+    echo "| setting (method disp_max tol precond) | CG it/solve | steps/strain | CPU s/strain | speed-up vs Verlet St $st |$hx mu | P/(eta gdot) | err mu | err P |"
+    echo "|---|---|---|---|---|$hl---|---|---|---|"
     set -- $($rheo "$work/verlet.sf" 0)
-    echo "| verlet (St $st) | - | $vsteps | $vper | 1 | $3 ± $4 | $5 ± $6 | $(awk -v a="$3" -v b="$rmu" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') | $(awk -v a="$5" -v b="$rp" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') |"
+    cx=""
+    for c in $costcols; do cx="$cx - |"; done
+    echo "| verlet (St $st) | - | $vsteps | $vper | 1 |$cx $3 ± $4 | $5 ± $6 | $(awk -v a="$3" -v b="$rmu" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') | $(awk -v a="$5" -v b="$rp" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') |"
+    for c in $costcols; do
+        IFS=: read -r cst cper csteps <<EOF
+$c
+EOF
+        row="| verlet (St $cst, cost only) | - | $csteps | $cper | - |"
+        for d in $costcols; do [ "$d" = "$c" ] && row="$row 1 |" || row="$row - |"; done
+        echo "$row - | - | - | - |"
+    done
     while read -r s; do
         tag=$(echo "$s" | tr ':' '_')
         f="$work/$tag.sf"
@@ -135,6 +173,11 @@ tmp="$out.tmp"
         ips=$(awk -v a="$(hdr "$f" sf.run.solver_iterations_total)" -v b="$(hdr "$f" sf.run.solver_solves)" \
             'BEGIN { printf "%.1f", a / b }')
         up=$(awk -v a="$vper" -v b="$per" 'BEGIN { printf "%.0f", a / b }')
+        cx=""
+        for c in $costcols; do
+            c=${c#*:}
+            cx="$cx $(awk -v a="${c%%:*}" -v b="$per" 'BEGIN { printf "%.0f", a / b }') |"
+        done
         set -- $($rheo "$f" 0)
         mu=$3 dmu=$4 p=$5 dp=$6
         set -- $($rheo "$f" 0 "$work/$(echo "$ref" | tr ':' '_').sf")
@@ -142,7 +185,7 @@ tmp="$out.tmp"
         ep=$(awk -v a="$3" -v b="$4" 'BEGIN { printf "%+.2f ± %.2f%%", 100 * a, 100 * b }')
         [ "$s" = "$ref" ] && em="ref" && ep="ref"
         set -- x x "$mu" "$dmu" "$p" "$dp"
-        echo "| $(echo "$s" | tr ':' ' ') | $ips | $sps | $per | $up | $3 ± $4 | $5 ± $6 | $em | $ep |"
+        echo "| $(echo "$s" | tr ':' ' ') | $ips | $sps | $per | $up |$cx $3 ± $4 | $5 ± $6 | $em | $ep |"
     done < "$work/list"
 } > "$tmp"
 mv "$tmp" "$out"

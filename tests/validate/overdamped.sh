@@ -7,10 +7,13 @@
 # |a - b| <= 2 sqrt(ea^2 + eb^2) for every quantity.
 # Knobs: VALIDATE_N (800), VALIDATE_PRESHEAR (2), VALIDATE_STRAIN (3),
 # VALIDATE_PHI ("0.55 0.60"), VALIDATE_LUB ("squeeze full"), VALIDATE_ST (1e-3),
-# OMP_NUM_THREADS. At the defaults Verlet costs ~1e7 steps per strain: hours.
+# VALIDATE_BIN (binaries, default bin/), OMP_NUM_THREADS. At the defaults Verlet
+# costs ~1e7 steps per strain: hours. The reduced run in
+# tests/bench/RESULTS-overdamped.md (St = 0.01, N = 200) takes ~15 CPU minutes.
+# Prints the CPU seconds (user+sys) of every run.
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
-PATH="$top/bin:$PATH"
+PATH="${VALIDATE_BIN:-$top/bin}:$PATH"
 rheo="/usr/bin/python3 $top/tests/bench/overdamped_rheo.py"
 work=${VALIDATE_WORK:-$(mktemp -d)}
 st=${VALIDATE_ST:-1e-3}
@@ -30,9 +33,12 @@ for phi in ${VALIDATE_PHI:-0.55 0.60}; do
     sf-run -q --strain "${VALIDATE_PRESHEAR:-2}" "$d/o.scene" < "$d/init.sf" > "$d/pre.sf"
     S=${VALIDATE_STRAIN:-3}
     # a frame every ~0.01 strain for both
-    sf-run -q --strain "$S" -e 20 "$d/o.scene" < "$d/pre.sf" > "$d/o.sf"
+    /usr/bin/time -f '%U %S' -o "$d/o.time" \
+        sf-run -q --strain "$S" -e 20 "$d/o.scene" < "$d/pre.sf" > "$d/o.sf"
     ve=$(awk -v s="$st" 'BEGIN { printf "%d", 0.01 / (s * 0.2 * 4 / 9 * 1e-3) }')
-    sf-run -q --strain "$S" -e "$ve" "$d/v.scene" < "$d/pre.sf" > "$d/v.sf"
+    /usr/bin/time -f '%U %S' -o "$d/v.time" \
+        sf-run -q --strain "$S" -e "$ve" "$d/v.scene" < "$d/pre.sf" > "$d/v.sf"
+    echo "$lub phi=$phi: N ${VALIDATE_N:-800}, St $st, strain $S after ${VALIDATE_PRESHEAR:-2}; CPU s overdamped $(awk '{ print $1 + $2 }' "$d/o.time"), verlet $(awk '{ print $1 + $2 }' "$d/v.time")"
     set -- $($rheo "$d/o.sf" 0); o_mu=$3 o_emu=$4 o_p=$5 o_ep=$6 o_j=$7 o_ej=$8
     set -- $($rheo "$d/v.sf" 0); v_mu=$3 v_emu=$4 v_p=$5 v_ep=$6 v_j=$7 v_ej=$8
     for q in "mu $o_mu $o_emu $v_mu $v_emu" "P/(eta*gdot) $o_p $o_ep $v_p $v_ep" "J $o_j $o_ej $v_j $v_ej"; do
