@@ -22,13 +22,33 @@ double sf_engine_u_inf(const struct sf_engine *e, size_t i)
 {
     if (e->flow.kind == SF_FLOW_REST) return 0.0;
     if (e->flow.kind == SF_FLOW_SHEAR) return e->flow.rate * (e->x[3 * i + 1] - 0.5 * e->box[1]);
+    if (e->flow_cache && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 1];
     return sf_flow_velocity(&e->flow, e->x[3 * i + 1]);
 }
 
 double sf_engine_omega_inf_z(const struct sf_engine *e, size_t i)
 {
     if (e->flow.kind == SF_FLOW_REST) return 0.0;
+    if (e->flow_cache && e->rotation && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 2];
     return -0.5 * sf_flow_gradient(&e->flow, e->x[3 * i + 1]);
+}
+
+/* u_inf (and omega_inf_z with rotation) at the current positions, so that the
+ * drag, the tangential terms and the skin bookkeeping evaluate sin/cos (or a
+ * table lookup) once per particle and position. Same values as uncached. */
+static void update_flow_cache(struct sf_engine *e)
+{
+    double *c = e->flow_cache;
+    if (!c) return;
+    const size_t n = e->n;
+    const int rot = e->rotation;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        double y = e->x[3 * i + 1];
+        c[3 * i + 1] = sf_flow_velocity(&e->flow, y);
+        c[3 * i + 2] = rot ? -0.5 * sf_flow_gradient(&e->flow, y) : 0.0;
+        c[3 * i] = y;
+    }
 }
 
 static void *xcalloc(size_t n, size_t size, int *failed)
@@ -61,6 +81,11 @@ void sf_engine_destroy(struct sf_engine *e)
     free(e->pair_count);
     free(e->pairs);
     free(e->disp);
+    free(e->active_start);
+    free(e->pair_mirror);
+    free(e->pair_cursor);
+    free(e->pair_work);
+    free(e->flow_cache);
     free(e);
 }
 
@@ -117,6 +142,9 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     e->disp = xcalloc(3 * n, sizeof(double), &failed);
     e->pair_start = xcalloc(n + 1, sizeof(size_t), &failed);
     e->pair_count = xcalloc(n, sizeof(int32_t), &failed);
+    e->active_start = xcalloc(n + 1, sizeof(size_t), &failed);
+    e->pair_cursor = xcalloc(n, sizeof(int32_t), &failed);
+    if (e->flow.kind != SF_FLOW_REST && e->flow.kind != SF_FLOW_SHEAR) e->flow_cache = xcalloc(3 * n, sizeof(double), &failed);
     if (failed) { err = sf_err_set(SF_ERR_NOMEM, "out of memory for %zu particles", n); goto fail; }
     e->a_small = HUGE_VAL;
     for (size_t i = 0; i < n; i++) {
@@ -135,6 +163,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
             }
             e->x[3 * i + d] = wrap(pos[3 * i + d], e->box[d]);
         }
+        if (e->flow_cache) e->flow_cache[3 * i] = NAN; /* nothing cached yet */
     }
     const double *vel = sf_frame_f64(frame, SF_FIELD_VELOCITY, 3);
     if (vel) memcpy(e->v, vel, 3 * n * sizeof(double));
@@ -158,6 +187,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
             if (inst->range > e->range) e->range = inst->range;
         }
         if (d->torque) e->rotation = 1;
+        if (d->pair_once) e->pair_once = 1;
     }
     if (e->rotation) {
         e->omega = xcalloc(3 * n, sizeof(double), &failed);
@@ -223,9 +253,50 @@ static int need_rebuild(const struct sf_engine *e)
     return 2 * sqrt(m2) + affine > e->skin;
 }
 
+/* Active indices (prefix sums of pair_count) and, for every entry with j < i,
+ * the active index of the same pair seen from j: pair effects compute each
+ * pair once (from the side with j > i) into e->pair_work and each particle
+ * then sums its entries in list order, the other side's negated — bitwise
+ * what computing it again from that side gives (F_ji = -F_ij exactly). */
+static enum sf_err update_mirror(struct sf_engine *e)
+{
+    const size_t n = e->n;
+    size_t *as = e->active_start;
+    as[0] = 0;
+    for (size_t i = 0; i < n; i++) as[i + 1] = as[i] + (size_t)e->pair_count[i];
+    size_t total = as[n];
+    if (total > e->active_capacity || !e->pair_mirror) {
+        size_t cap = total + total / 4 + 16;
+        size_t *m = realloc(e->pair_mirror, cap * sizeof *m);
+        if (m) e->pair_mirror = m;
+        double *w = m ? realloc(e->pair_work, cap * SF_PAIR_WORK * sizeof *w) : NULL;
+        if (!w) return sf_err_set(SF_ERR_NOMEM, "out of memory (pair scratch of %zu entries)", cap);
+        e->pair_work = w;
+        e->active_capacity = cap;
+    }
+    /* The entries of j with index > j are the i > j whose lists hold j, in
+     * increasing i: walking i upwards, (i, j) is the next of them
+     * (e->pair_cursor[j] starts at j's count of entries below j). */
+    int32_t *cursor = e->pair_cursor;
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const int32_t m = e->pair_count[i];
+        for (int32_t q = 0; q < m && (size_t)p[q].j < i; q++) {
+            const size_t j = (size_t)p[q].j;
+            const int32_t u = cursor[j]++;
+            if (u >= e->pair_count[j] || (size_t)e->pairs[e->pair_start[j] + (size_t)u].j != i)
+                return sf_err_set(SF_ERR_NUMERIC, "step %lld: internal error: the pair list is not symmetric",
+                                  (long long)e->step);
+            e->pair_mirror[as[i] + (size_t)q] = as[j] + (size_t)u;
+        }
+    }
+    return SF_OK;
+}
+
 enum sf_err sf_engine_update_pairs(struct sf_engine *e)
 {
     e->max_overlap = 0;
+    update_flow_cache(e);
     if (!e->has_pair_effects) return SF_OK;
     if (need_rebuild(e)) {
         enum sf_err err = sf_neighbor_build(e->neighbor, e->x, e->radius, e->box, e->lees_edwards, e->le_offset,
@@ -252,7 +323,7 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
 #pragma omp parallel for schedule(static) reduction(max : max_overlap) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         struct sf_pair *p = e->pairs + nl->start[i];
-        int32_t m = 0;
+        int32_t m = 0, lower = 0;
         const double ai = e->radius[i];
         for (size_t q = nl->start[i]; q < nl->start[i + 1]; q++) {
             size_t j = (size_t)nl->list[q];
@@ -280,14 +351,16 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
                 pp->n[1] = d[1] * inv;
                 pp->n[2] = d[2] * inv;
             }
+            if (j < i) lower = m;
             pp->r = r;
             pp->gap = r - contact;
             if (-pp->gap > max_overlap) max_overlap = -pp->gap;
         }
         e->pair_count[i] = m;
+        e->pair_cursor[i] = lower;
     }
     e->max_overlap = max_overlap;
-    return SF_OK;
+    return e->pair_once ? update_mirror(e) : SF_OK;
 }
 
 void sf_engine_eval(const struct sf_engine *e, int classes, const double *v, const double *omega, int affine,
@@ -345,6 +418,21 @@ void sf_engine_advance(struct sf_engine *e, double dt, double *v)
     e->time_since_build += dt;
 }
 
+/* x * 0 is 0 for finite x and NaN for NaN or Inf; NaN survives the sums. */
+static int all_finite(const double *p, size_t n)
+{
+    double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+    size_t m = 0;
+    for (; m + 4 <= n; m += 4) {
+        a0 += p[m] * 0.0;
+        a1 += p[m + 1] * 0.0;
+        a2 += p[m + 2] * 0.0;
+        a3 += p[m + 3] * 0.0;
+    }
+    for (; m < n; m++) a0 += p[m] * 0.0;
+    return (a0 + a1) + (a2 + a3) == 0;
+}
+
 enum sf_err sf_engine_check_finite(const struct sf_engine *e)
 {
     struct { const char *name; const double *p; } q[] = {
@@ -352,10 +440,8 @@ enum sf_err sf_engine_check_finite(const struct sf_engine *e)
     };
     for (size_t k = 0; k < sizeof q / sizeof *q; k++) {
         if (!q[k].p) continue;
-        int bad = 0;
         const size_t n3 = 3 * e->n;
-        for (size_t m = 0; m < n3; m++) bad |= !isfinite(q[k].p[m]);
-        if (!bad) continue;
+        if (all_finite(q[k].p, n3)) continue;
         for (size_t m = 0; m < n3; m++)
             if (!isfinite(q[k].p[m]))
                 return sf_err_set(SF_ERR_NUMERIC, "step %lld: particle %zu: %s component %zu is %g",

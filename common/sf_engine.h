@@ -63,7 +63,12 @@
  * velocity of j's image is v_j + image * e->le_velocity x. Each particle sums
  * its own pair forces in this fixed order, so results do not depend on the
  * thread count, and the force of a pair seen from j is bitwise the negative of
- * the one seen from i (F_ji = -F_ij exactly).
+ * the one seen from i (F_ji = -F_ij exactly). An effect with pair_once = 1
+ * uses this to compute each pair once: from the entry with j > i into
+ * e->pair_work[SF_PAIR_WORK * (active_start[i] + q) ...]; the entry with
+ * j < i finds that slot at pair_mirror[active_start[i] + q] and negates
+ * (bitwise what computing it from that side gives), then each particle sums
+ * its entries in list order as before.
  *
  * Integrators register through struct sf_integrator_desc (sf_integrator_find);
  * the overdamped one is declared weak here. NOTE for sf_overdamped.c: a weak
@@ -87,6 +92,8 @@ struct sf_neighbor;
 struct sf_engine;
 
 enum { SF_EFFECT_CONSERVATIVE = 1, SF_EFFECT_RESISTIVE = 2, SF_EFFECT_ALL = 3 };
+/* Scratch doubles per active pair entry in e->pair_work. */
+#define SF_PAIR_WORK 9
 /* Loops over fewer particles than this run on one thread (OpenMP start-up
  * costs more than it saves, and the result does not depend on it). */
 #ifndef SF_OMP_MIN
@@ -119,6 +126,7 @@ struct sf_effect_desc {
     int classes;          /* SF_EFFECT_CONSERVATIVE or SF_EFFECT_RESISTIVE */
     int pairwise;         /* acts on pairs */
     int torque;           /* makes torques: rotation is carried when on */
+    int pair_once;        /* computes each pair once into e->pair_work (needs e->pair_mirror) */
     /* Read parameters, allocate state; set *range to the largest gap [a] at
      * which the effect acts (pair effects; 0 = contact only). */
     enum sf_err (*init)(void **state, const struct sf_scene_component *c, const struct sf_engine *e, double *range);
@@ -197,6 +205,7 @@ struct sf_engine {
     struct sf_effect_instance *effects;
     double range;                /* [a] largest interaction gap over pair effects */
     int has_pair_effects;
+    int pair_once;               /* an effect uses pair_mirror / pair_work */
     /* neighbours and active pairs */
     double skin;                 /* [a] */
     struct sf_neighbor *neighbor;
@@ -208,6 +217,16 @@ struct sf_engine {
     double time_since_build;
     long n_builds;
     double max_overlap;          /* [a] largest overlap at the last pair update */
+    /* compute-once pair forces (effects with pair_once; see "Pairs" above) */
+    size_t *active_start;        /* n + 1: entry q of particle i has active index active_start[i] + q */
+    size_t *pair_mirror;         /* per active index of an entry with j < i: the active index of the
+                                    same pair seen from j (the entry with j > i computes it) */
+    double *pair_work;           /* SF_PAIR_WORK doubles per active index, scratch for effects */
+    int32_t *pair_cursor;        /* n, scratch of the mirror computation */
+    size_t active_capacity;
+    /* imposed flow at the positions of the last pair update (non-shear flows):
+     * 3n of (y, u_inf, omega_inf_z); sf_engine_u_inf uses an entry while y is unchanged */
+    double *flow_cache;
     /* time */
     int64_t step;
     double time;

@@ -42,14 +42,21 @@ enum sf_err sf_neighbor_build(struct sf_neighbor *nl, const double *x, const dou
 static inline int sf_neighbor_separation(const double *xi, const double *xj, const double box[3],
                                          const double inv_box[3], int le, double offset, double d[3])
 {
+    /* rint(t) is 0 for |t| <= 0.5 (ties to even): the shift is skipped then,
+     * which is the common case for wrapped positions (same result) */
     double dy = xi[1] - xj[1];
-    double ky = rint(dy * inv_box[1]);
-    dy -= ky * box[1];
+    double ty = dy * inv_box[1], ky = 0;
+    if (fabs(ty) > 0.5) {
+        ky = rint(ty);
+        dy -= ky * box[1];
+    }
     double dx = xi[0] - xj[0];
-    if (le) dx -= ky * offset;
-    dx -= box[0] * rint(dx * inv_box[0]);
+    if (le && ky != 0) dx -= ky * offset;
+    double tx = dx * inv_box[0];
+    if (fabs(tx) > 0.5) dx -= box[0] * rint(tx);
     double dz = xi[2] - xj[2];
-    dz -= box[2] * rint(dz * inv_box[2]);
+    double tz = dz * inv_box[2];
+    if (fabs(tz) > 0.5) dz -= box[2] * rint(tz);
     d[0] = dx;
     d[1] = dy;
     d[2] = dz;

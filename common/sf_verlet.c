@@ -66,14 +66,20 @@ static void kick(struct sf_engine *e)
 {
     const size_t n = e->n;
     const double hdt = 0.5 * e->dt;
+    double *restrict v = e->v;
+    const double *restrict f = e->force, *restrict im = e->inv_mass;
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
-        double s = hdt * e->inv_mass[i];
-        for (int d = 0; d < 3; d++) e->v[3 * i + d] += s * e->force[3 * i + d];
-        if (e->rotation) {
-            double r = hdt * e->inv_inertia[i];
-            for (int d = 0; d < 3; d++) e->omega[3 * i + d] += r * e->torque[3 * i + d];
-        }
+        double s = hdt * im[i];
+        for (int d = 0; d < 3; d++) v[3 * i + d] += s * f[3 * i + d];
+    }
+    if (!e->rotation) return;
+    double *restrict w = e->omega;
+    const double *restrict t = e->torque, *restrict ii = e->inv_inertia;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        double r = hdt * ii[i];
+        for (int d = 0; d < 3; d++) w[3 * i + d] += r * t[3 * i + d];
     }
 }
 

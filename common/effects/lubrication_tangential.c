@@ -39,6 +39,9 @@ static void cross(const double a[3], const double b[3], double out[3])
     out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+/* Each pair once, from the side with j > i, into e->pair_work (F, n x F, pump
+ * torque); see sf_engine_update_pairs. Seen from j, F and the pump torque are
+ * negated and n x F is unchanged, bitwise. */
 static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
 {
     const struct tangential *s = state;
@@ -47,16 +50,19 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     const double *v = ev->v, *w = ev->omega, *rad = e->radius;
     const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
     const double rot0 = 8 * M_PI * s->eta;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    double *work = e->pair_work;
+    const size_t *as = e->active_start, *mirror = e->pair_mirror;
+    const int pump = s->pump;
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t m = e->pair_count[i];
-        double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
-        double S[9] = {0};
         const double ai = rad[i];
         for (int32_t q = 0; q < m; q++) {
-            if (p[q].gap > s->h_max) continue;
             const size_t j = (size_t)p[q].j;
+            if (j < i || p[q].gap > s->h_max) continue;
             const double aj = rad[j];
             const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
             const double sum = lo + hi;
@@ -71,20 +77,44 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
             u[1] = v[3 * i + 1] - v[3 * j + 1] - c[1];
             u[2] = v[3 * i + 2] - v[3 * j + 2] - c[2];
             double un = u[0] * nn[0] + u[1] * nn[1] + u[2] * nn[2];
-            double F[3], T[3];
-            for (int d = 0; d < 3; d++) F[d] = -ct * (u[d] - un * nn[d]);
-            cross(nn, F, T);
-            for (int d = 0; d < 3; d++) {
-                f[d] += F[d];
-                t[d] += -ai * T[d];
-            }
-            if (s->pump) {
+            double *W = work + SF_PAIR_WORK * (as[i] + (size_t)q);
+            for (int d = 0; d < 3; d++) W[d] = -ct * (u[d] - un * nn[d]);
+            cross(nn, W, W + 3);
+            if (pump) {
                 double cp = cp0 * lo * lo * hi * hi / sum * lg;
                 double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
                 double dn = dw[0] * nn[0] + dw[1] * nn[1] + dw[2] * nn[2];
-                for (int d = 0; d < 3; d++) t[d] += -cp * (dw[d] - dn * nn[d]);
+                for (int d = 0; d < 3; d++) W[6 + d] = -cp * (dw[d] - dn * nn[d]);
             }
+        }
+    }
+#pragma omp for schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        const int32_t m = e->pair_count[i];
+        double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+        double S[9] = {0};
+        const double ai = rad[i];
+        for (int32_t q = 0; q < m; q++) {
+            if (p[q].gap > s->h_max) continue;
+            const size_t k = as[i] + (size_t)q;
+            const double *W;
+            double F[3], P[3];
+            if ((size_t)p[q].j > i) {
+                W = work + SF_PAIR_WORK * k;
+                for (int d = 0; d < 3; d++) F[d] = W[d], P[d] = W[6 + d];
+            } else {
+                W = work + SF_PAIR_WORK * mirror[k];
+                for (int d = 0; d < 3; d++) F[d] = -W[d], P[d] = -W[6 + d];
+            }
+            for (int d = 0; d < 3; d++) {
+                f[d] += F[d];
+                t[d] += -ai * W[3 + d];
+            }
+            if (pump)
+                for (int d = 0; d < 3; d++) t[d] += P[d];
             if (ev->stress) {
+                const double *nn = p[q].n;
                 double hr = 0.5 * p[q].r;
                 for (int a = 0; a < 3; a++) {
                     double ra = hr * nn[a];
@@ -104,6 +134,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
         }
         if (ev->stress)
             for (int a = 0; a < 9; a++) ev->stress[9 * i + a] += S[a];
+    }
     }
 }
 
@@ -182,6 +213,6 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
 }
 
 const struct sf_effect_desc sf_effect_lubrication_tangential = {
-    .name = "lubrication_tangential", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 1,
+    .name = "lubrication_tangential", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 1, .pair_once = 1,
     .init = init, .compute = compute, .free = free, .diagonal = diagonal, .offdiagonal = offdiagonal,
 };
