@@ -23,6 +23,8 @@ static void usage(FILE *fp)
             "      --strain S     run until the strain max|du_inf/dy| t reaches S (rounded up to a step)\n"
             "      --time T       run for a time T (rounded up to a step)\n"
             "  -e, --every N      write a frame every N steps (default 0: only the last frame)\n"
+            "      --every-time T write a frame whenever the time crosses a multiple of T\n"
+            "      --every-strain S  write a frame whenever the strain max|du_inf/dy| t crosses a multiple of S\n"
             "      --initial      also write the starting frame\n"
             "  -i, --input FILE   read frames from FILE instead of stdin (needed for H5MD)\n"
             "  -o, --output FILE  write to FILE (.h5 = H5MD) instead of stdout\n"
@@ -55,17 +57,18 @@ static void list_effects(void)
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-run", argc, argv);
-    enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL };
+    enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL, OPT_EVERY_TIME, OPT_EVERY_STRAIN };
     static const struct option longopts[] = {
         {"steps", required_argument, 0, 'n'},   {"strain", required_argument, 0, OPT_STRAIN},
         {"time", required_argument, 0, OPT_TIME}, {"every", required_argument, 0, 'e'},
         {"initial", no_argument, 0, OPT_INITIAL}, {"input", required_argument, 0, 'i'},
         {"output", required_argument, 0, 'o'},  {"dt", required_argument, 0, OPT_DT},
         {"force", no_argument, 0, OPT_FORCE},   {"threads", required_argument, 0, 'j'},
-        {"list-effects", no_argument, 0, OPT_LIST}, SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
+        {"list-effects", no_argument, 0, OPT_LIST}, {"every-time", required_argument, 0, OPT_EVERY_TIME},
+        {"every-strain", required_argument, 0, OPT_EVERY_STRAIN}, SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
     long steps = -1, every = 0, threads = 0;
-    double strain = -1, run_time = -1, dt = 0;
-    int force = 0, initial = 0, bad = 0, n_len = 0;
+    double strain = -1, run_time = -1, dt = 0, every_time = 0, every_strain = 0;
+    int force = 0, initial = 0, bad = 0, n_len = 0, n_every = 0;
     const char *input = NULL, *output = NULL;
     int opt;
     while ((opt = getopt_long(argc, argv, "n:e:i:o:j:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
@@ -82,7 +85,9 @@ int main(int argc, char **argv)
         case 'n': e = sf_parse_long(optarg, 0, 1L << 62, "--steps", &steps); n_len++; break;
         case OPT_STRAIN: e = sf_parse_double(optarg, 0, HUGE_VAL, "--strain", &strain); n_len++; break;
         case OPT_TIME: e = sf_parse_double(optarg, 0, HUGE_VAL, "--time", &run_time); n_len++; break;
-        case 'e': e = sf_parse_long(optarg, 0, 1L << 62, "--every", &every); break;
+        case 'e': e = sf_parse_long(optarg, 0, 1L << 62, "--every", &every); n_every++; break;
+        case OPT_EVERY_TIME: e = sf_parse_positive(optarg, "--every-time", &every_time); n_every++; break;
+        case OPT_EVERY_STRAIN: e = sf_parse_positive(optarg, "--every-strain", &every_strain); n_every++; break;
         case OPT_INITIAL: initial = 1; break;
         case 'i': input = optarg; break;
         case 'o': output = optarg; break;
@@ -95,6 +100,7 @@ int main(int argc, char **argv)
         if (e) { sf_log_error("%s", sf_err_message()); bad = 1; }
     }
     if (n_len > 1) { sf_log_error("--steps, --strain and --time: give only one"); bad = 1; }
+    if (n_every > 1) { sf_log_error("--every, --every-time and --every-strain: give only one"); bad = 1; }
     if (n_len == 0) { sf_log_error("--steps: give the run length (--steps, --strain or --time)"); bad = 1; }
     if (argc - optind > 1) { sf_log_error("%s: only one scene operand is allowed", argv[optind + 1]); bad = 1; }
     if (bad) {
@@ -179,23 +185,42 @@ int main(int argc, char **argv)
         }
     }
 
+    double every_t = every_time; /* [time] frames when the time crosses a multiple (0: off) */
+    if (every_strain > 0) {
+        double g = sf_flow_max_gradient(&eng->flow);
+        if (!(g > 0)) {
+            err = sf_err_set(SF_ERR_USAGE, "--every-strain: the flow has no shear rate; use --every or --every-time");
+            goto fail_early;
+        }
+        every_t = every_strain / g;
+    }
+
     struct sf_sink *sink = NULL;
     if ((err = sf_sink_open(&sink, output, 0))) goto fail_early;
     if (initial) {
         if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) goto fail_sink;
     }
-    double t0 = sf_tool_now();
+    /* a checkpoint every few seconds: on NaN/Inf the run is replayed from it
+     * (bitwise, like a restart) to write the last good frame */
+    struct sf_frame snap;
+    sf_frame_init(&snap);
+    if ((err = sf_frame_copy(&snap, &frame)) || (err = sf_engine_to_frame(eng, &snap))) goto fail_snap;
+    double t0 = sf_tool_now(), t_snap = t0, time0 = eng->time;
     double gmax = sf_flow_max_gradient(&eng->flow);
-    int warned = 0, stopped = 0;
-    long long done = 0;
+    int warned = 0, stopped = 0, nonfinite = 0;
+    long long done = 0, written = initial ? (long long)eng->step : -1;
     for (long long s = 1; s <= total; s++) {
         int stop = sf_tool_interrupted();
         int last = s == total || (t_end < HUGE_VAL && eng->time + eng->dt >= t_end * (1 - 1e-12));
+        double tb = eng->time;
+        /* stress when a time multiple may be crossed in this step (2 dt: adaptive dt may grow) */
+        int near = every_t > 0 && floor((tb + 2 * eng->dt) / every_t) > floor(tb / every_t);
         int out = last || stop || (every > 0 && s % every == 0);
-        eng->want_stress = out;
+        eng->want_stress = out || near;
         if ((err = sf_engine_step(eng))) break;
-        if ((err = sf_engine_check_finite(eng))) break;
+        if ((err = sf_engine_check_finite(eng))) { nonfinite = 1; break; }
         done = s;
+        if (every_t > 0 && floor(eng->time / every_t) > floor(tb / every_t)) out = 1;
         if (!warned && eng->max_overlap > eng->overlap_warn * eng->a_small) {
             sf_log_warn("step %lld: largest overlap %.4g a exceeds overlap_warn %g a", (long long)eng->step,
                         eng->max_overlap / eng->a_small, eng->overlap_warn);
@@ -203,27 +228,52 @@ int main(int argc, char **argv)
         }
         if (out) {
             if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) break;
+            written = (long long)eng->step;
         }
         if (stop) { stopped = 1; break; }
         if (last) break;
         if (sf_tool_progress_due()) {
-            double el = sf_tool_now() - t0, rate = (double)s / (el > 0 ? el : 1e-9);
-            sf_tool_progress("step %lld/%lld strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
-                             "overlap %.3g a",
-                             (long long)eng->step, total, gmax * eng->dt * (double)s, rate, rate * (double)eng->n,
-                             (double)(total - s) / rate, eng->max_overlap / eng->a_small);
+            double now = sf_tool_now(), el = now - t0, rate = (double)s / (el > 0 ? el : 1e-9);
+            double run = eng->time - time0; /* engine time: right for adaptive dt too */
+            double eta = t_end < HUGE_VAL ? (run > 0 ? (t_end - eng->time) / run * el : 0.0) : (double)(total - s) / rate;
+            char of[32] = "";
+            if (t_end == HUGE_VAL) snprintf(of, sizeof of, "/%lld", total);
+            sf_tool_progress("step %lld%s strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
+                             "overlap %.3g a%s%s",
+                             (long long)eng->step, of, gmax * run, rate, rate * (double)eng->n, eta,
+                             eng->max_overlap / eng->a_small, eng->integrator_status[0] ? ", " : "",
+                             eng->integrator_status);
+            if (now - t_snap > 5.0 && !sf_engine_to_frame(eng, &snap)) t_snap = now;
         }
     }
     if (err) {
         int st = sf_log_fail(err);
+        if (nonfinite) {
+            /* the state before this step: replay from the checkpoint */
+            long long good = (long long)eng->step - 1;
+            struct sf_engine *re = NULL;
+            enum sf_err e2 = good == written ? SF_OK : sf_engine_create(&re, &scene, &snap, force, dt);
+            if (re && !(e2 = sf_engine_start(re, &snap)))
+                while (re->step < good) {
+                    re->want_stress = re->step + 1 == good;
+                    if ((e2 = sf_engine_step(re))) break;
+                }
+            if (re && !e2 && re->step == good && !(e2 = sf_engine_to_frame(re, &snap)) && !(e2 = sf_sink_write(sink, &snap)))
+                written = good;
+            if (e2) sf_log_fail(e2);
+            sf_engine_destroy(re);
+            if (written == good) sf_log_error("wrote the last good frame (step %lld)", good);
+        }
         if (done > 0 || initial) sf_log_error("the frames written before step %lld are complete", (long long)eng->step);
         enum sf_err ce = sf_sink_close(sink);
         if (ce) sf_log_fail(ce);
+        sf_frame_free(&snap);
         sf_engine_destroy(eng);
         sf_scene_free(&scene);
         sf_frame_free(&frame);
         return st;
     }
+    sf_frame_free(&snap);
     double el = sf_tool_now() - t0;
     sf_log_verbose("%lld steps in %.3f s: %.4g particle-steps/s, %ld neighbour builds", done, el,
                    el > 0 ? (double)done * (double)eng->n / el : 0.0, eng->n_builds);
@@ -238,6 +288,8 @@ int main(int argc, char **argv)
     }
     return sf_io_close_stdout() ? 1 : 0;
 
+fail_snap:
+    sf_frame_free(&snap);
 fail_sink:
     sf_sink_abort(sink);
 fail_early: {
