@@ -42,6 +42,18 @@ static void update_flow_cache(struct sf_engine *e)
     if (!c) return;
     const size_t n = e->n;
     const int rot = e->rotation;
+    if (e->flow.kind == SF_FLOW_KOLMOGOROV) {
+        /* sf_flow_velocity / sf_flow_gradient written out (same expressions, same values) */
+        const double k = 2 * M_PI / e->flow.Ly, rate = e->flow.rate;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+        for (size_t i = 0; i < n; i++) {
+            double y = e->x[3 * i + 1];
+            c[3 * i + 1] = rate * sin(k * y);
+            c[3 * i + 2] = rot ? -0.5 * (rate * k * cos(k * y)) : 0.0;
+            c[3 * i] = y;
+        }
+        return;
+    }
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         double y = e->x[3 * i + 1];
