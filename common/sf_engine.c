@@ -45,12 +45,22 @@ static void update_flow_cache(struct sf_engine *e)
     if (e->flow.kind == SF_FLOW_KOLMOGOROV) {
         /* sf_flow_velocity / sf_flow_gradient written out (same expressions, same values) */
         const double k = 2 * M_PI / e->flow.Ly, rate = e->flow.rate;
+        if (rot) {
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-        for (size_t i = 0; i < n; i++) {
-            double y = e->x[3 * i + 1];
-            c[3 * i + 1] = rate * sin(k * y);
-            c[3 * i + 2] = rot ? -0.5 * (rate * k * cos(k * y)) : 0.0;
-            c[3 * i] = y;
+            for (size_t i = 0; i < n; i++) {
+                double y = e->x[3 * i + 1];
+                c[3 * i + 1] = rate * sin(k * y);
+                c[3 * i + 2] = -0.5 * (rate * k * cos(k * y));
+                c[3 * i] = y;
+            }
+        } else {
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+            for (size_t i = 0; i < n; i++) {
+                double y = e->x[3 * i + 1];
+                c[3 * i + 1] = rate * sin(k * y);
+                c[3 * i + 2] = 0.0;
+                c[3 * i] = y;
+            }
         }
         return;
     }
@@ -329,20 +339,28 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
     }
     const struct sf_neighbor *nl = e->neighbor;
     const double inv_box[3] = {1.0 / e->box[0], 1.0 / e->box[1], 1.0 / e->box[2]};
-    const double range = e->range;
+    const double box[3] = {e->box[0], e->box[1], e->box[2]};
+    const double range = e->range, r_min = 1e-12 * e->a_small, off = e->le_offset;
+    const int le = e->lees_edwards;
+    /* locals, so that the stores into the pair list do not force reloads */
+    const double *restrict x = e->x, *restrict rad = e->radius;
+    const size_t *restrict start = nl->start;
+    const int32_t *restrict list = nl->list;
+    struct sf_pair *restrict pairs = e->pairs;
+    int32_t *restrict count = e->pair_count, *restrict cursor = e->pair_cursor;
     double max_overlap = 0;
     const size_t n = e->n;
 #pragma omp parallel for schedule(static) reduction(max : max_overlap) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
-        struct sf_pair *p = e->pairs + nl->start[i];
+        struct sf_pair *p = pairs + start[i];
         int32_t m = 0, lower = 0;
-        const double ai = e->radius[i];
-        for (size_t q = nl->start[i]; q < nl->start[i + 1]; q++) {
-            size_t j = (size_t)nl->list[q];
+        const double ai = rad[i];
+        const double *xi = x + 3 * i;
+        for (size_t q = start[i]; q < start[i + 1]; q++) {
+            size_t j = (size_t)list[q];
             double d[3];
-            int img = sf_neighbor_separation(e->x + 3 * i, e->x + 3 * j, e->box, inv_box, e->lees_edwards,
-                                             e->le_offset, d);
-            double contact = ai + e->radius[j];
+            int img = sf_neighbor_separation(xi, x + 3 * j, box, inv_box, le, off, d);
+            double contact = ai + rad[j];
             double rc = contact + range;
             double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             if (!(r2 < rc * rc)) continue;
@@ -350,13 +368,13 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
             struct sf_pair *pp = &p[m++];
             pp->j = (int32_t)j;
             pp->image = img;
-            if (r < 1e-12 * e->a_small) {
+            if (r < r_min) {
                 /* coincident centres (SPEC §7): an arbitrary but antisymmetric normal */
-                double s = i < j ? 1.0 : -1.0;
-                pp->n[0] = s;
+                double sg = i < j ? 1.0 : -1.0;
+                pp->n[0] = sg;
                 pp->n[1] = 0;
                 pp->n[2] = 0;
-                r = 1e-12 * e->a_small;
+                r = r_min;
             } else {
                 double inv = 1.0 / r;
                 pp->n[0] = d[0] * inv;
@@ -368,8 +386,8 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
             pp->gap = r - contact;
             if (-pp->gap > max_overlap) max_overlap = -pp->gap;
         }
-        e->pair_count[i] = m;
-        e->pair_cursor[i] = lower;
+        count[i] = m;
+        cursor[i] = lower;
     }
     e->max_overlap = max_overlap;
     return e->pair_once ? update_mirror(e) : SF_OK;
