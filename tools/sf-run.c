@@ -206,6 +206,10 @@ int main(int argc, char **argv)
     sf_frame_init(&snap);
     if ((err = sf_frame_copy(&snap, &frame)) || (err = sf_engine_to_frame(eng, &snap))) goto fail_snap;
     double t0 = sf_tool_now(), t_snap = t0, time0 = eng->time;
+    double snap_every = 5.0; /* [s] wall time between checkpoints (SF_RUN_CHECKPOINT_SECONDS) */
+    const char *snap_env = getenv("SF_RUN_CHECKPOINT_SECONDS");
+    if (snap_env && sf_parse_double(snap_env, 0, HUGE_VAL, "SF_RUN_CHECKPOINT_SECONDS", &snap_every))
+        sf_log_warn("%s; using 5", sf_err_message()), snap_every = 5.0;
     double gmax = sf_flow_max_gradient(&eng->flow);
     int warned = 0, stopped = 0, nonfinite = 0;
     long long done = 0, written = initial ? (long long)eng->step : -1;
@@ -243,7 +247,10 @@ int main(int argc, char **argv)
                              (long long)eng->step, of, gmax * run, rate, rate * (double)eng->n, eta,
                              eng->max_overlap / eng->a_small, eng->integrator_status[0] ? ", " : "",
                              eng->integrator_status);
-            if (now - t_snap > 5.0 && !sf_engine_to_frame(eng, &snap)) t_snap = now;
+        }
+        if ((s & 63) == 0) {
+            double now = sf_tool_now();
+            if (now - t_snap >= snap_every && !sf_engine_to_frame(eng, &snap)) t_snap = now;
         }
     }
     if (err) {

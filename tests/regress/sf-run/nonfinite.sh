@@ -23,6 +23,13 @@ def norm(p):
     return re.sub(rb'SFCK.{12}', b'SFCK', d, flags=re.S)
 sys.exit(0 if norm(sys.argv[1]) == norm(sys.argv[2]) else "last good frame differs from the run that stops there")
 PY
+# replayed from a checkpoint taken during the run (every 64 steps), not from the start
+set +e
+SF_RUN_CHECKPOINT_SECONDS=0 sf-run -n 1000 --dt 22 --force s.scene < init.sf > out1.sf 2> err.txt
+st=$?
+set -e
+[ "$st" -eq 1 ] || { echo "checkpoint 0: exit status $st"; exit 1; }
+cmp out.sf out1.sf || { echo "checkpoint 0: another last good frame"; exit 1; }
 # same with frames along the way (the last good frame is not written twice) and 2 threads
 set +e
 sf-run -j 2 -n 1000 -e 50 --dt 22 --force s.scene < init.sf > out2.sf 2> err.txt
