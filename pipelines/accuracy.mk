@@ -66,8 +66,8 @@ acc_set_st  = ST=$(1)
 acc_set_k   = STIFFNESS=$(1)
 acc_set_hc  = H_C=$(1)
 acc_set_box = HOM_BOX=$(1),$(1),$(1) LX=$(1)
-# dt_max = disp_max (numerically): dt is then fixed at that value for velocities < 1 a/time
-acc_set_od  = INTEGRATOR=overdamped DISP_MAX=$(1) OD_DT_MAX=$(1) OD_EVERY=$(shell awk 'BEGIN{print int($(ACC_SAMPLE)/($(ACC_ST)*$(1))+0.5)}')
+# the overdamped integrator at its default tolerance/preconditioner, disp_max varied
+acc_set_od  = INTEGRATOR=overdamped DISP_MAX=$(1)
 ACC_VARIANTS := base $(foreach v,$(ACC_DT_LIST),dt-$(v)) $(foreach v,$(ACC_ST_LIST),st-$(v)) \
   $(foreach v,$(ACC_K_LIST),k-$(v)) $(foreach v,$(ACC_HC_LIST),hc-$(v)) \
   $(foreach v,$(ACC_BOX_LIST),box-$(v)) $(foreach v,$(ACC_OD_LIST),od-$(v))

@@ -20,7 +20,8 @@ done; done
 grep -q 'o/kol/L200-phi0.60/r6.sf' kol.txt
 grep -q 'box 20,200,20' kol.txt
 # frames: (strain 40 - skip 20) / 0.04 = 500 configurations per realization
-grep -q 'strain 40, frame every 45000 steps' kol.txt
+grep -q 'strain 40, frame every 0.04 strain' kol.txt
+grep -q -- '--every-strain 0.04' kol.txt
 # fit: the law and collapse from both sets
 $M -f pipelines/fit.mk OUT=o > fit.txt
 grep -q 'o/fit/law.txt' fit.txt
