@@ -12,7 +12,9 @@
 # Verlet is also run for BENCH_COST_STEPS steps from the same checkpoint, for
 # its cost only (the overdamped cost does not depend on St): one more
 # speed-up column per value.
-# Writes tests/bench/RESULTS-overdamped.md (or BENCH_OUT).
+# Writes tests/bench/overdamped-N<N>-phi<PHI>.md (-St<ST> appended when ST is
+# not 0.01), or BENCH_OUT; RESULTS-overdamped.md is the hand-written summary of
+# those tables (never overwritten by this script).
 #
 # Knobs (environment), defaults are the reduced run; the full runs are listed
 # with their commands in RESULTS-overdamped.md:
@@ -41,10 +43,11 @@ export OMP_NUM_THREADS=${BENCH_THREADS:-1}
 rheo="/usr/bin/python3 $top/tests/bench/overdamped_rheo.py"
 work=${BENCH_WORK:-$(mktemp -d)}
 mkdir -p "$work"
-out=${BENCH_OUT:-$top/tests/bench/RESULTS-overdamped.md}
 n=${BENCH_N:-200}
 phi=${BENCH_PHI:-0.55}
 st=${BENCH_ST:-0.01}
+sfx=""; [ "$st" = 0.01 ] || sfx="-St$st"
+out=${BENCH_OUT:-$top/tests/bench/overdamped-N$n-phi$phi$sfx.md}
 win=${BENCH_STRAIN:-0.1}
 nframes=${BENCH_FRAMES:-40}
 jobs=${BENCH_JOBS:-2}
