@@ -9,7 +9,8 @@
 # VALIDATE_PHI ("0.55 0.60"), VALIDATE_LUB ("squeeze full"), VALIDATE_ST (1e-3),
 # VALIDATE_BIN (binaries, default bin/), OMP_NUM_THREADS. At the defaults Verlet
 # costs ~1e7 steps per strain: hours. The reduced run in
-# tests/bench/RESULTS-overdamped.md (St = 0.01, N = 200) takes ~15 CPU minutes.
+# tests/bench/RESULTS-overdamped.md (St = 0.01, N = 200,
+# 1 + 2 strain) took 9.4 CPU minutes.
 # Prints the CPU seconds (user+sys) of every run.
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
