@@ -119,6 +119,17 @@ struct sf_eval {
     double *stress;        /* 9n per-particle Pi_i = 1/2 sum r_ij (x) F_ij, or NULL */
 };
 
+/* The pair effects' shared stress term: add 1/2 r_ij (x) F_ij (F seen from i)
+ * to a particle's 9-component sum S (SPEC §1.5). */
+static inline void sf_pair_virial(double S[9], const struct sf_pair *p, const double F[3])
+{
+    double hr = 0.5 * p->r;
+    for (int a = 0; a < 3; a++) {
+        double ra = hr * p->n[a];
+        for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
+    }
+}
+
 /* An effect (common/effects/NAME.c). name matches the catalogue entry, whose
  * parameter table the scene was validated against. */
 struct sf_effect_desc {

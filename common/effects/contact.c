@@ -38,13 +38,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
             fy += F[1];
             fz += F[2];
             touched = 1;
-            if (ev->stress) {
-                double hr = 0.5 * p[q].r;
-                for (int a = 0; a < 3; a++) {
-                    double ra = hr * p[q].n[a];
-                    for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
-                }
-            }
+            if (ev->stress) sf_pair_virial(S, &p[q], F);
         }
         if (!touched) continue;
         ev->f[3 * i] += fx;

@@ -113,14 +113,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
             }
             if (pump)
                 for (int d = 0; d < 3; d++) t[d] += P[d];
-            if (ev->stress) {
-                const double *nn = p[q].n;
-                double hr = 0.5 * p[q].r;
-                for (int a = 0; a < 3; a++) {
-                    double ra = hr * nn[a];
-                    for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
-                }
-            }
+            if (ev->stress) sf_pair_virial(S, &p[q], F);
         }
         /* rotational drag toward the flow's vorticity */
         double wz_inf = ev->affine ? sf_engine_omega_inf_z(e, i) : 0.0;
