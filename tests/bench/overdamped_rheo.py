@@ -11,47 +11,19 @@ their errors: the reference's sigma_xy(t), P(t) are interpolated to this run's
 frame times, and the error is that of the frame-by-frame difference (4 blocks).
 While the two trajectories stay correlated this error is far below the
 statistical error of either average, so a systematic difference is resolved."""
-import struct
+import os
 import sys
-import zlib
 
 import numpy as np
 
-DT = {"f64": "<f8", "i32": "<i4", "i64": "<i8"}
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
+import sfstream  # noqa: E402
+
 
 
 def frames(path):
-    data = open(path, "rb").read()
-    if data[:2] == b"\x1f\x8b":
-        data = zlib.decompress(data, 16 + zlib.MAX_WBITS)
-    pos = 0
-    while pos < len(data):
-        start, header, fields = pos, {}, []
-        while True:
-            end = data.index(b"\n", pos)
-            line = data[pos:end].decode()
-            pos = end + 1
-            if line == "end":
-                break
-            key, _, val = line.partition(" ")
-            if key == "field":
-                name, dtype, comps, _unit = val.split()
-                fields.append((name, dtype, int(comps)))
-            else:
-                header[key] = val
-        n = int(header["n"])
-        arr = {}
-        for name, dtype, comps in fields:
-            size = n * comps * np.dtype(DT[dtype]).itemsize
-            arr[name] = np.frombuffer(data[pos:pos + size], dtype=DT[dtype]).reshape(n, comps)
-            pos += size
-        magic, crc, length = struct.unpack("<4sIQ", data[pos:pos + 16])
-        if magic != b"SFCK" or length != pos - start:
-            # length may count from the frame start or the file start; accept either
-            if length != pos:
-                raise SystemExit("bad trailer in %s" % path)
-        pos += 16
-        yield header, arr
+    for h in sfstream.frames(path, raw=True):  # trailers checked there
+        yield h, h["fields"]
 
 
 def series(path, skip):

@@ -13,45 +13,23 @@ usage: sfcheck.py FILE CHECK...
   same=OTHER           OTHER has the same header (but history) and identical arrays
 Exits 1 with a message on the first failed check."""
 import math
+import os
 import sys
-import struct
-import zlib
 
 import numpy as np
 
-DTYPES = {"f64": "<f8", "i32": "<i4", "i64": "<i8"}
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "lib"))
+import sfstream  # noqa: E402
+
 
 
 def read_frame(path):
-    data = open(path, "rb").read()
-    if data[:2] == b"\x1f\x8b":
-        data = zlib.decompress(data, 16 + zlib.MAX_WBITS)
-    pos = 0
-    header, fields = {}, []
-    while True:
-        end = data.index(b"\n", pos)
-        line = data[pos:end].decode()
-        pos = end + 1
-        if line == "end":
-            break
-        key, _, val = line.partition(" ")
-        if key == "field":
-            name, dtype, comps, unit = val.split()
-            fields.append((name, dtype, int(comps)))
-        else:
-            header[key] = val
-    n = int(header["n"])
-    arrays = {}
-    for name, dtype, comps in fields:
-        size = n * comps * np.dtype(DTYPES[dtype]).itemsize
-        a = np.frombuffer(data[pos:pos + size], dtype=DTYPES[dtype])
-        arrays[name] = a.reshape(n, comps) if comps > 1 else a
-        pos += size
-    magic, crc, length = struct.unpack("<4sIQ", data[pos:pos + 16])
-    if magic != b"SFCK" or length != pos or crc != zlib.crc32(data[:pos]):
-        fail("bad trailer")
-    if pos + 16 != len(data):
-        fail("more than one frame")
+    all_frames = list(sfstream.frames(path, raw=True))  # trailers checked there
+    if len(all_frames) != 1:
+        fail("%d frames, expected one" % len(all_frames))
+    header = all_frames[0]
+    arrays = header.pop("fields")
+    header.pop("order")
     return header, arrays
 
 

@@ -1,6 +1,10 @@
-"""Minimal independent reader of the sf stream (man sf-frame.5) for the
-interoperability checks: frames(path) yields dicts with the header values
-and the fields as numpy arrays."""
+"""Minimal independent reader of the sf stream (man sf-frame.5), shared by the
+test and benchmark scripts (interoperability checks, sf-init checks, the
+overdamped benchmark): frames(path) yields one dict per frame with the header
+values and, under "fields", the arrays as numpy arrays ((n,) for one
+component, (n, c) otherwise). The length and CRC-32 trailer of every frame is
+checked. raw=True keeps every header value as its text (box, time and step
+are otherwise parsed)."""
 import gzip
 import struct
 import zlib
@@ -10,7 +14,7 @@ import numpy as np
 DTYPES = {"f64": "<f8", "i32": "<i4", "i64": "<i8"}
 
 
-def frames(path):
+def frames(path, raw=False):
     data = open(path, "rb").read()
     if data[:2] == b"\x1f\x8b":
         data = gzip.decompress(data)
@@ -39,7 +43,8 @@ def frames(path):
         magic, crc, length = struct.unpack("<4sIQ", data[pos:pos + 16])
         assert magic == b"SFCK" and length == pos - start and crc == zlib.crc32(data[start:pos])
         pos += 16
-        head["box"] = [float(v) for v in head["box"].split()]
-        head["time"] = float(head["time"])
-        head["step"] = int(head["step"])
+        if not raw:
+            head["box"] = [float(v) for v in head["box"].split()]
+            head["time"] = float(head["time"])
+            head["step"] = int(head["step"])
         yield head
