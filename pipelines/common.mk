@@ -74,19 +74,20 @@ REALIZATIONS    ?= 1
 BANDS           ?= 50
 FIG1_LY         ?= 20
 FIG1_PHI        ?= 0.55
-else ifeq ($(SIZE),small)      # about an hour on 2 idle cores (make -j2)
+else ifeq ($(SIZE),small)      # minutes on 2 cores with the overdamped integrator (make -j2)
+INTEGRATOR      ?= overdamped
 ST              ?= 0.05
-HOM_PHI_LIST    ?= 0.48 0.52 0.55 0.58 0.60 0.62 0.64
-HOM_BOX         ?= 10,10,10
-HOM_STRAIN      ?= 2
-HOM_SKIP_STRAIN ?= 0.5
+HOM_PHI_LIST    ?= 0.48 0.52 0.55 0.58 0.60 0.62 0.63
+HOM_BOX         ?= 12,12,12
+HOM_STRAIN      ?= 4
+HOM_SKIP_STRAIN ?= 1
 KOL_PHI_LIST    ?= 0.50 0.55 0.60
 KOL_LY_LIST     ?= 25 50
-KOL_STRAIN      ?= 4
-KOL_SKIP_STRAIN ?= 2
+KOL_STRAIN      ?= 10
+KOL_SKIP_STRAIN ?= 5
 VAL_PHI_LIST    ?= 0.55 0.57
 VAL_LY          ?= 50
-LX              ?= 8
+LX              ?= 10
 SAMPLE_STRAIN   ?= 0.02
 REALIZATIONS    ?= 2
 BANDS           ?= 200
@@ -141,6 +142,10 @@ BLOCK_WIDTH  ?= 1
 FLUCT_EPS    ?= 0.1
 FLUCT_FLAGS  ?=
 BIN_FLAGS    ?=
+# homogeneous runs are averaged over the whole box (one block), as the paper's
+# homogeneous data are: blocks of width a in a small sheared box only sample
+# the particle layering (phi_k from 0.54 to 0.71 at a nominal 0.63)
+HOM_BIN      ?= -n 1
 GZIP         ?=
 # fit and prediction
 FIT_FLAGS    ?=
@@ -199,11 +204,12 @@ $(1)/r$(6).sf: $(OUT)/scenes/$(2)-$(3).scene
 	@mv $$@.time.tmp $$@.time && mv $$@.tmp $$@
 endef
 
-# profile_template TABLE DIR SKIP_STRAIN: TABLE from DIR/r*.sf (realizations)
+# profile_template TABLE DIR SKIP_STRAIN [GEOMETRY]: TABLE from DIR/r*.sf
+# (realizations); GEOMETRY is the sf-bin block choice (default -w BLOCK_WIDTH)
 define profile_template
 $(1): $(foreach s,$(SEEDS),$(2)/r$(s).sf)
 	@echo "bin     $$@"
-	@$(NICE) $(SF_BIN) $(QUIET) -w $(BLOCK_WIDTH) --skip-strain $(3) $(BIN_FLAGS) -o $$@ $$^
+	@$(NICE) $(SF_BIN) $(QUIET) $(if $(4),$(4),-w $(BLOCK_WIDTH)) --skip-strain $(3) $(BIN_FLAGS) -o $$@ $$^
 endef
 
 # sum of the wall and CPU seconds in .time files: $(call sum_time,FILES)

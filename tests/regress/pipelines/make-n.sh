@@ -4,10 +4,12 @@ set -eu
 M="make --no-print-directory -n -C $SF_TOP"
 # homogeneous: one table per phi of the paper's range, two realizations each (small)
 $M -f pipelines/homogeneous.mk OUT=o > hom.txt
-for p in 0.48 0.55 0.64; do grep -q "o/hom/phi$p.tsv" hom.txt || { echo "homogeneous: no phi $p"; exit 1; }; done
+for p in 0.48 0.55 0.63; do grep -q "o/hom/phi$p.tsv" hom.txt || { echo "homogeneous: no phi $p"; exit 1; }; done
 grep -q 'o/hom/phi0.58/r2.sf' hom.txt
 ! grep -q 'o/hom/phi0.58/r3.sf' hom.txt
-grep -q 'sf-run .*--strain 2 ' hom.txt
+grep -q 'sf-run .*--strain 4 ' hom.txt
+grep -q 'integrator overdamped' hom.txt
+grep -q 'sf-bin .*-n 1 ' hom.txt
 # paper size: 6 realizations, phi to 0.65
 $M -f pipelines/homogeneous.mk OUT=o SIZE=paper > homp.txt
 grep -q 'o/hom/phi0.65/r6.sf' homp.txt
@@ -36,7 +38,7 @@ for f in hom/phi0.60.tsv kol/L50-phi0.55.tsv fit/law.txt val/comparison.tsv figu
     grep -q "o/$f" paper.txt || { echo "paper: no $f"; exit 1; }
 done
 # knobs reach the scene: integrator, dt, stiffness, h_c
-$M -f pipelines/homogeneous.mk OUT=o HOM_PHI_LIST=0.6 STIFFNESS=3e4 H_C=0.002 DT_OVER_TAU=0.1 > knob.txt
+$M -f pipelines/homogeneous.mk OUT=o HOM_PHI_LIST=0.6 STIFFNESS=3e4 H_C=0.002 INTEGRATOR=verlet DT_OVER_TAU=0.1 > knob.txt
 grep -q "stiffness 3e4" knob.txt && grep -q "h_c 0.002" knob.txt && grep -q "dt_over_tau_lub 0.1" knob.txt
 $M -f pipelines/homogeneous.mk OUT=o HOM_PHI_LIST=0.6 INTEGRATOR=overdamped > od.txt
 grep -q "integrator overdamped" od.txt
