@@ -629,6 +629,17 @@ enum sf_err sf_fit_relation_fit(enum sf_fit_relation rel, const struct sf_fit_bl
     struct problem pb;
     setup(&pb, rel, blocks, index, n, o);
     enum sf_err e = fit_problem(&pb, pb.full, res, 1);
+    if (!e && rel == SF_FIT_REL1 && res->is_free[1]) {
+        /* relation (1) needs phi < phi_J in every block: a fit that ends on
+         * that edge is pinned by the densest block, not determined by the
+         * data, and its covariance (sigma ~ 1e-16) means nothing */
+        double phimax = -INFINITY;
+        for (size_t i = 0; i < n; i++) phimax = fmax(phimax, blocks[i].phi);
+        if (res->value[1] - phimax <= 1e-6 * fabs(phimax))
+            e = sf_err_set(SF_ERR_USAGE, "relation (1): phi_J = %.9g is pinned just above the densest block "
+                           "(phi = %.9g), not fitted: the blocks include states the law cannot describe; "
+                           "restrict the input (e.g. --use) or fix phi_J with --set", res->value[1], phimax);
+    }
     if (!e)
         res->score = sf_fit_score(rel, res->value, res->J_switch, o->continuous, blocks, n, -1, o->unit_weights, NULL);
     free(index);
