@@ -124,6 +124,28 @@ static enum sf_err cells_build(struct cells *c, const double box[3], double cuto
     return SF_OK;
 }
 
+/* The harmonic overlap push of one pair on particle i (minimum image):
+ * f += delta n_ij for an overlap delta = sigma - |r_ij| > 0, and the largest
+ * delta so far in *worst. Shared by the cell-list and neighbour-list paths. */
+static inline void pair_push(const double xi[3], const double xj[3], const double box[3], double sigma,
+                             int i_before_j, double f[3], double *worst)
+{
+    double dr[3], r2 = 0;
+    for (int d = 0; d < 3; d++) {
+        dr[d] = xi[d] - xj[d];
+        dr[d] -= box[d] * rint(dr[d] / box[d]);
+        r2 += dr[d] * dr[d];
+    }
+    if (r2 >= sigma * sigma) return;
+    double r = sqrt(r2), delta = sigma - r;
+    if (delta > *worst) *worst = delta;
+    if (r > 0) {
+        for (int d = 0; d < 3; d++) f[d] += delta * dr[d] / r;
+    } else {
+        f[0] += i_before_j ? delta : -delta; /* coincident: split along x */
+    }
+}
+
 /* Forces F = -grad U (may be NULL) and the largest overlap, with radii
  * scaled by `scale`. Each particle sums its own force: no reduction, so the
  * result does not depend on the number of threads. */
@@ -151,21 +173,8 @@ static double overlap_forces(const struct cells *c, const double box[3], size_t 
                     size_t k = ((size_t)cx * (size_t)c->nc[1] + (size_t)cy) * (size_t)c->nc[2] + (size_t)cz;
                     for (int j = c->head[k]; j >= 0; j = c->next[j]) {
                         if ((size_t)j == i) continue;
-                        double dr[3], r2 = 0;
-                        for (int d = 0; d < 3; d++) {
-                            dr[d] = xi[d] - x[3 * (size_t)j + d];
-                            dr[d] -= box[d] * rint(dr[d] / box[d]);
-                            r2 += dr[d] * dr[d];
-                        }
-                        double sigma = scale * (radius[i] + radius[j]);
-                        if (r2 >= sigma * sigma) continue;
-                        double r = sqrt(r2), delta = sigma - r;
-                        if (delta > worst) worst = delta;
-                        if (r > 0) {
-                            for (int d = 0; d < 3; d++) f[d] += delta * dr[d] / r;
-                        } else {
-                            f[0] += (i < (size_t)j) ? delta : -delta; /* coincident: split along x */
-                        }
+                        pair_push(xi, x + 3 * (size_t)j, box, scale * (radius[i] + radius[j]), i < (size_t)j, f,
+                                  &worst);
                     }
                 }
         if (F) {
@@ -317,21 +326,7 @@ static double nb_forces(const struct nblist *nb, const double box[3], size_t n, 
         double f[3] = {0, 0, 0}, worst = 0;
         for (size_t k = nb->start[i]; k < nb->start[i + 1]; k++) {
             size_t j = (size_t)nb->j[k];
-            double dr[3], r2 = 0;
-            for (int d = 0; d < 3; d++) {
-                dr[d] = x[3 * i + d] - x[3 * j + d];
-                dr[d] -= box[d] * rint(dr[d] / box[d]);
-                r2 += dr[d] * dr[d];
-            }
-            double sigma = scale * (radius[i] + radius[j]);
-            if (r2 >= sigma * sigma) continue;
-            double r = sqrt(r2), delta = sigma - r;
-            if (delta > worst) worst = delta;
-            if (r > 0) {
-                for (int d = 0; d < 3; d++) f[d] += delta * dr[d] / r;
-            } else {
-                f[0] += (i < j) ? delta : -delta; /* coincident: split along x */
-            }
+            pair_push(x + 3 * i, x + 3 * j, box, scale * (radius[i] + radius[j]), i < j, f, &worst);
         }
         F[3 * i] = f[0];
         F[3 * i + 1] = f[1];
