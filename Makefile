@@ -30,7 +30,7 @@ deps:
 test-deps:
 	@sh .ci/deps test
 
-build/%.o: %.c $(wildcard common/*.h common/effects/*.h)
+build/%.o: %.c $(wildcard common/*.h common/effects/*.h) config.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
@@ -51,7 +51,7 @@ build/tests/%: tests/unit/%.c tests/unit/check.h build/libsf.a
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Itests/unit $(CFLAGS) $< build/libsf.a $(LDLIBS) -o $@
 
-build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h)
+build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h) config.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -O1 $(ASAN_FLAGS) -c $< -o $@
 

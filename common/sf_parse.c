@@ -21,7 +21,7 @@ enum sf_err sf_parse_double(const char *text, double min, double max, const char
 
 enum sf_err sf_parse_positive(const char *text, const char *what, double *out)
 {
-    double v;
+    double v = 0;
     enum sf_err e = sf_parse_double(text, -HUGE_VAL, HUGE_VAL, what, &v);
     if (e) return e;
     if (!(v > 0))

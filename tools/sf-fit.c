@@ -133,8 +133,8 @@ static int add_free(const char *item, struct options *o)
     if (!strcmp(item, "J_switch")) { o->fo.free_J_switch = 1; return 0; }
     for (size_t i = 0; i < sizeof freeable / sizeof *freeable; i++)
         if (!strcmp(item, freeable[i])) {
-            int r, k;
-            find_rel_param(item, &r, &k);
+            int r = 0, k = 0;
+            if (find_rel_param(item, &r, &k)) break; /* cannot happen: every name in the list is a parameter */
             o->fo.free_param[r][k] = 1;
             return 0;
         }
@@ -147,8 +147,8 @@ static int add_fix(const char *item, struct options *o)
     static const char *const fixable[] = {"alpha", "phi_J", "beta", "vartheta", "epsilon", "phi_m", "zeta", "lambda"};
     for (size_t i = 0; i < sizeof fixable / sizeof *fixable; i++)
         if (!strcmp(item, fixable[i])) {
-            int r, k;
-            find_rel_param(item, &r, &k);
+            int r = 0, k = 0;
+            if (find_rel_param(item, &r, &k)) break; /* cannot happen: every name in the list is a parameter */
             o->fo.free_param[r][k] = 0;
             return 0;
         }
