@@ -85,7 +85,9 @@ struct overdamped {
     size_t *dpos;           /* n: position of the diagonal block of row i */
     int32_t *col;           /* blocks */
     double *val;            /* w*w per block */
+    double *tval;           /* w*w per block: val's blocks transposed (column-major), for the product */
     double *fac;            /* w*w per block: block IC(0) factor (diagonal and upper) */
+    double *tfac;           /* w*w per block: the upper blocks of fac transposed (w = 6, back substitution) */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
     size_t cap_blocks, cap_pairs;
     double *xa, *ya;        /* m, particle-major work vectors */
@@ -167,6 +169,42 @@ static void matvec_free(const struct sf_engine *e, const struct overdamped *s, c
  * always inlined with a constant w (3 or 6), so that the compiler unrolls them. */
 #define SF_INLINE static inline __attribute__((always_inline))
 
+/* Two doubles in one SSE2 register (GNU vector extension: GCC and clang).
+ * Used only across independent outputs, so every sum keeps its order and the
+ * result is bitwise that of the scalar loop, on any vector width. */
+typedef double sf_v2 __attribute__((vector_size(16)));
+static inline sf_v2 load2(const double *p)
+{
+    sf_v2 v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void store2(double *p, sf_v2 v) { memcpy(p, &v, sizeof v); }
+
+/* For w = 6 the kernels run on rows of six as three lanes of two (row6_*):
+ * the same products summed in the same order as the scalar loops. */
+struct sf_row6 {
+    sf_v2 v[3];
+};
+static inline struct sf_row6 row6_load(const double *p)
+{
+    return (struct sf_row6){{load2(p), load2(p + 2), load2(p + 4)}};
+}
+static inline void row6_store(double *p, struct sf_row6 r)
+{
+    store2(p, r.v[0]);
+    store2(p + 2, r.v[1]);
+    store2(p + 4, r.v[2]);
+}
+/* r += c * row p */
+static inline void row6_axpy(struct sf_row6 *r, double c, const double *p)
+{
+    const sf_v2 cc = {c, c};
+    r->v[0] += cc * load2(p);
+    r->v[1] += cc * load2(p + 2);
+    r->v[2] += cc * load2(p + 4);
+}
+
 /* out = R in with the assembled matrix (same layout as matvec_free) */
 SF_INLINE void matvec_bsr_w(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out,
                             const int w)
@@ -195,9 +233,38 @@ SF_INLINE void matvec_bsr_w(const struct sf_engine *e, const struct overdamped *
     }
 }
 
+/* w = 6: out_i = sum_j B_ij x_j column by column of the transposed blocks
+ * (acc_a += B_ij[a][b] x_j[b], b ascending within a block, blocks in column
+ * order), three lanes of two. */
+static void matvec_bsr6(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+{
+    const size_t n = e->n, n3 = 3 * n;
+    double *xa = s->ya; /* in, particle-major */
+    for (size_t i = 0; i < n; i++)
+        for (int d = 0; d < 6; d++) xa[6 * i + (size_t)d] = in[uidx(n3, i, d)];
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        sf_v2 a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0};
+        for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
+            const double *Bt = s->tval + 36 * q;
+            const double *xj = xa + 6 * (size_t)s->col[q];
+            for (int b = 0; b < 6; b++) {
+                const sf_v2 xb = {xj[b], xj[b]};
+                a0 += load2(Bt + 6 * b) * xb;
+                a1 += load2(Bt + 6 * b + 2) * xb;
+                a2 += load2(Bt + 6 * b + 4) * xb;
+            }
+        }
+        store2(out + 3 * i, a0);
+        out[3 * i + 2] = a1[0];
+        out[n3 + 3 * i] = a1[1];
+        store2(out + n3 + 3 * i + 1, a2);
+    }
+}
+
 static void matvec_bsr(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
-    if (s->w == 6) matvec_bsr_w(e, s, in, out, 6);
+    if (s->w == 6) matvec_bsr6(e, s, in, out);
     else matvec_bsr_w(e, s, in, out, 3);
 }
 
@@ -263,7 +330,11 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         if (v) s->val = v;
         double *f = realloc(s->fac, ww * cap * sizeof *f);
         if (f) s->fac = f;
-        if (!c || !v || !f) return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
+        double *tv = realloc(s->tval, ww * cap * sizeof *tv);
+        if (tv) s->tval = tv;
+        double *tf = realloc(s->tfac, ww * cap * sizeof *tf);
+        if (tf) s->tfac = tf;
+        if (!c || !v || !f || !tv || !tf) return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
         s->cap_blocks = cap;
     }
     if (np) memset(s->pblk, 0, ww * np * sizeof *s->pblk);
@@ -300,12 +371,27 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         }
     }
     s->row[n] = pos;
+    if (w == 6)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+        for (size_t q = 0; q < pos; q++)
+            for (int a = 0; a < 6; a++)
+                for (int b = 0; b < 6; b++) s->tval[36 * q + (size_t)(6 * b + a)] = s->val[36 * q + (size_t)(6 * a + b)];
     return SF_OK;
 }
 
 /* B = L^-1 B for a lower-triangular L (w x w, from cholesky) */
 SF_INLINE void lower_solve_block(const double *L, double *B, const int w)
 {
+    if (w == 6) { /* row by row: rows k < a are final when row a is computed */
+        for (int a = 0; a < 6; a++) {
+            struct sf_row6 v = row6_load(B + 6 * a);
+            for (int k = 0; k < a; k++) row6_axpy(&v, -L[6 * a + k], B + 6 * k);
+            const sf_v2 d = {L[6 * a + a], L[6 * a + a]};
+            for (int h = 0; h < 3; h++) v.v[h] /= d;
+            row6_store(B + 6 * a, v);
+        }
+        return;
+    }
     for (int c = 0; c < w; c++)
         for (int a = 0; a < w; a++) {
             double v = B[w * a + c];
@@ -341,6 +427,16 @@ SF_INLINE int ic_factor_w(const struct sf_engine *e, struct overdamped *s, doubl
                 if (s->col[p] != k) continue;
                 const double *Ub = s->fac + ww * q2;
                 double *T = s->fac + ww * p;
+                if (w == 6) {
+                    for (int a = 0; a < 6; a++) {
+                        struct sf_row6 t = {{{0, 0}, {0, 0}, {0, 0}}};
+                        for (int c = 0; c < 6; c++) row6_axpy(&t, Ua[6 * c + a], Ub + 6 * c);
+                        struct sf_row6 r = row6_load(T + 6 * a);
+                        for (int h = 0; h < 3; h++) r.v[h] -= t.v[h];
+                        row6_store(T + 6 * a, r);
+                    }
+                    continue;
+                }
                 for (int a = 0; a < w; a++)
                     for (int b = 0; b < w; b++) {
                         double t = 0;
@@ -408,9 +504,68 @@ SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, con
     return dot(s, s->r, s->z);
 }
 
+/* ic_apply_w for w = 6, the block products on rows of six (same sums, same order) */
+static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
+{
+    const size_t n = e->n, n3 = 3 * n;
+    double *t = s->xa;
+    for (size_t i = 0; i < n; i++)
+        for (int d = 0; d < 6; d++) t[6 * i + (size_t)d] = s->r[uidx(n3, i, d)];
+    for (size_t i = 0; i < n; i++) {
+        const double *L = s->fac + 36 * s->dpos[i];
+        double *y = t + 6 * i;
+        for (int a = 0; a < 6; a++) {
+            double v = y[a];
+            for (int k = 0; k < a; k++) v -= L[6 * a + k] * y[k];
+            y[a] = v / L[6 * a + a];
+        }
+        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
+            const double *U = s->fac + 36 * q;
+            double *tj = t + 6 * (size_t)s->col[q];
+            struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
+            for (int a = 0; a < 6; a++) row6_axpy(&v, y[a], U + 6 * a);
+            struct sf_row6 r = row6_load(tj);
+            for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
+            row6_store(tj, r);
+        }
+    }
+    for (size_t i = n; i-- > 0;) {
+        const double *L = s->fac + 36 * s->dpos[i];
+        double *z = t + 6 * i;
+        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
+            const double *Ut = s->tfac + 36 * q;
+            const double *zj = t + 6 * (size_t)s->col[q];
+            struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
+            for (int b = 0; b < 6; b++) row6_axpy(&v, zj[b], Ut + 6 * b);
+            struct sf_row6 r = row6_load(z);
+            for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
+            row6_store(z, r);
+        }
+        for (int a = 5; a >= 0; a--) {
+            double v = z[a];
+            for (int k = a + 1; k < 6; k++) v -= L[6 * k + a] * z[k];
+            z[a] = v / L[6 * a + a];
+        }
+    }
+    for (size_t i = 0; i < n; i++)
+        for (int d = 0; d < 6; d++) s->z[uidx(n3, i, d)] = t[6 * i + (size_t)d];
+    return dot(s, s->r, s->z);
+}
+
 static double ic_apply(const struct sf_engine *e, struct overdamped *s)
 {
-    return s->w == 6 ? ic_apply_w(e, s, 6) : ic_apply_w(e, s, 3);
+    return s->w == 6 ? ic_apply6(e, s) : ic_apply_w(e, s, 3);
+}
+
+/* tfac: the upper off-diagonal blocks of the factor transposed (w = 6) */
+static void ic_transpose(const struct sf_engine *e, struct overdamped *s)
+{
+    const size_t n = e->n;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++)
+        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++)
+            for (int a = 0; a < 6; a++)
+                for (int b = 0; b < 6; b++) s->tfac[36 * q + (size_t)(6 * b + a)] = s->fac[36 * q + (size_t)(6 * a + b)];
 }
 
 static enum sf_err build_preconditioner(const struct sf_engine *e, struct overdamped *s)
@@ -430,6 +585,7 @@ static enum sf_err build_preconditioner(const struct sf_engine *e, struct overda
                     s->ic_shift = shifts[k];
                 }
             if (!s->ic_ok) s->ic_failures++;
+            else if (w == 6) ic_transpose(e, s);
         }
     }
 #pragma omp parallel for schedule(static) if (n > CHUNK)
@@ -532,8 +688,9 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
         if (err) return err;
         const double goal = s->tolerance * bnorm;
         for (;;) {
-            /* (re)start from the true residual, always matrix-free */
-            matvec_free(e, s, s->x, s->q);
+            /* (re)start from the true residual (the assembled product when there is
+             * one: tests/unit/test_overdamped.c checks it against the matrix-free one) */
+            matvec(e, s, s->x, s->q);
             for (size_t k = 0; k < m; k++) s->r[k] = s->b[k] - s->q[k];
             double rr = dot(s, s->r, s->r);
             res = sqrt(rr);
@@ -576,7 +733,9 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
 /* Forces (the residual of the balance), torques and stress with the solved velocities. */
 static void finish(struct sf_engine *e, struct overdamped *s)
 {
-    sf_engine_forces(e);
+    /* nothing in the next step uses them: only a step that writes a frame
+     * (sf-run sets want_stress then) needs forces, torques and stress */
+    if (e->want_stress) sf_engine_forces(e);
     snprintf(e->integrator_status, sizeof e->integrator_status, "dt %.3g (%s) CG %ld it residual %.2g", e->dt,
              s->dt_by, s->step_iterations, s->last_residual);
 }
@@ -700,6 +859,8 @@ static void overdamped_free(struct sf_engine *e)
     free(s->dpos);
     free(s->col);
     free(s->val);
+    free(s->tval);
+    free(s->tfac);
     free(s->fac);
     free(s->pblk);
     free(s->xa);
