@@ -240,8 +240,9 @@ int main(int argc, char **argv)
             double now = sf_tool_now(), el = now - t0, rate = (double)s / (el > 0 ? el : 1e-9);
             double run = eng->time - time0; /* engine time: right for adaptive dt too */
             double eta = t_end < HUGE_VAL ? (run > 0 ? (t_end - eng->time) / run * el : 0.0) : (double)(total - s) / rate;
-            char of[32] = "";
-            if (t_end == HUGE_VAL) snprintf(of, sizeof of, "/%lld", total);
+            char of[48] = "";
+            /* the frame's step counter runs on from the input; the count is this run's */
+            if (t_end == HUGE_VAL) snprintf(of, sizeof of, " (%lld/%lld)", s, total);
             sf_tool_progress("step %lld%s strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
                              "overlap %.3g a%s%s",
                              (long long)eng->step, of, gmax * run, rate, rate * (double)eng->n, eta,
