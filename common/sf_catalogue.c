@@ -37,9 +37,11 @@ static const struct sf_param_desc verlet_params[] = {
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };
 static const struct sf_param_desc overdamped_params[] = {
-    {"method", SF_PARAM_CHOICE, "", "euler", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
-    {"disp_max", SF_PARAM_NUMBER, "a", "0.005", 0, 1e-9, 1, NULL, "largest particle displacement per step (adaptive dt)"},
-    {"dt_max", SF_PARAM_NUMBER, "time", "0.1", 0, 1e-300, INF, NULL, "upper bound on the adaptive timestep"},
+    {"method", SF_PARAM_CHOICE, "", "heun", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
+    {"disp_max", SF_PARAM_NUMBER, "a", "0.08", 0, 1e-9, 1, NULL, "largest particle displacement per step relative to the imposed flow (adaptive dt)"},
+    {"strain_max", SF_PARAM_NUMBER, "", "0.005", 0, 1e-9, 1, NULL, "largest imposed strain per step, |du_inf/dy|_max dt (adaptive dt)"},
+    {"dt_max", SF_PARAM_NUMBER, "time", NULL, 0, 1e-300, INF, NULL, "upper bound on the adaptive timestep; when unset, dt_max = dt_max_over_limit * the stability limit 0.5 (c_d + 2 c(h_c))/k"},
+    {"dt_max_over_limit", SF_PARAM_NUMBER, "", "0.85", 0, 1e-6, 1, NULL, "dt_max as a fraction of the stability limit of the explicit position update"},
     {"tolerance", SF_PARAM_NUMBER, "", "1e-3", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
     {"max_iterations", SF_PARAM_INTEGER, "", "2000", 0, 1, 1e9, NULL, "conjugate-gradient iterations before the solve fails"},
     {"preconditioner", SF_PARAM_CHOICE, "", "ic", 0, 0, 0, "jacobi|block|ic", "diagonal, 3x3/6x6 block-diagonal, or block incomplete Cholesky IC(0) of the assembled matrix"},

@@ -32,10 +32,11 @@
  *   heun:   x* = x_n + dt U(x_n);  x_{n+1} = x_n + dt/2 (U(x_n) + U(x*))
  * then U(x_{n+1}) is solved. Euler costs one solve per step, Heun two.
  * Adaptive dt (before the step, from U(x_n)):
- *     dt = min(dt_max, disp_max a / max(max_i |u_i - u_inf(y_i)|, gmax a))
+ *     dt = min(dt_max, disp_max a / max_i |u_i - u_inf(y_i)|, strain_max / gmax)
  * with a the small radius and gmax = max |du_inf/dy|: no particle moves more
- * than disp_max relative to the imposed flow, and the affine motion across
- * one radius is bounded likewise. sf-run --dt fixes dt instead.
+ * than disp_max relative to the imposed flow, and no step shears more than
+ * strain_max. Unset, dt_max is dt_max_over_limit times the stability limit
+ * below. sf-run --dt fixes dt instead.
  * Stability (explicit in positions): an isolated contact relaxes with rate
  * 2k/(c_d + 2 c(h_c)), so Euler/Heun need dt < (c_d + 2c(h_c))/k; a caged
  * particle roughly halves it (SPEC §2.3): dt_max (or --dt) above
@@ -66,6 +67,7 @@ enum { GUESS_PREVIOUS = 0, GUESS_EXTRAPOLATE = 1, GUESS_STAR = 2 };
 struct overdamped {
     int method, precond;
     double disp_max;        /* [a] */
+    double strain_max;      /* largest imposed strain per step */
     double dt_max;          /* [time] */
     double tolerance;
     long max_iterations;
@@ -88,6 +90,7 @@ struct overdamped {
     double *tval;           /* w*w per block: val's blocks transposed (column-major), for the product */
     double *fac;            /* w*w per block: block IC(0) factor (diagonal and upper) */
     double *tfac;           /* w*w per block: the upper blocks of fac transposed (w = 6, back substitution) */
+    double *fdinv;          /* m, particle-major: 1 / the diagonal of each factored diagonal block (w = 6) */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
     size_t cap_blocks, cap_pairs;
     double *xa, *ya;        /* m, particle-major work vectors */
@@ -514,10 +517,11 @@ static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
     for (size_t i = 0; i < n; i++) {
         const double *L = s->fac + 36 * s->dpos[i];
         double *y = t + 6 * i;
+        const double *dinv = s->fdinv + 6 * i;
         for (int a = 0; a < 6; a++) {
             double v = y[a];
             for (int k = 0; k < a; k++) v -= L[6 * a + k] * y[k];
-            y[a] = v / L[6 * a + a];
+            y[a] = v * dinv[a];
         }
         for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
             const double *U = s->fac + 36 * q;
@@ -541,10 +545,11 @@ static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
             for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
             row6_store(z, r);
         }
+        const double *dinv = s->fdinv + 6 * i;
         for (int a = 5; a >= 0; a--) {
             double v = z[a];
             for (int k = a + 1; k < 6; k++) v -= L[6 * k + a] * z[k];
-            z[a] = v / L[6 * a + a];
+            z[a] = v * dinv[a];
         }
     }
     for (size_t i = 0; i < n; i++)
@@ -557,15 +562,19 @@ static double ic_apply(const struct sf_engine *e, struct overdamped *s)
     return s->w == 6 ? ic_apply6(e, s) : ic_apply_w(e, s, 3);
 }
 
-/* tfac: the upper off-diagonal blocks of the factor transposed (w = 6) */
+/* tfac: the upper off-diagonal blocks of the factor transposed, and fdinv
+ * the reciprocals of the factored diagonal blocks' diagonals (w = 6): the
+ * triangular solves then multiply instead of dividing */
 static void ic_transpose(const struct sf_engine *e, struct overdamped *s)
 {
     const size_t n = e->n;
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < n; i++) {
+        for (int a = 0; a < 6; a++) s->fdinv[6 * i + (size_t)a] = 1.0 / s->fac[36 * s->dpos[i] + (size_t)(7 * a)];
         for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++)
             for (int a = 0; a < 6; a++)
                 for (int b = 0; b < 6; b++) s->tfac[36 * q + (size_t)(6 * b + a)] = s->fac[36 * q + (size_t)(6 * a + b)];
+    }
 }
 
 static enum sf_err build_preconditioner(const struct sf_engine *e, struct overdamped *s)
@@ -754,10 +763,13 @@ static double choose_dt(struct sf_engine *e, struct overdamped *s)
         double v2 = ux * ux + uy * uy + uz * uz;
         if (v2 > vmax2) vmax2 = v2;
     }
-    double vref = sqrt(vmax2), g = fabs(sf_flow_max_gradient(&e->flow)) * e->a_small;
-    if (g > vref) vref = g;
+    double vref = sqrt(vmax2), g = fabs(sf_flow_max_gradient(&e->flow));
     double dt = vref > 0 ? s->disp_max * e->a_small / vref : HUGE_VAL;
     s->dt_by = "disp_max";
+    if (g > 0 && s->strain_max / g < dt) {
+        dt = s->strain_max / g;
+        s->dt_by = "strain_max";
+    }
     if (!(dt < s->dt_max)) {
         dt = s->dt_max;
         s->dt_by = "dt_max";
@@ -861,6 +873,7 @@ static void overdamped_free(struct sf_engine *e)
     free(s->val);
     free(s->tval);
     free(s->tfac);
+    free(s->fdinv);
     free(s->fac);
     free(s->pblk);
     free(s->xa);
@@ -896,6 +909,7 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
         if ((d->classes & SF_EFFECT_RESISTIVE) && d->pairwise && !d->offdiagonal) s->assembled = 0;
     }
     s->disp_max = sf_scene_number(c, "disp_max");
+    s->strain_max = sf_scene_number(c, "strain_max");
     s->dt_max = sf_scene_number(c, "dt_max");
     s->tolerance = sf_scene_number(c, "tolerance");
     s->max_iterations = (long)sf_scene_number(c, "max_iterations");
@@ -905,7 +919,7 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     s->m = (size_t)(e->rotation ? 6 : 3) * n;
     size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
     int bad = 0;
-    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag,
+    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag, &s->fdinv,
                        &s->xa, &s->ya, &s->cur, &s->prev, &s->ustar};
     for (size_t k = 0; k < sizeof vecs / sizeof *vecs; k++) bad |= !(*vecs[k] = calloc(m, sizeof(double)));
     bad |= !(s->blocks = calloc((size_t)s->w * s->w * n, sizeof(double)));
@@ -932,6 +946,10 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
         e->dt_limit = 0.5 * (c_d + 2 * c_hc) / sf_scene_number(con, "stiffness");
         snprintf(e->limit_name, sizeof e->limit_name, "contact relaxation (overdamped)");
     }
+    /* unset dt_max: a fraction of that limit (without contacts nothing sets a
+     * time scale but the flow and disp_max: one time unit) */
+    if (!sf_scene_is_set(c, "dt_max"))
+        s->dt_max = isfinite(e->dt_limit) ? sf_scene_number(c, "dt_max_over_limit") * e->dt_limit : 1.0;
     double top = e->dt_override > 0 ? e->dt_override : s->dt_max;
     if (top > e->dt_limit && !e->force_unstable)
         return sf_err_set(SF_ERR_USAGE,
@@ -965,6 +983,7 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         s->last_residual = r ? strtod(r, NULL) : 0;
         const char *by = sf_frame_meta_get(frame, "sf.run.dt_by");
         s->dt_by = by && !strcmp(by, "disp_max") ? "disp_max" : by && !strcmp(by, "dt_max") ? "dt_max"
+                   : by && !strcmp(by, "strain_max") ? "strain_max"
                    : by && !strcmp(by, "fixed") ? "fixed" : "none";
         /* the time origin of the run is bookkeeping only here (time is summed
          * step by step), but it travels in the metadata: keep it */
@@ -1043,6 +1062,7 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
     }
     if ((err = put(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
     if ((err = put(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;
+    if ((err = put(f, "sf.run.strain_max", "%.17g", s->strain_max))) return err;
     if ((err = put(f, "sf.run.dt_by", "%s", s->dt_by))) return err;
     if ((err = put(f, "sf.run.solver_tolerance", "%.17g", s->tolerance))) return err;
     if ((err = put(f, "sf.run.solver_max_iterations", "%ld", s->max_iterations))) return err;

@@ -66,8 +66,9 @@ acc_set_st  = ST=$(1)
 acc_set_k   = STIFFNESS=$(1)
 acc_set_hc  = H_C=$(1)
 acc_set_box = HOM_BOX=$(1),$(1),$(1) LX=$(1)
-# the overdamped integrator at its default tolerance/preconditioner, disp_max varied
-acc_set_od  = INTEGRATOR=overdamped DISP_MAX=$(1)
+# the overdamped integrator (euler, as in ACCURACY.md: the heun default's step study
+# is tests/bench/RESULTS-overdamped.md) at its default tolerance/preconditioner, disp_max varied
+acc_set_od  = INTEGRATOR=overdamped OD_METHOD=euler DISP_MAX=$(1)
 ACC_VARIANTS := base $(foreach v,$(ACC_DT_LIST),dt-$(v)) $(foreach v,$(ACC_ST_LIST),st-$(v)) \
   $(foreach v,$(ACC_K_LIST),k-$(v)) $(foreach v,$(ACC_HC_LIST),hc-$(v)) \
   $(foreach v,$(ACC_BOX_LIST),box-$(v)) $(foreach v,$(ACC_OD_LIST),od-$(v))

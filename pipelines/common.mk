@@ -120,9 +120,9 @@ endif
 # ---- physics and numerics (SPEC 1-2; defaults = pipelines/ACCURACY.md) ----
 INTEGRATOR   ?= verlet
 DT_OVER_TAU  ?= 0.2
-# overdamped knobs; empty = the integrator's defaults (sf-effects(7): euler,
-# disp_max 0.005, tolerance 1e-3, preconditioner ic, from
-# tests/bench/RESULTS-overdamped.md)
+# overdamped knobs; empty = the integrator's defaults (sf-effects(7): heun,
+# disp_max 0.08, dt_max 0.85 of the stability limit, tolerance 1e-3,
+# preconditioner ic, from tests/bench/RESULTS-overdamped.md)
 OD_METHOD    ?=
 DISP_MAX     ?=
 OD_DT_MAX    ?=

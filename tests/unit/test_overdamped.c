@@ -3,7 +3,8 @@
  * every flow, the solve against a dense Cholesky solve of the probed
  * resistance matrix, symmetry and positive definiteness of R, the effects'
  * diagonal blocks against the probed ones, force balance to the tolerance,
- * Lees–Edwards invariance of a pair, restart and thread-count equality, and
+ * Lees–Edwards invariance of a pair, restart and thread-count equality, the
+ * adaptive timestep (dt_max from the stability limit, strain_max), and
  * the errors (no convergence, no drag, dt above the stability limit). */
 #include <math.h>
 #include <stdio.h>
@@ -166,6 +167,59 @@ static void test_single_sphere(void)
             CHECK_CLOSE(s.e->omega[2], -0.5 * sf_flow_gradient(&s.e->flow, 3.7), 1e-15, 0);
             sys_close(&s);
         }
+}
+
+/* ---- the adaptive timestep: dt_max from the stability limit, strain_max ---- */
+static double dt_of(const char *scene, const char **by)
+{
+    double r[1] = {1.0}, x[3] = {3, 3.7, 7};
+    struct sys s;
+    CHECK(sys_open(&s, scene, 1, BOX, r, x, 1) == 0);
+    CHECK(sf_engine_step(s.e) == SF_OK);
+    double dt = s.e->dt;
+    struct sf_frame f;
+    sf_frame_init(&f);
+    CHECK(sf_frame_copy(&f, &s.frame) == SF_OK && sf_engine_to_frame(s.e, &f) == SF_OK);
+    static char buf[32];
+    snprintf(buf, sizeof buf, "%s", sf_frame_meta_get(&f, "sf.run.dt_by"));
+    *by = buf;
+    CHECK(sf_frame_meta_get(&f, "sf.run.dt_max") && sf_frame_meta_get(&f, "sf.run.strain_max"));
+    sf_frame_free(&f);
+    sys_close(&s);
+    return dt;
+}
+
+static void test_timestep(void)
+{
+    /* limit 0.5 (c_d + 2 c(h_c))/k, c_d = 6 pi eta a, c(h_c) = 6 pi eta a^2/(4 h_c) (a = 1, eta = 1) */
+    const double lim4 = 0.5 * (6 * M_PI + 2 * 6 * M_PI * 0.25 / 0.001) / 1e4;
+    const char *by;
+    char scene[512];
+    /* a lone sphere, slow shear: nothing but dt_max binds; unset = 0.85 of the limit */
+    for (int k = 0; k < 3; k++) {
+        static const char *stiff[] = {"1e4", "1e5", "1e3"};
+        static const double scale[] = {1, 0.1, 10};
+        snprintf(scene, sizeof scene,
+                 "flow shear\n  shear_rate 1e-4\nintegrator overdamped\neffect contact\n  stiffness %s\n"
+                 "effect lubrication\neffect lubrication_tangential\neffect drag\n",
+                 stiff[k]);
+        CHECK_CLOSE(dt_of(scene, &by), 0.85 * lim4 * scale[k], 0, 1e-14);
+        CHECK(!strcmp(by, "dt_max"));
+    }
+    /* dt_max_over_limit scales it; an explicit dt_max is kept */
+    CHECK_CLOSE(dt_of("flow shear\n  shear_rate 1e-4\nintegrator overdamped\n  dt_max_over_limit 0.5\n"
+                      "effect contact\neffect lubrication\neffect drag\n", &by),
+                0.5 * lim4, 0, 1e-14);
+    CHECK(dt_of("flow shear\n  shear_rate 1e-4\nintegrator overdamped\n  dt_max 0.2\neffect contact\n"
+                "effect lubrication\neffect drag\n", &by) == 0.2);
+    /* without contacts there is no limit: one time unit */
+    CHECK(dt_of("flow shear\n  shear_rate 1e-4\nintegrator overdamped\neffect lubrication\neffect drag\n", &by) == 1.0);
+    /* a fast shear: strain_max / shear rate */
+    CHECK_CLOSE(dt_of("flow shear\n  shear_rate 0.3\nintegrator overdamped\neffect contact\neffect lubrication\n"
+                      "effect drag\n", &by), 0.005 / 0.3, 0, 1e-15);
+    CHECK(!strcmp(by, "strain_max"));
+    CHECK_CLOSE(dt_of("flow shear\n  shear_rate 0.3\nintegrator overdamped\n  strain_max 0.001\neffect contact\n"
+                      "effect lubrication\neffect drag\n", &by), 0.001 / 0.3, 0, 1e-15);
 }
 
 /* ---- the resistance matrix, probed column by column ---- */
@@ -534,6 +588,7 @@ int main(int argc, char **argv)
     RUN("squeeze heun", test_squeeze("heun"));
     RUN("squeeze euler", test_squeeze("euler"));
     RUN("single", test_single_sphere());
+    RUN("timestep", test_timestep());
     RUN("matrix", test_matrix(0));
     RUN("matrix pump", test_matrix(1));
     RUN("preconditioners", test_preconditioners());
