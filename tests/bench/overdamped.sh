@@ -29,7 +29,10 @@
 #   BENCH_COST_ST=""       e.g. "0.001": Verlet cost only at these Stokes numbers
 #   BENCH_COST_STEPS=5000  steps of each of those cost runs
 #   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner[:dt_max] ..." (see below;
-#                          dt_max defaults to the scene's 0.1)
+#                          without dt_max the integrator's default: 0.85 of the
+#                          stability limit, 0.401 here; the old default was 0.1)
+#   BENCH_REPEAT=1         run every timed setting (not the reference) and each Verlet
+#                          run this many times; the table gives the median CPU
 #   REF_DISP=0.0005 REF_TOL=1e-6
 #   BENCH_REUSE=1          keep the runs already in BENCH_WORK (add settings, rebuild the table)
 #   BENCH_JOBS=2           settings run in parallel (CPU time is per process)
@@ -51,13 +54,26 @@ out=${BENCH_OUT:-$top/tests/bench/overdamped-N$n-phi$phi$sfx.md}
 win=${BENCH_STRAIN:-0.1}
 nframes=${BENCH_FRAMES:-40}
 jobs=${BENCH_JOBS:-2}
-ref="heun:${REF_DISP:-0.0005}:${REF_TOL:-1e-6}:ic"
-settings=${BENCH_SETTINGS:-"euler:0.002:1e-6:block euler:0.002:1e-6:ic
-euler:0.001:1e-4:ic euler:0.002:1e-4:ic euler:0.005:1e-4:ic euler:0.01:1e-4:ic
-euler:0.001:1e-3:ic euler:0.002:1e-3:ic euler:0.005:1e-3:ic euler:0.01:1e-3:ic
-euler:0.002:1e-2:ic euler:0.005:1e-2:ic euler:0.005:1e-2:block euler:0.01:1e-2:block
-heun:0.002:1e-4:ic heun:0.005:1e-4:ic heun:0.005:1e-3:ic heun:0.01:1e-3:ic heun:0.01:1e-3:block
-euler:0.01:1e-3:ic:0.3 euler:0.02:1e-3:ic:0.3 euler:0.01:1e-2:block:0.3 heun:0.01:1e-3:ic:0.3 heun:0.02:1e-3:ic:0.3"}
+ref="heun:${REF_DISP:-0.0005}:${REF_TOL:-1e-6}:ic:0.1"
+settings=${BENCH_SETTINGS:-"heun:0.08:1e-3:ic heun:0.04:1e-3:ic:0.3 heun:0.02:1e-3:ic:0.2 heun:0.01:1e-3:ic:0.1
+heun:0.08:1e-3:block heun:0.08:1e-2:ic heun:0.08:1e-4:ic
+euler:0.005:1e-3:ic:0.1 euler:0.002:1e-3:ic:0.1 euler:0.002:1e-4:ic:0.1 euler:0.01:1e-3:ic:0.3"}
+repeat=${BENCH_REPEAT:-1}
+
+# timed OUT.time COMMAND...: run COMMAND $repeat times (stdout, stdin as given),
+# keep the run with the median user+sys CPU in OUT.time
+timed() {
+    o=$1; shift
+    k=0
+    while [ "$k" -lt "$repeat" ]; do
+        /usr/bin/time -f '%U %S' -o "$o.$k" "$@"
+        k=$((k + 1))
+    done
+    for f in "$o".[0-9]*; do awk -v f="$f" 'END { print $1 + $2, f }' "$f"; done | sort -g |
+        awk -v m="$repeat" 'NR == int((m + 1) / 2) { print $2 }' | xargs -I{} cp {} "$o"
+    for f in "$o".[0-9]*; do awk 'END { printf "%s ", $1 + $2 }' "$f"; done > "$o.all"
+    rm -f "$o".[0-9]*
+}
 
 scene() { # integrator-lines [shear-rate]
     printf 'flow shear\n  shear_rate %s\n%b' "${2:-$st}" "$1"
@@ -85,14 +101,18 @@ one() {
     IFS=: read -r m d t p x <<EOF
 $1
 EOF
-    scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n  dt_max ${x:-0.1}\n  max_iterations 20000\n" \
+    dtl=""; [ -n "$x" ] && dtl="  dt_max $x\n"
+    scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n$dtl  max_iterations 20000\n" \
         > "$work/$tag.scene"
-    # steps per frame from the disp_max estimate of steps per strain (adaptive dt)
     w=$win
     [ "$1" = "$ref" ] && w=${BENCH_REF_STRAIN:-$win}
-    every=$(awk -v d="$d" -v w="$w" -v f="$nframes" 'BEGIN { e = int(4.8 / d * w / f); print e < 1 ? 1 : e }')
-    /usr/bin/time -f '%U %S' -o "$work/$tag.time" \
-        sf-run -q --strain "$w" -e "$every" "$work/$tag.scene" < "$start" > "$work/$tag.sf"
+    es=$(awk -v w="$w" -v f="$nframes" 'BEGIN { print w / f }')
+    if [ "$1" = "$ref" ]; then
+        /usr/bin/time -f '%U %S' -o "$work/$tag.time" \
+            sf-run -q --strain "$w" --every-strain "$es" -i "$start" -o "$work/$tag.sf" "$work/$tag.scene"
+    else
+        timed "$work/$tag.time" sf-run -q --strain "$w" --every-strain "$es" -i "$start" -o "$work/$tag.sf" "$work/$tag.scene"
+    fi
 }
 {
     echo "$ref"
@@ -113,9 +133,9 @@ scene 'integrator verlet\n' > "$work/verlet.scene"
 vs=${BENCH_VERLET_STRAIN:-0.005}
 vsteps=$(awk -v s="$st" 'BEGIN { printf "%.0f", 1 / (s * 0.2 * 4 / 9 * 1e-3) }')
 [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/verlet.time" ] ||
-/usr/bin/time -f '%U %S' -o "$work/verlet.time" \
+timed "$work/verlet.time" \
     sf-run -q --strain "$vs" -e "$(awk -v v="$vsteps" -v s="$vs" -v f="$nframes" 'BEGIN { print int(v * s / f) }')" \
-    "$work/verlet.scene" < "$start" > "$work/verlet.sf"
+    -i "$start" -o "$work/verlet.sf" "$work/verlet.scene"
 vt=$(cpu "$work/verlet.time")
 vstrain=$(awk -v a="$t0" -v b="$(hdr "$work/verlet.sf" time)" -v g="$st" 'BEGIN { printf "%.6g", (b - a) * g }')
 vper=$(awk -v t="$vt" -v s="$vstrain" 'BEGIN { printf "%.4g", t / s }')
@@ -125,8 +145,8 @@ costcols=""
 for cst in ${BENCH_COST_ST:-}; do
     scene 'integrator verlet\n' "$cst" > "$work/verlet-$cst.scene"
     [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/verlet-$cst.time" ] ||
-    /usr/bin/time -f '%U %S' -o "$work/verlet-$cst.time" \
-        sf-run -q -n "${BENCH_COST_STEPS:-5000}" "$work/verlet-$cst.scene" < "$start" > "$work/verlet-$cst.sf"
+    timed "$work/verlet-$cst.time" \
+        sf-run -q -n "${BENCH_COST_STEPS:-5000}" -i "$start" -o "$work/verlet-$cst.sf" "$work/verlet-$cst.scene"
     cs=$(awk -v a="$t0" -v b="$(hdr "$work/verlet-$cst.sf" time)" -v g="$cst" 'BEGIN { printf "%.6g", (b - a) * g }')
     cper=$(awk -v t="$(cpu "$work/verlet-$cst.time")" -v s="$cs" 'BEGIN { printf "%.4g", t / s }')
     csteps=$(awk -v a="$(hdr "$work/verlet-$cst.sf" step)" -v b="$s0" -v s="$cs" 'BEGIN { printf "%.0f", (a - b) / s }')
@@ -145,7 +165,8 @@ tmp="$out.tmp"
     echo "mu = |sigma_xy|/P and P/(eta gdot) are averaged over the window's frames (± from 4 blocks)."
     echo "Error = relative difference from the reference ($ref), paired: the reference interpolated to the"
     echo "setting's frame times, ± from 4 blocks of the frame-by-frame difference (overdamped_rheo.py FILE 0 REF)."
-    echo "CPU = user+sys seconds per unit strain."
+    echo "CPU = user+sys seconds per unit strain; with BENCH_REPEAT = $repeat the median run (range in brackets)."
+    echo "Build: $(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown), binaries from ${BENCH_BIN:-$top/bin}."
     echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vstrain strain (exact: constant per step)."
     [ "${BENCH_REF_STRAIN:-$win}" = "$win" ] || echo "The reference ran a shorter window, ${BENCH_REF_STRAIN} strain: the paired errors cover that window."
     [ -n "$costcols" ] && echo "Verlet at St = ${BENCH_COST_ST}: cost only, from ${BENCH_COST_STEPS:-5000} steps (same checkpoint); the overdamped cost does not depend on St."
@@ -157,7 +178,11 @@ tmp="$out.tmp"
     set -- $($rheo "$work/verlet.sf" 0)
     cx=""
     for c in $costcols; do cx="$cx - |"; done
-    echo "| verlet (St $st) | - | $vsteps | $vper | 1 |$cx $3 ± $4 | $5 ± $6 | $(awk -v a="$3" -v b="$rmu" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') | $(awk -v a="$5" -v b="$rp" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') |"
+    vspread=""
+    [ -s "$work/verlet.time.all" ] && [ "$(wc -w < "$work/verlet.time.all")" -gt 1 ] &&
+        vspread=" ($(tr ' ' '\n' < "$work/verlet.time.all" | awk -v s="$vstrain" 'NF { v = $1 / s; if (NR == 1 || v < lo) lo = v; if (v > hi) hi = v }
+            END { printf "%.4g-%.4g", lo, hi }'))"
+    echo "| verlet (St $st) | - | $vsteps | $vper$vspread | 1 |$cx $3 ± $4 | $5 ± $6 | $(awk -v a="$3" -v b="$rmu" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') | $(awk -v a="$5" -v b="$rp" 'BEGIN { printf "%+.1f%%", 100 * (a / b - 1) }') |"
     for c in $costcols; do
         IFS=: read -r cst cper csteps <<EOF
 $c
@@ -172,6 +197,10 @@ EOF
         ot=$(cpu "$work/$tag.time")
         strain=$(awk -v a="$t0" -v b="$(hdr "$f" time)" -v g="$st" 'BEGIN { printf "%.6g", (b - a) * g }')
         per=$(awk -v t="$ot" -v s="$strain" 'BEGIN { printf "%.3g", t / s }')
+        spread=""
+        [ -s "$work/$tag.time.all" ] && [ "$(wc -w < "$work/$tag.time.all")" -gt 1 ] &&
+            spread=" ($(tr ' ' '\n' < "$work/$tag.time.all" | awk -v s="$strain" 'NF { v = $1 / s; if (NR == 1 || v < lo) lo = v; if (v > hi) hi = v }
+                END { printf "%.3g-%.3g", lo, hi }'))"
         sps=$(awk -v a="$(hdr "$f" step)" -v b="$s0" -v s="$strain" 'BEGIN { printf "%.0f", (a - b) / s }')
         ips=$(awk -v a="$(hdr "$f" sf.run.solver_iterations_total)" -v b="$(hdr "$f" sf.run.solver_solves)" \
             'BEGIN { printf "%.1f", a / b }')
@@ -188,7 +217,7 @@ EOF
         ep=$(awk -v a="$3" -v b="$4" 'BEGIN { printf "%+.2f ± %.2f%%", 100 * a, 100 * b }')
         [ "$s" = "$ref" ] && em="ref" && ep="ref"
         set -- x x "$mu" "$dmu" "$p" "$dp"
-        echo "| $(echo "$s" | tr ':' ' ') | $ips | $sps | $per | $up |$cx $3 ± $4 | $5 ± $6 | $em | $ep |"
+        echo "| $(echo "$s" | tr ':' ' ') | $ips | $sps | $per$spread | $up |$cx $3 ± $4 | $5 ± $6 | $em | $ep |"
     done < "$work/list"
 } > "$tmp"
 mv "$tmp" "$out"

@@ -7,7 +7,9 @@
 # |a - b| <= 2 sqrt(ea^2 + eb^2) for every quantity.
 # Knobs: VALIDATE_N (800), VALIDATE_PRESHEAR (2), VALIDATE_STRAIN (3),
 # VALIDATE_PHI ("0.55 0.60"), VALIDATE_LUB ("squeeze full"), VALIDATE_ST (1e-3),
-# VALIDATE_BIN (binaries, default bin/), OMP_NUM_THREADS. At the defaults Verlet
+# VALIDATE_BIN (binaries, default bin/), VALIDATE_WORK (folder of the runs),
+# VALIDATE_REUSE=1 (keep the runs already in VALIDATE_WORK: delete o.sf to rerun
+# only the overdamped side against the stored Verlet one), OMP_NUM_THREADS. At the defaults Verlet
 # costs ~1e7 steps per strain: hours. The reduced run in
 # tests/bench/RESULTS-overdamped.md (St = 0.01, N = 200,
 # 1 + 2 strain) took 9.4 CPU minutes.
@@ -28,17 +30,18 @@ scene() { # integrator-lines lub
 for lub in ${VALIDATE_LUB:-squeeze full}; do
 for phi in ${VALIDATE_PHI:-0.55 0.60}; do
     d="$work/$lub-$phi"; mkdir -p "$d"
-    sf-init -q -n "${VALIDATE_N:-800}" -p "$phi" -s 1 --shear-rate "$st" -o "$d/init.sf"
+    have() { [ -n "${VALIDATE_REUSE:-}" ] && [ -s "$1" ]; }
+    have "$d/init.sf" || sf-init -q -n "${VALIDATE_N:-800}" -p "$phi" -s 1 --shear-rate "$st" -o "$d/init.sf"
     scene 'integrator overdamped\n' "$lub" > "$d/o.scene"
     scene 'integrator verlet\n' "$lub" > "$d/v.scene"
-    sf-run -q --strain "${VALIDATE_PRESHEAR:-2}" "$d/o.scene" < "$d/init.sf" > "$d/pre.sf"
+    have "$d/pre.sf" || sf-run -q --strain "${VALIDATE_PRESHEAR:-2}" -i "$d/init.sf" -o "$d/pre.sf" "$d/o.scene"
     S=${VALIDATE_STRAIN:-3}
-    # a frame every ~0.01 strain for both
-    /usr/bin/time -f '%U %S' -o "$d/o.time" \
-        sf-run -q --strain "$S" -e 20 "$d/o.scene" < "$d/pre.sf" > "$d/o.sf"
+    # a frame every 0.01 strain for both
+    have "$d/o.sf" || /usr/bin/time -f '%U %S' -o "$d/o.time" \
+        sf-run -q --strain "$S" --every-strain 0.01 -i "$d/pre.sf" -o "$d/o.sf" "$d/o.scene"
     ve=$(awk -v s="$st" 'BEGIN { printf "%d", 0.01 / (s * 0.2 * 4 / 9 * 1e-3) }')
-    /usr/bin/time -f '%U %S' -o "$d/v.time" \
-        sf-run -q --strain "$S" -e "$ve" "$d/v.scene" < "$d/pre.sf" > "$d/v.sf"
+    have "$d/v.sf" || /usr/bin/time -f '%U %S' -o "$d/v.time" \
+        sf-run -q --strain "$S" -e "$ve" -i "$d/pre.sf" -o "$d/v.sf" "$d/v.scene"
     echo "$lub phi=$phi: N ${VALIDATE_N:-800}, St $st, strain $S after ${VALIDATE_PRESHEAR:-2}; CPU s overdamped $(awk '{ print $1 + $2 }' "$d/o.time"), verlet $(awk '{ print $1 + $2 }' "$d/v.time")"
     set -- $($rheo "$d/o.sf" 0); o_mu=$3 o_emu=$4 o_p=$5 o_ep=$6 o_j=$7 o_ej=$8
     set -- $($rheo "$d/v.sf" 0); v_mu=$3 v_emu=$4 v_p=$5 v_ep=$6 v_j=$7 v_ej=$8
