@@ -45,6 +45,10 @@ for phi in ${VALIDATE_PHI:-0.55 0.60}; do
     echo "$lub phi=$phi: N ${VALIDATE_N:-800}, St $st, strain $S after ${VALIDATE_PRESHEAR:-2}; CPU s overdamped $(awk '{ print $1 + $2 }' "$d/o.time"), verlet $(awk '{ print $1 + $2 }' "$d/v.time")"
     set -- $($rheo "$d/o.sf" 0); o_mu=$3 o_emu=$4 o_p=$5 o_ep=$6 o_j=$7 o_ej=$8
     set -- $($rheo "$d/v.sf" 0); v_mu=$3 v_emu=$4 v_p=$5 v_ep=$6 v_j=$7 v_ej=$8
+    # paired: the overdamped frames against Verlet's interpolated to their times (the
+    # trajectories stay correlated over the window at small St); informational
+    set -- $($rheo "$d/o.sf" 0 "$d/v.sf")
+    echo "$lub phi=$phi paired overdamped/verlet - 1: mu $(awk -v a="$1" -v b="$2" 'BEGIN { printf "%+.2f ± %.2f%%", 100 * a, 100 * b }'), P $(awk -v a="$3" -v b="$4" 'BEGIN { printf "%+.2f ± %.2f%%", 100 * a, 100 * b }')"
     for q in "mu $o_mu $o_emu $v_mu $v_emu" "P/(eta*gdot) $o_p $o_ep $v_p $v_ep" "J $o_j $o_ej $v_j $v_ej"; do
         set -- $q
         ok=$(awk -v a="$2" -v ea="$3" -v b="$4" -v eb="$5" 'BEGIN { print ((a - b)^2 <= 4 * (ea^2 + eb^2)) ? "ok" : "DIFFER" }')
