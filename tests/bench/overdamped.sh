@@ -28,6 +28,7 @@
 #   BENCH_VERLET_STRAIN=0.005
 #   BENCH_COST_ST=""       e.g. "0.001": Verlet cost only at these Stokes numbers
 #   BENCH_COST_STEPS=5000  steps of each of those cost runs
+#   BENCH_COST_STRAIN=0.2  strain of the overdamped cost runs at those Stokes numbers
 #   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner[:dt_max] ..." (see below;
 #                          without dt_max the integrator's default: 0.85 of the
 #                          stability limit, 0.401 here; the old default was 0.1)
@@ -151,6 +152,16 @@ for cst in ${BENCH_COST_ST:-}; do
     cper=$(awk -v t="$(cpu "$work/verlet-$cst.time")" -v s="$cs" 'BEGIN { printf "%.4g", t / s }')
     csteps=$(awk -v a="$(hdr "$work/verlet-$cst.sf" step)" -v b="$s0" -v s="$cs" 'BEGIN { printf "%.0f", (a - b) / s }')
     costcols="$costcols $cst:$cper:$csteps"
+    # the overdamped settings at this St too: their cost per strain depends on St
+    # wherever dt_max (a time, from the contact stability) binds
+    while read -r s; do
+        [ "$s" = "$ref" ] && continue
+        tag=$(echo "$s" | tr ':' '_')
+        sed "s/^  shear_rate .*/  shear_rate $cst/" "$work/$tag.scene" > "$work/$tag-St$cst.scene"
+        [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/$tag-St$cst.time" ] ||
+        timed "$work/$tag-St$cst.time" \
+            sf-run -q --strain "${BENCH_COST_STRAIN:-0.2}" -i "$start" -o "$work/$tag-St$cst.sf" "$work/$tag-St$cst.scene"
+    done < "$work/list"
 done
 
 set -- $($rheo "$work/$(echo "$ref" | tr ':' '_').sf" 0)
@@ -169,7 +180,7 @@ tmp="$out.tmp"
     echo "Build: $(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown), binaries from ${BENCH_BIN:-$top/bin}."
     echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vstrain strain (exact: constant per step)."
     [ "${BENCH_REF_STRAIN:-$win}" = "$win" ] || echo "The reference ran a shorter window, ${BENCH_REF_STRAIN} strain: the paired errors cover that window."
-    [ -n "$costcols" ] && echo "Verlet at St = ${BENCH_COST_ST}: cost only, from ${BENCH_COST_STEPS:-5000} steps (same checkpoint); the overdamped cost does not depend on St."
+    [ -n "$costcols" ] && echo "At St = ${BENCH_COST_ST}: cost only, Verlet from ${BENCH_COST_STEPS:-5000} steps and every setting from ${BENCH_COST_STRAIN:-0.2} strain (same checkpoint); the column gives Verlet's CPU per strain over the setting's at that St, and the setting's CPU s per strain in brackets (it depends on St where dt_max binds)."
     echo
     hx="" hl=""
     for c in $costcols; do hx="$hx speed-up vs Verlet St ${c%%:*} |"; hl="$hl---|"; done
@@ -207,8 +218,14 @@ EOF
         up=$(awk -v a="$vper" -v b="$per" 'BEGIN { printf "%.0f", a / b }')
         cx=""
         for c in $costcols; do
-            c=${c#*:}
-            cx="$cx $(awk -v a="${c%%:*}" -v b="$per" 'BEGIN { printf "%.0f", a / b }') |"
+            cst=${c%%:*}; c=${c#*:}
+            cf="$work/$tag-St$cst"
+            if [ "$s" != "$ref" ] && [ -s "$cf.sf" ]; then
+                cstrain=$(awk -v a="$t0" -v b="$(hdr "$cf.sf" time)" -v g="$cst" 'BEGIN { printf "%.6g", (b - a) * g }')
+                cx="$cx $(awk -v a="${c%%:*}" -v t="$(cpu "$cf.time")" -v s="$cstrain" 'BEGIN { printf "%.0f (%.3g s)", a / (t / s), t / s }') |"
+            else
+                cx="$cx - |"
+            fi
         done
         set -- $($rheo "$f" 0)
         mu=$3 dmu=$4 p=$5 dp=$6

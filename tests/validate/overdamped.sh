@@ -10,9 +10,9 @@
 # VALIDATE_BIN (binaries, default bin/), VALIDATE_WORK (folder of the runs),
 # VALIDATE_REUSE=1 (keep the runs already in VALIDATE_WORK: delete o.sf to rerun
 # only the overdamped side against the stored Verlet one), OMP_NUM_THREADS. At the defaults Verlet
-# costs ~1e7 steps per strain: hours. The reduced run in
-# tests/bench/RESULTS-overdamped.md (St = 0.01, N = 200,
-# 1 + 2 strain) took 9.4 CPU minutes.
+# costs ~1e7 steps per strain: hours. Run on 2026-12-13 (N = 800, St = 1e-3,
+# VALIDATE_PRESHEAR=1 VALIDATE_STRAIN=1, both phi in parallel): 1100-2600 CPU s
+# of Verlet per case, all 12 comparisons pass (tests/bench/RESULTS-overdamped.md).
 # Prints the CPU seconds (user+sys) of every run.
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
