@@ -32,6 +32,15 @@ static enum sf_err init(void **state, const struct sf_scene_component *c, const 
     return SF_OK;
 }
 
+/* c_ij = 6 pi eta (a_i a_j/(a_i + a_j))^2 (1/h_eff - 1/h_max if smooth): the
+ * one place the force, the diagonal and the off-diagonal blocks take it from */
+static inline double coefficient(const struct lubrication *s, double ai, double aj, double gap)
+{
+    double h = gap > s->h_c ? gap : s->h_c;
+    double ar = ai * aj / (ai + aj);
+    return s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
+}
+
 static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
 {
     const struct lubrication *s = state;
@@ -49,10 +58,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
         for (int32_t q = 0; q < m; q++) {
             if (p[q].gap > s->h_max) continue;
             const size_t j = (size_t)p[q].j;
-            const double aj = rad[j];
-            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
-            double ar = ai * aj / (ai + aj);
-            double c = s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
+            double c = coefficient(s, ai, rad[j], p[q].gap);
             double ux = v[3 * i] - v[3 * j] - p[q].image * lev;
             double uy = v[3 * i + 1] - v[3 * j + 1];
             double uz = v[3 * i + 2] - v[3 * j + 2];
@@ -86,10 +92,7 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
         double *B = blocks + (size_t)w * w * i;
         for (int32_t q = 0; q < e->pair_count[i]; q++) {
             if (p[q].gap > s->h_max) continue;
-            const double ai = rad[i], aj = rad[p[q].j];
-            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
-            double ar = ai * aj / (ai + aj);
-            double c = s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
+            double c = coefficient(s, rad[i], rad[p[q].j], p[q].gap);
             for (int a = 0; a < 3; a++)
                 for (int b = 0; b < 3; b++) B[w * a + b] += c * p[q].n[a] * p[q].n[b];
         }
@@ -108,10 +111,7 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
         for (int32_t q = 0; q < e->pair_count[i]; q++) {
             if (p[q].gap > s->h_max) continue;
             double *B = blocks + (size_t)w * w * (e->pair_start[i] + (size_t)q);
-            const double ai = rad[i], aj = rad[p[q].j];
-            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
-            double ar = ai * aj / (ai + aj);
-            double c = s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
+            double c = coefficient(s, rad[i], rad[p[q].j], p[q].gap);
             for (int a = 0; a < 3; a++)
                 for (int b = 0; b < 3; b++) B[w * a + b] -= c * p[q].n[a] * p[q].n[b];
         }

@@ -32,6 +32,35 @@ static enum sf_err init(void **state, const struct sf_scene_component *c, const 
     return SF_OK;
 }
 
+/* c_t and (pump on, else 0) c_p of a pair: the one place the force, the
+ * diagonal and the off-diagonal blocks take them from (symmetric in i, j) */
+struct coeff { double ct, cp; };
+static inline struct coeff coefficients(const struct tangential *s, double ai, double aj, double gap)
+{
+    const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
+    const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
+    const double sum = lo + hi;
+    double h = gap > s->h_c ? gap : s->h_c;
+    double lg = log(sum / (2 * h));
+    struct coeff c = {ct0 * lo * hi * (2 * lo * lo + lo * hi + 2 * hi * hi) / (sum * sum * sum) * lg, 0.0};
+    if (s->pump) c.cp = cp0 * lo * lo * hi * hi / sum * lg;
+    return c;
+}
+
+/* B += uu P, uw [n]x, wu [n]x, ww P on the four 3x3 parts of a 6x6 block */
+static inline void add_block(double *B, const double *nn, double uu, double uw, double wu, double ww)
+{
+    const double X[9] = {0, -nn[2], nn[1], nn[2], 0, -nn[0], -nn[1], nn[0], 0};
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++) {
+            double P = (a == b) - nn[a] * nn[b];
+            B[6 * a + b] += uu * P;
+            B[6 * a + 3 + b] += uw * X[3 * a + b];
+            B[6 * (3 + a) + b] += wu * X[3 * a + b];
+            B[6 * (3 + a) + 3 + b] += ww * P;
+        }
+}
+
 static void cross(const double a[3], const double b[3], double out[3])
 {
     out[0] = a[1] * b[2] - a[2] * b[1];
@@ -48,7 +77,6 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     const size_t n = e->n;
     const double lev = ev->affine ? e->le_velocity : 0.0;
     const double *v = ev->v, *w = ev->omega, *rad = e->radius;
-    const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
     const double rot0 = 8 * M_PI * s->eta;
     double *work = e->pair_work;
     const size_t *as = e->active_start, *mirror = e->pair_mirror;
@@ -64,11 +92,8 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
             const size_t j = (size_t)p[q].j;
             if (j < i || p[q].gap > s->h_max) continue;
             const double aj = rad[j];
-            const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
-            const double sum = lo + hi;
-            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
-            double lg = log(sum / (2 * h));
-            double ct = ct0 * lo * hi * (2 * lo * lo + lo * hi + 2 * hi * hi) / (sum * sum * sum) * lg;
+            const struct coeff k = coefficients(s, ai, aj, p[q].gap);
+            const double ct = k.ct;
             const double *nn = p[q].n;
             double aw[3], c[3], u[3];
             for (int d = 0; d < 3; d++) aw[d] = ai * w[3 * i + d] + aj * w[3 * j + d];
@@ -81,7 +106,7 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
             for (int d = 0; d < 3; d++) W[d] = -ct * (u[d] - un * nn[d]);
             cross(nn, W, W + 3);
             if (pump) {
-                double cp = cp0 * lo * lo * hi * hi / sum * lg;
+                double cp = k.cp;
                 double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
                 double dn = dw[0] * nn[0] + dw[1] * nn[1] + dw[2] * nn[2];
                 for (int d = 0; d < 3; d++) W[6 + d] = -cp * (dw[d] - dn * nn[d]);
@@ -139,7 +164,6 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
 {
     const struct tangential *s = state;
     const double *rad = e->radius;
-    const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
     const double rot0 = 8 * M_PI * s->eta;
 #pragma omp parallel for schedule(static)
     for (size_t i = 0; i < e->n; i++) {
@@ -148,23 +172,8 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
         const double ai = rad[i];
         for (int32_t q = 0; q < e->pair_count[i]; q++) {
             if (p[q].gap > s->h_max) continue;
-            const double aj = rad[p[q].j];
-            const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
-            const double sum = lo + hi;
-            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
-            double lg = log(sum / (2 * h));
-            double ct = ct0 * lo * hi * (2 * lo * lo + lo * hi + 2 * hi * hi) / (sum * sum * sum) * lg;
-            double cw = ct * ai * ai + (s->pump ? cp0 * lo * lo * hi * hi / sum * lg : 0.0);
-            const double *nn = p[q].n;
-            const double X[9] = {0, -nn[2], nn[1], nn[2], 0, -nn[0], -nn[1], nn[0], 0};
-            for (int a = 0; a < 3; a++)
-                for (int b = 0; b < 3; b++) {
-                    double P = (a == b) - nn[a] * nn[b];
-                    B[6 * a + b] += ct * P;
-                    B[6 * a + 3 + b] += ct * ai * X[3 * a + b];
-                    B[6 * (3 + a) + b] += -ct * ai * X[3 * a + b];
-                    B[6 * (3 + a) + 3 + b] += cw * P;
-                }
+            const struct coeff k = coefficients(s, ai, rad[p[q].j], p[q].gap);
+            add_block(B, p[q].n, k.ct, k.ct * ai, -k.ct * ai, k.ct * ai * ai + k.cp);
         }
         for (int d = 3; d < 6; d++) B[7 * d] += rot0 * ai * ai * ai;
     }
@@ -176,31 +185,16 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
 {
     const struct tangential *s = state;
     const double *rad = e->radius;
-    const double ct0 = 6 * M_PI * s->eta * 4.0 / 15.0, cp0 = 8 * M_PI * s->eta * 2.0 / 5.0;
 #pragma omp parallel for schedule(static) if (e->n >= SF_OMP_MIN)
     for (size_t i = 0; i < e->n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const double ai = rad[i];
         for (int32_t q = 0; q < e->pair_count[i]; q++) {
             if (p[q].gap > s->h_max) continue;
-            double *B = blocks + 36 * (e->pair_start[i] + (size_t)q);
             const double aj = rad[p[q].j];
-            const double lo = ai < aj ? ai : aj, hi = ai < aj ? aj : ai;
-            const double sum = lo + hi;
-            double h = p[q].gap > s->h_c ? p[q].gap : s->h_c;
-            double lg = log(sum / (2 * h));
-            double ct = ct0 * lo * hi * (2 * lo * lo + lo * hi + 2 * hi * hi) / (sum * sum * sum) * lg;
-            double cw = ct * ai * aj - (s->pump ? cp0 * lo * lo * hi * hi / sum * lg : 0.0);
-            const double *nn = p[q].n;
-            const double X[9] = {0, -nn[2], nn[1], nn[2], 0, -nn[0], -nn[1], nn[0], 0};
-            for (int a = 0; a < 3; a++)
-                for (int b = 0; b < 3; b++) {
-                    double P = (a == b) - nn[a] * nn[b];
-                    B[6 * a + b] += -ct * P;
-                    B[6 * a + 3 + b] += ct * aj * X[3 * a + b];
-                    B[6 * (3 + a) + b] += ct * ai * X[3 * a + b];
-                    B[6 * (3 + a) + 3 + b] += cw * P;
-                }
+            const struct coeff k = coefficients(s, ai, aj, p[q].gap);
+            add_block(blocks + 36 * (e->pair_start[i] + (size_t)q), p[q].n, -k.ct, k.ct * aj, k.ct * ai,
+                      k.ct * ai * aj - k.cp);
         }
     }
 }
