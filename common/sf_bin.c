@@ -143,14 +143,10 @@ enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt,
     }
     double mn = N ? total_n / (double)N : 0.0;
     if (mean_n) *mean_n = mn;
-    char buf[64];
-    snprintf(buf, sizeof buf, "%.17g", eps);
-    e = sf_frame_meta_set(f, "sf.fluct.epsilon", buf);
+    e = sf_frame_meta_setf(f, "sf.fluct.epsilon", "%.17g", eps);
     if (!e) e = sf_frame_meta_set(f, "sf.fluct.self", opt->include_self ? "included" : "excluded");
-    snprintf(buf, sizeof buf, "%d", nc);
-    if (!e) e = sf_frame_meta_set(f, "sf.fluct.components", buf);
-    snprintf(buf, sizeof buf, "%.17g", mn);
-    if (!e) e = sf_frame_meta_set(f, "sf.fluct.mean_n", buf);
+    if (!e) e = sf_frame_meta_setf(f, "sf.fluct.components", "%d", nc);
+    if (!e) e = sf_frame_meta_setf(f, "sf.fluct.mean_n", "%.17g", mn);
     return e;
 }
 

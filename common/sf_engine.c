@@ -3,7 +3,6 @@
 #include "sf_engine.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -525,18 +524,6 @@ static enum sf_err put_field(struct sf_frame *fr, const char *name, int comps, c
     return SF_OK;
 }
 
-static enum sf_err put_meta(struct sf_frame *fr, const char *key, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static enum sf_err put_meta(struct sf_frame *fr, const char *key, const char *fmt, ...)
-{
-    char buf[256];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    return sf_frame_meta_set(fr, key, buf);
-}
-
 enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
 {
     enum sf_err err;
@@ -558,25 +545,25 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     err = sf_frame_set_scene(fr, scene);
     free(scene);
     if (err) return err;
-    if ((err = put_meta(fr, "sf.run.integrator", "%s", e->integrator->name))) return err;
-    if ((err = put_meta(fr, "sf.run.dt", "%.17g", e->dt))) return err;
-    if ((err = put_meta(fr, "sf.run.tau_lub", "%.17g", e->tau_lub))) return err;
-    if ((err = put_meta(fr, "sf.run.dt_over_tau_lub", "%.17g", e->dt / e->tau_lub))) return err;
-    if ((err = put_meta(fr, "sf.run.dt_limit", "%.17g", e->dt_limit))) return err;
-    if ((err = put_meta(fr, "sf.run.dt_limit_by", "%s", e->limit_name))) return err;
-    if ((err = put_meta(fr, "sf.run.origin_step", "%lld", (long long)e->origin_step))) return err;
-    if ((err = put_meta(fr, "sf.run.origin_time", "%.17g", e->origin_time))) return err;
-    if ((err = put_meta(fr, "sf.run.threads", "%d", e->threads))) return err;
-    if ((err = put_meta(fr, "sf.run.skin", "%.17g", e->skin))) return err;
-    if ((err = put_meta(fr, "sf.run.a_small", "%.17g", e->a_small))) return err;
-    if ((err = put_meta(fr, "sf.run.rotation", "%s", e->rotation ? "on" : "off"))) return err;
-    if ((err = put_meta(fr, "sf.run.max_overlap", "%.17g", e->max_overlap))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.integrator", "%s", e->integrator->name))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.dt", "%.17g", e->dt))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.tau_lub", "%.17g", e->tau_lub))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.dt_over_tau_lub", "%.17g", e->dt / e->tau_lub))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.dt_limit", "%.17g", e->dt_limit))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.dt_limit_by", "%s", e->limit_name))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.origin_step", "%lld", (long long)e->origin_step))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.origin_time", "%.17g", e->origin_time))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.threads", "%d", e->threads))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.skin", "%.17g", e->skin))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.a_small", "%.17g", e->a_small))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.rotation", "%s", e->rotation ? "on" : "off"))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.max_overlap", "%.17g", e->max_overlap))) return err;
     const struct sf_scene_component *c = sf_scene_effect(e->scene, "contact");
-    if ((err = put_meta(fr, "sf.run.stiffness", "%.17g", c ? sf_scene_number(c, "stiffness") : 0.0))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.stiffness", "%.17g", c ? sf_scene_number(c, "stiffness") : 0.0))) return err;
     const struct sf_scene_component *l = sf_scene_effect(e->scene, "lubrication");
-    if ((err = put_meta(fr, "sf.run.h_c", "%.17g", l ? sf_scene_number(l, "h_c") : 0.0))) return err;
-    if ((err = put_meta(fr, "sf.run.h_max", "%.17g", l ? sf_scene_number(l, "h_max") : 0.0))) return err;
-    if ((err = put_meta(fr, "sf.run.lubrication_cutoff", "%s", l ? sf_scene_text(l, "cutoff") : "none"))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.h_c", "%.17g", l ? sf_scene_number(l, "h_c") : 0.0))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.h_max", "%.17g", l ? sf_scene_number(l, "h_max") : 0.0))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.lubrication_cutoff", "%s", l ? sf_scene_text(l, "cutoff") : "none"))) return err;
     if (e->integrator->to_frame && (err = e->integrator->to_frame(e, fr))) return err;
     return SF_OK;
 }

@@ -1,6 +1,7 @@
 #include "sf_frame.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -190,6 +191,16 @@ enum sf_err sf_frame_meta_set(struct sf_frame *f, const char *key, const char *v
     if (!m[f->n_meta].key || !m[f->n_meta].value) return sf_err_set(SF_ERR_NOMEM, "out of memory");
     f->n_meta++;
     return SF_OK;
+}
+
+enum sf_err sf_frame_meta_setf(struct sf_frame *f, const char *key, const char *fmt, ...)
+{
+    char buf[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    return sf_frame_meta_set(f, key, buf);
 }
 
 enum sf_err sf_frame_history_append(struct sf_frame *f, const char *line)

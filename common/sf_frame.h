@@ -79,6 +79,9 @@ enum sf_err sf_frame_add_standard(struct sf_frame *f);
 /* Metadata pass-through and typed header keys sf tools add (e.g. "seed"). */
 const char *sf_frame_meta_get(const struct sf_frame *f, const char *key);
 enum sf_err sf_frame_meta_set(struct sf_frame *f, const char *key, const char *value);
+/* sf_frame_meta_set with a printf-formatted value (at most 255 characters) */
+enum sf_err sf_frame_meta_setf(struct sf_frame *f, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
 
 /* Append "line" to the history (a timestamped command line, see
  * sf_frame_history_command). */

@@ -277,9 +277,7 @@ enum sf_err sf_lammps_read(struct sf_reader *r, struct sf_frame *f, size_t index
         f->time = time;
     } else {
         f->time = (double)f->step * lammps_dt;
-        char dt[32];
-        snprintf(dt, sizeof dt, "%.17g", lammps_dt);
-        if ((e = sf_frame_meta_set(f, "sf.lammps_dt", dt))) goto done;
+        if ((e = sf_frame_meta_setf(f, "sf.lammps_dt", "%.17g", lammps_dt))) goto done;
     }
     if ((e = need_line(&c, "ITEM: NUMBER OF ATOMS"))) goto done;
     it = item(c.line);

@@ -50,7 +50,6 @@
 #include "sf_engine.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -1021,29 +1020,18 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
     return SF_OK;
 }
 
-static enum sf_err put(struct sf_frame *f, const char *key, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-static enum sf_err put(struct sf_frame *f, const char *key, const char *fmt, ...)
-{
-    char buf[128];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    return sf_frame_meta_set(f, key, buf);
-}
-
 static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_frame *f)
 {
     const struct overdamped *s = e->integrator_state;
     enum sf_err err;
-    if ((err = put(f, "sf.run.method", "%s", s->method == METHOD_EULER ? "euler" : "heun"))) return err;
-    if ((err = put(f, "sf.run.preconditioner", "%s",
+    if ((err = sf_frame_meta_setf(f, "sf.run.method", "%s", s->method == METHOD_EULER ? "euler" : "heun"))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.preconditioner", "%s",
                    s->precond == PRECOND_JACOBI ? "jacobi" : s->precond == PRECOND_BLOCK ? "block" : "ic")))
         return err;
-    if ((err = put(f, "sf.run.matrix", "%s", s->assembled ? "assembled" : "matrix-free"))) return err;
-    if ((err = put(f, "sf.run.warm_start", "%s", s->warm == WARM_LINEAR ? "linear" : "previous"))) return err;
-    if ((err = put(f, "sf.run.ic_shift", "%.17g", s->ic_shift))) return err;
-    if ((err = put(f, "sf.run.ic_failures", "%lld", s->ic_failures))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.matrix", "%s", s->assembled ? "assembled" : "matrix-free"))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.warm_start", "%s", s->warm == WARM_LINEAR ? "linear" : "previous"))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.ic_shift", "%.17g", s->ic_shift))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.ic_failures", "%lld", s->ic_failures))) return err;
     /* the warm-start history (linear): restart continues bit for bit */
     const size_t n = e->n;
     if (s->warm == WARM_LINEAR && s->have_prev) {
@@ -1054,25 +1042,25 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
             if ((err = sf_frame_add_field(f, FIELD_PREV_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
             memcpy(fw->data, s->prev + 3 * n, 3 * n * sizeof *s->prev);
         }
-        if ((err = put(f, "sf.run.previous_dt", "%.17g", s->last_dt))) return err;
+        if ((err = sf_frame_meta_setf(f, "sf.run.previous_dt", "%.17g", s->last_dt))) return err;
     } else {
         sf_frame_remove_field(f, FIELD_PREV_V);
         sf_frame_remove_field(f, FIELD_PREV_W);
         if ((err = sf_frame_meta_set(f, "sf.run.previous_dt", "0"))) return err;
     }
-    if ((err = put(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
-    if ((err = put(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;
-    if ((err = put(f, "sf.run.strain_max", "%.17g", s->strain_max))) return err;
-    if ((err = put(f, "sf.run.dt_by", "%s", s->dt_by))) return err;
-    if ((err = put(f, "sf.run.solver_tolerance", "%.17g", s->tolerance))) return err;
-    if ((err = put(f, "sf.run.solver_max_iterations", "%ld", s->max_iterations))) return err;
-    if ((err = put(f, "sf.run.solver_iterations", "%ld", s->last_iterations))) return err;
-    if ((err = put(f, "sf.run.solver_iterations_step", "%ld", s->step_iterations))) return err;
-    if ((err = put(f, "sf.run.solver_iterations_max", "%ld", s->max_seen))) return err;
-    if ((err = put(f, "sf.run.solver_iterations_total", "%lld", s->total_iterations))) return err;
-    if ((err = put(f, "sf.run.solver_solves", "%lld", s->solves))) return err;
-    if ((err = put(f, "sf.run.solver_residual", "%.17g", s->last_residual))) return err;
-    if ((err = put(f, "sf.run.solver_unknowns", "%zu", s->m))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.strain_max", "%.17g", s->strain_max))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.dt_by", "%s", s->dt_by))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_tolerance", "%.17g", s->tolerance))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_max_iterations", "%ld", s->max_iterations))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations", "%ld", s->last_iterations))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations_step", "%ld", s->step_iterations))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations_max", "%ld", s->max_seen))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations_total", "%lld", s->total_iterations))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_solves", "%lld", s->solves))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_residual", "%.17g", s->last_residual))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.solver_unknowns", "%zu", s->m))) return err;
     return SF_OK;
 }
 

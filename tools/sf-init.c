@@ -262,35 +262,26 @@ static int on_progress(void *ctx, const struct sf_pack_status *s)
 
 static enum sf_err meta_number(struct sf_frame *f, const char *key, double v)
 {
-    char buf[64];
-    snprintf(buf, sizeof buf, "%.17g", v);
-    return sf_frame_meta_set(f, key, buf);
+    return sf_frame_meta_setf(f, key, "%.17g", v);
 }
 
 static enum sf_err set_metadata(struct sf_frame *f, const struct options *o, const struct sf_pack_result *r)
 {
     const struct sf_pack_params *p = &o->pack;
-    char buf[64];
-    enum sf_err e = SF_OK;
-    snprintf(buf, sizeof buf, "%" PRIu64, p->seed);
-    if (!e) e = sf_frame_meta_set(f, "seed", buf);
+    enum sf_err e = sf_frame_meta_setf(f, "seed", "%" PRIu64, p->seed);
     if (!e) e = sf_frame_meta_set(f, "sf.init.rng", "gsl mt19937");
     if (!e) e = meta_number(f, "sf.init.phi", r->phi);
     if (!e) e = meta_number(f, "sf.init.max_overlap", r->max_overlap);
     if (!e) e = meta_number(f, "sf.init.phi_target", p->phi);
-    snprintf(buf, sizeof buf, "%zu", f->n_particles);
-    if (!e) e = sf_frame_meta_set(f, "sf.init.count", buf);
-    snprintf(buf, sizeof buf, "%zu", r->n_large);
-    if (!e) e = sf_frame_meta_set(f, "sf.init.n_large", buf);
+    if (!e) e = sf_frame_meta_setf(f, "sf.init.count", "%zu", f->n_particles);
+    if (!e) e = sf_frame_meta_setf(f, "sf.init.n_large", "%zu", r->n_large);
     if (!e) e = meta_number(f, "sf.init.ratio", p->ratio);
     if (!e) e = meta_number(f, "sf.init.large_fraction", p->large_fraction);
     if (!e) e = meta_number(f, "sf.init.max_overlap_limit", p->max_overlap);
     if (!e) e = meta_number(f, "sf.init.phi_start", p->phi_start);
     if (!e) e = meta_number(f, "sf.init.growth_step", p->growth_step);
-    snprintf(buf, sizeof buf, "%ld", p->max_steps);
-    if (!e) e = sf_frame_meta_set(f, "sf.init.max_steps", buf);
-    snprintf(buf, sizeof buf, "%ld", r->total_steps);
-    if (!e) e = sf_frame_meta_set(f, "sf.init.relax_steps", buf);
+    if (!e) e = sf_frame_meta_setf(f, "sf.init.max_steps", "%ld", p->max_steps);
+    if (!e) e = sf_frame_meta_setf(f, "sf.init.relax_steps", "%ld", r->total_steps);
     if (!e) e = sf_frame_meta_set(f, "sf.init.flow", o->flow_name);
     if (!e) e = meta_number(f, "sf.init.shear_rate", o->have_shear_rate ? o->shear_rate : 0);
     if (!e) e = meta_number(f, "sf.init.amplitude", o->have_amplitude ? o->amplitude : 0);
