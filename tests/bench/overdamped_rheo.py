@@ -27,19 +27,30 @@ def frames(path):
 
 
 def series(path, skip):
+    """(rows of time, sigma_xy, P after the first skip frames; |shear_rate| of the
+    first of them, None when its header has none)"""
     rows = []
+    gdot = None
     for k, (h, a) in enumerate(frames(path)):
         if k < skip:
             continue
         box = [float(v) for v in h["box"].split()]
         V = box[0] * box[1] * box[2]
         S = a["stress"].sum(axis=0).reshape(3, 3)
+        if not rows and "shear_rate" in h:
+            gdot = abs(float(h["shear_rate"].split()[0]))
         rows.append((float(h["time"]), -(S[0, 1] + S[1, 0]) / 2 / V, np.trace(S) / 3 / V))
-    return np.array(rows)
+    return np.array(rows), gdot
+
+
+def block_err(n, f):
+    """standard error of f over 4 contiguous blocks of the indices 0..n-1"""
+    vals = [f(p) for p in np.array_split(np.arange(n), 4) if len(p)]
+    return np.std(vals, ddof=1) / np.sqrt(len(vals)) if len(vals) > 1 else float("nan")
 
 
 def paired(path, skip, ref):
-    r, q = series(path, skip), series(ref, skip)
+    r, q = series(path, skip)[0], series(ref, skip)[0]
     sxy_ref = np.interp(r[:, 0], q[:, 0], q[:, 1])
     p_ref = np.interp(r[:, 0], q[:, 0], q[:, 2])
     ok = (r[:, 0] >= q[0, 0]) & (r[:, 0] <= q[-1, 0])
@@ -47,13 +58,9 @@ def paired(path, skip, ref):
     mu_ref, P_ref = abs(sxy_ref.mean()) / p_ref.mean(), p_ref.mean()
     dmu = (abs(r[:, 1].mean()) / r[:, 2].mean()) / mu_ref - 1
     dP = r[:, 2].mean() / P_ref - 1
-    parts = [p for p in np.array_split(np.arange(len(r)), 4) if len(p)]
-
-    def err(f):
-        vals = [f(p) for p in parts]
-        return np.std(vals, ddof=1) / np.sqrt(len(vals)) if len(vals) > 1 else float("nan")
-    emu = err(lambda p: (abs(r[p, 1].mean()) / r[p, 2].mean()) / (abs(sxy_ref[p].mean()) / p_ref[p].mean()) - 1)
-    eP = err(lambda p: r[p, 2].mean() / p_ref[p].mean() - 1)
+    emu = block_err(len(r), lambda p: (abs(r[p, 1].mean()) / r[p, 2].mean())
+                    / (abs(sxy_ref[p].mean()) / p_ref[p].mean()) - 1)
+    eP = block_err(len(r), lambda p: r[p, 2].mean() / p_ref[p].mean() - 1)
     return dmu, emu, dP, eP
 
 
@@ -63,31 +70,15 @@ def main():
     if len(sys.argv) > 3:
         print("%.4g\t%.2g\t%.4g\t%.2g" % paired(path, skip, sys.argv[3]))
         return
-    rows = []
-    gdot = None
-    for k, (h, a) in enumerate(frames(path)):
-        if k < skip:
-            continue
-        box = [float(v) for v in h["box"].split()]
-        V = box[0] * box[1] * box[2]
-        S = a["stress"].sum(axis=0).reshape(3, 3)
-        sxy = -(S[0, 1] + S[1, 0]) / 2 / V
-        P = np.trace(S) / 3 / V
-        t = float(h["time"])
-        if gdot is None:
-            gdot = abs(float(h.get("shear_rate", "nan").split()[0])) if "shear_rate" in h else None
-        rows.append((t, sxy, P))
-    if not rows:
+    r, gdot = series(path, skip)
+    if not len(r):
         raise SystemExit("no frames after %d" % skip)
-    r = np.array(rows)
     if gdot is None:
         gdot = 1.0
     sxy, P = r[:, 1].mean(), r[:, 2].mean()
 
     def blocks(f):
-        parts = np.array_split(np.arange(len(r)), 4)
-        vals = [f(r[p]) for p in parts if len(p)]
-        return np.std(vals, ddof=1) / np.sqrt(len(vals)) if len(vals) > 1 else float("nan")
+        return block_err(len(r), lambda p: f(r[p]))
 
     mu = abs(sxy) / P
     J = gdot / P
