@@ -28,9 +28,10 @@ static void sys_frame(struct sf_frame *f, size_t n, const double box[3], const d
     if (v) memcpy(sf_frame_f64(f, SF_FIELD_VELOCITY, 3), v, 3 * n * sizeof(double));
 }
 
-/* Returns 0 on success; prints the error otherwise. */
-static int sys_open(struct sys *s, const char *scene_text, size_t n, const double box[3], const double *radius,
-                    const double *x, const double *v, int force, double dt)
+/* The engine, not started (a test may set external forces first). Returns 0
+ * on success; prints the error otherwise. */
+static inline int sys_create(struct sys *s, const char *scene_text, size_t n, const double box[3],
+                             const double *radius, const double *x, const double *v, int force, double dt)
 {
     memset(s, 0, sizeof *s);
     sys_frame(&s->frame, n, box, radius, x, v);
@@ -38,8 +39,20 @@ static int sys_open(struct sys *s, const char *scene_text, size_t n, const doubl
         for (size_t k = 0; k < s->scene.n_errors; k++) fprintf(stderr, "%s\n", s->scene.errors[k]);
         return 1;
     }
-    if (sf_engine_create(&s->e, &s->scene, &s->frame, force, dt) || sf_engine_start(s->e, &s->frame)) {
+    if (sf_engine_create(&s->e, &s->scene, &s->frame, force, dt)) {
         fprintf(stderr, "engine: %s\n", sf_err_message());
+        return 1;
+    }
+    return 0;
+}
+
+/* sys_create, then started. Returns 0 on success; prints the error otherwise. */
+static int sys_open(struct sys *s, const char *scene_text, size_t n, const double box[3], const double *radius,
+                    const double *x, const double *v, int force, double dt)
+{
+    if (sys_create(s, scene_text, n, box, radius, x, v, force, dt)) return 1;
+    if (sf_engine_start(s->e, &s->frame)) {
+        fprintf(stderr, "start: %s\n", sf_err_message());
         return 1;
     }
     return 0;

@@ -15,57 +15,7 @@
 #endif
 
 #include "check.h"
-#include "sf_engine.h"
-
-struct sys {
-    struct sf_scene scene;
-    struct sf_frame frame;
-    struct sf_engine *e;
-};
-
-static void make_frame(struct sf_frame *f, size_t n, const double box[3], const double *radius, const double *x)
-{
-    sf_frame_init(f);
-    sf_frame_resize(f, n);
-    sf_frame_add_standard(f);
-    memcpy(f->box, box, 3 * sizeof(double));
-    memcpy(sf_frame_f64(f, SF_FIELD_RADIUS, 1), radius, n * sizeof(double));
-    memcpy(sf_frame_f64(f, SF_FIELD_POSITION, 3), x, 3 * n * sizeof(double));
-}
-
-/* create (and start unless external forces must come first); 0 on success */
-static int sys_open(struct sys *s, const char *text, size_t n, const double box[3], const double *r, const double *x,
-                    int start)
-{
-    memset(s, 0, sizeof *s);
-    make_frame(&s->frame, n, box, r, x);
-    if (sf_scene_parse(text, "test", &s->scene)) {
-        for (size_t k = 0; k < s->scene.n_errors; k++) fprintf(stderr, "%s\n", s->scene.errors[k]);
-        return 1;
-    }
-    if (sf_engine_create(&s->e, &s->scene, &s->frame, 0, 0)) {
-        fprintf(stderr, "engine: %s\n", sf_err_message());
-        return 1;
-    }
-    if (start && sf_engine_start(s->e, &s->frame)) {
-        fprintf(stderr, "start: %s\n", sf_err_message());
-        return 1;
-    }
-    return 0;
-}
-
-static void sys_close(struct sys *s)
-{
-    sf_engine_destroy(s->e);
-    sf_scene_free(&s->scene);
-    sf_frame_free(&s->frame);
-}
-
-static double urand(unsigned long long *state)
-{
-    *state = *state * 6364136223846793005ULL + 1442695040888963407ULL;
-    return (double)(*state >> 11) * (1.0 / 9007199254740992.0);
-}
+#include "engine_util.h"
 
 /* A jittered simple-cubic lattice with every third sphere large. */
 static void lattice(size_t side, double spacing, unsigned long long seed, double *r, double *x)
@@ -104,7 +54,7 @@ static void test_squeeze(const char *method)
     double r[2] = {1, 1}, x[6] = {8, 10, 10, 10.05 - 1e-13, 10, 10}, fext[6] = {1, 0, 0, -1, 0, 0};
     struct sys s;
     threads(1); /* two particles: thread start-up would dominate */
-    CHECK(sys_open(&s, scene, 2, BOX, r, x, 0) == 0);
+    CHECK(sys_create(&s, scene, 2, BOX, r, x, NULL, 0, 0) == 0);
     s.e->external_force = fext;
     CHECK(sf_engine_start(s.e, &s.frame) == SF_OK);
     /* the solved approach speed is the closed form 2F / (6 pi a + 3 pi a^2 / h) */
@@ -154,7 +104,7 @@ static void test_single_sphere(void)
                      flows[k], heun ? "heun" : "euler");
             double r[1] = {1.4}, x[3] = {3, 3.7, 7};
             struct sys s;
-            CHECK(sys_open(&s, scene, 1, BOX, r, x, 1) == 0);
+            CHECK(sys_open(&s, scene, 1, BOX, r, x, NULL, 0, 0) == 0);
             for (int q = 0; q < 20; q++) {
                 double u = sf_engine_u_inf(s.e, 0), x0 = s.e->x[0];
                 CHECK(s.e->v[0] == u && s.e->v[1] == 0 && s.e->v[2] == 0);
@@ -174,7 +124,7 @@ static double dt_of(const char *scene, const char **by)
 {
     double r[1] = {1.0}, x[3] = {3, 3.7, 7};
     struct sys s;
-    CHECK(sys_open(&s, scene, 1, BOX, r, x, 1) == 0);
+    CHECK(sys_open(&s, scene, 1, BOX, r, x, NULL, 0, 0) == 0);
     CHECK(sf_engine_step(s.e) == SF_OK);
     double dt = s.e->dt;
     struct sf_frame f;
@@ -280,7 +230,7 @@ static void test_matrix(int pump)
     char scene[512];
     snprintf(scene, sizeof scene, DENSE, "block", pump ? "on" : "off");
     struct sys s;
-    CHECK(sys_open(&s, scene, N, box, r, x, 1) == 0);
+    CHECK(sys_open(&s, scene, N, box, r, x, NULL, 0, 0) == 0);
     struct sf_engine *e = s.e;
     CHECK(e->rotation == 1);
     double *R = probe(e, M);
@@ -430,7 +380,7 @@ static void test_preconditioners(void)
         char scene[512];
         snprintf(scene, sizeof scene, DENSE, names[k], "off");
         struct sys s;
-        CHECK(sys_open(&s, scene, N, box, r, x, 1) == 0);
+        CHECK(sys_open(&s, scene, N, box, r, x, NULL, 0, 0) == 0);
         struct sf_frame fr;
         sf_frame_init(&fr);
         sf_frame_copy(&fr, &s.frame);
@@ -471,7 +421,7 @@ static void test_lees_edwards_pair(void)
     threads(1);
     for (int k = 0; k < 2; k++) {
         struct sys s;
-        CHECK(sys_open(&s, scene, 2, BOX, r, k ? xs : xb, 0) == 0);
+        CHECK(sys_create(&s, scene, 2, BOX, r, k ? xs : xb, NULL, 0, 0) == 0);
         s.e->external_force = fext;
         CHECK(sf_engine_start(s.e, &s.frame) == SF_OK);
         for (int q = 0; q < 60; q++) CHECK(sf_engine_step(s.e) == SF_OK);
@@ -502,7 +452,7 @@ static void run_dense(const char *method, const char *warm, int steps, int nthre
              "effect contact\n  stiffness 1e4\neffect lubrication\neffect lubrication_tangential\neffect drag\n",
              method, warm);
     threads(nthreads);
-    CHECK(sys_open(out, scene, N, box, r, x, 1) == 0);
+    CHECK(sys_open(out, scene, N, box, r, x, NULL, 0, 0) == 0);
     for (int k = 0; k < steps; k++) {
         if (k == restart_at) {
             struct sf_frame fr;
@@ -554,7 +504,7 @@ static void test_errors(void)
     lattice(S, spacing, 11, r, x);
     struct sys s;
     memset(&s, 0, sizeof s);
-    make_frame(&s.frame, N, box, r, x);
+    sys_frame(&s.frame, N, box, r, x, NULL);
     CHECK(sf_scene_parse("flow shear\n  shear_rate 0.05\nintegrator overdamped\n  max_iterations 1\n  tolerance "
                          "1e-10\neffect contact\neffect lubrication\neffect drag\n",
                          "t", &s.scene) == SF_OK);
@@ -565,14 +515,14 @@ static void test_errors(void)
     sys_close(&s);
     /* no drag: singular */
     memset(&s, 0, sizeof s);
-    make_frame(&s.frame, N, box, r, x);
+    sys_frame(&s.frame, N, box, r, x, NULL);
     CHECK(sf_scene_parse("flow rest\nintegrator overdamped\neffect contact\neffect lubrication\n", "t", &s.scene) == SF_OK);
     CHECK(sf_engine_create(&s.e, &s.scene, &s.frame, 0, 0) == SF_ERR_USAGE);
     CHECK(strstr(sf_err_message(), "needs effect drag") != NULL);
     sys_close(&s);
     /* dt_max above 0.5 (c_d + 2 c(h_c)) / k = 0.472 */
     memset(&s, 0, sizeof s);
-    make_frame(&s.frame, N, box, r, x);
+    sys_frame(&s.frame, N, box, r, x, NULL);
     CHECK(sf_scene_parse("flow rest\nintegrator overdamped\n  dt_max 1\neffect contact\neffect lubrication\neffect drag\n",
                          "t", &s.scene) == SF_OK);
     CHECK(sf_engine_create(&s.e, &s.scene, &s.frame, 0, 0) == SF_ERR_USAGE);
