@@ -2,24 +2,8 @@
 # against the prediction itself gives zero error, against a shifted copy the shift.
 set -e
 sf-predict --phi 0.55 -o p.tsv
-sed 's/^\(alpha = 4.1\)$/\1 +- 0.01/' > law.txt <<'LAW'
-# sf-law 1
-alpha = 4.1
-phi_J = 0.6555 +- 0.0002
-beta = 3
-vartheta = 0.06
-a = 1.44
-b = 2.5
-n1 = 2
-n2 = 1.33
-J_switch = 1e-3
-epsilon = -10.98
-phi_m = 0.618
-zeta = 0.0004
-lambda = 1.533
-p = 0.8
-q = 1.2
-LAW
+# the paper's law with uncertainties on alpha and phi_J
+sf-fit --law paper | sed -e 's/^alpha = .*/alpha = 4.1 +- 0.01/' -e 's/^phi_J = .*/phi_J = 0.6555 +- 0.0002/' > law.txt
 sf-predict --law law.txt --phi 0.55 --bands 6 --seed 7 -o b1.tsv
 sf-predict --law law.txt --phi 0.55 --bands 6 --seed 7 -o b2.tsv
 grep -v "^# history" b1.tsv > x1; grep -v "^# history" b2.tsv > x2; cmp x1 x2

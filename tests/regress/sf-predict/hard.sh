@@ -17,24 +17,7 @@ awk -F'\t' '!/^#/ && $9 == 3 {if ($3 != 0.001 || $10 % 2 != 1) exit 1}' gap.tsv
 sf-predict --phi 0.64 --phi-hi 0.6554 --least-squares --no-continuation -o jam.tsv 2>/dev/null
 finite jam.tsv
 # F2 -> 0 inside the bounds: a law whose F2 root is at 0.60; clamped blocks flagged
-cat > f2.law <<'LAW'
-# sf-law 1
-alpha = 4.1
-phi_J = 0.6555
-beta = 3
-vartheta = 0.06
-a = 1.44
-b = 2.5
-n1 = 2
-n2 = 1.33
-J_switch = 1e-3
-epsilon = -10.98
-phi_m = 0.556
-zeta = 0.0004
-lambda = 1.533
-p = 0.8
-q = 1.2
-LAW
+sf-fit --law paper | sed 's/^phi_m = .*/phi_m = 0.556/' > f2.law
 sf-predict --law f2.law --phi 0.58 --least-squares --no-continuation -o f2.tsv 2>/dev/null
 finite f2.tsv
 # continuous closure: no gap blocks ever
