@@ -207,31 +207,24 @@ static inline void row6_axpy(struct sf_row6 *r, double c, const double *p)
     r->v[2] += cc * load2(p + 4);
 }
 
-/* out = R in with the assembled matrix (same layout as matvec_free) */
-SF_INLINE void matvec_bsr_w(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out,
-                            const int w)
+/* out = R in with the assembled matrix (same layout as matvec_free), w = 3:
+ * the unknowns are already particle-major */
+static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
-    const int ww = w * w;
-    const size_t n = e->n, n3 = 3 * n;
-    double *xa = s->ya; /* in, particle-major */
-    if (w == 3) xa = (double *)in;
-    else
-        for (size_t i = 0; i < n; i++)
-            for (int d = 0; d < w; d++) xa[(size_t)w * i + (size_t)d] = in[uidx(n3, i, d)];
+    const size_t n = e->n;
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
-        double acc[6] = {0, 0, 0, 0, 0, 0};
+        double acc[3] = {0, 0, 0};
         for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
-            const size_t j = (size_t)s->col[q];
-            const double *B = s->val + (size_t)ww * q;
-            const double *xj = xa + (size_t)w * j;
-            for (int a = 0; a < w; a++) {
+            const double *B = s->val + 9 * q;
+            const double *xj = in + 3 * (size_t)s->col[q];
+            for (int a = 0; a < 3; a++) {
                 double t = 0;
-                for (int b = 0; b < w; b++) t += B[w * a + b] * xj[b];
+                for (int b = 0; b < 3; b++) t += B[3 * a + b] * xj[b];
                 acc[a] += t;
             }
         }
-        for (int d = 0; d < w; d++) out[uidx(n3, i, d)] = acc[d];
+        for (int d = 0; d < 3; d++) out[3 * i + (size_t)d] = acc[d];
     }
 }
 
@@ -267,7 +260,7 @@ static void matvec_bsr6(const struct sf_engine *e, const struct overdamped *s, c
 static void matvec_bsr(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     if (s->w == 6) matvec_bsr6(e, s, in, out);
-    else matvec_bsr_w(e, s, in, out, 3);
+    else matvec_bsr3(e, s, in, out);
 }
 
 static void matvec(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
