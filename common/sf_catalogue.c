@@ -58,7 +58,7 @@ static const struct sf_param_desc lubrication_params[] = {
     {"cutoff", SF_PARAM_CHOICE, "", "hard", 0, 0, 0, "hard|smooth", "hard: paper-literal 1/h_eff; smooth: 1/h_eff - 1/h_max"},
 };
 static const struct sf_param_desc tangential_params[] = {
-    {"pump", SF_PARAM_BOOL, "", "off", 0, 0, 0, NULL, "also apply the rotational pump (Y^C) log term"},
+    {"pump", SF_PARAM_BOOL, "", "on", 0, 0, 0, NULL, "also apply the rotational pump (Y^C) log term (on: what LAMMPS flaglog 1 carries, and what reproduces the paper; off gives a J 12-20% higher)"},
 };
 static const struct sf_param_desc drag_params[] = {
     {"radius", SF_PARAM_CHOICE, "", "own", 0, 0, 0, "own|small", "drag radius: the particle's own (Ness) or the small radius (paper text)"},

@@ -121,10 +121,26 @@ static void test_catalogue(void)
     CHECK(sf_catalogue_find("flow", "contact") == NULL);
 }
 
+/* The default full model carries the pump coupling (SPEC 1.2b: what LAMMPS
+ * flaglog 1 has and what reproduces the paper's law); 'pump off' is the option. */
+static void test_pump_default(void)
+{
+    struct sf_scene s;
+    CHECK(sf_scene_parse("flow shear\n  shear_rate 0.01\neffect lubrication\neffect lubrication_tangential\n",
+                         "pump.scene", &s) == SF_OK);
+    CHECK_CLOSE(sf_scene_number(sf_scene_effect(&s, "lubrication_tangential"), "pump"), 1, 0, 0);
+    sf_scene_free(&s);
+    CHECK(sf_scene_parse("flow shear\n  shear_rate 0.01\neffect lubrication\neffect lubrication_tangential\n"
+                         "  pump off\n", "pump.scene", &s) == SF_OK);
+    CHECK_CLOSE(sf_scene_number(sf_scene_effect(&s, "lubrication_tangential"), "pump"), 0, 0, 0);
+    sf_scene_free(&s);
+}
+
 int main(void)
 {
     test_good();
     test_all_errors_at_once();
     test_catalogue();
+    test_pump_default();
     CHECK_DONE();
 }
