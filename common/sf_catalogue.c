@@ -26,6 +26,10 @@ static const struct sf_param_desc kolmogorov_params[] = {
 static const struct sf_param_desc sin3_params[] = {
     {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sin^3(2 pi y / Ly) x"},
 };
+static const struct sf_param_desc harmonics_params[] = {
+    {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sum_m A_m sin(2 pi n_m y / Ly + P_m) x"},
+    {"modes", SF_PARAM_HARMONICS, "", NULL, 1, 0, 0, NULL, "the harmonics as N:A[:P],... (wavenumber N in 1-32, amplitude A, phase P in degrees, default 0), e.g. 1:1,2:0.3"},
+};
 static const struct sf_param_desc table_params[] = {
     {"file", SF_PARAM_PATH, "", NULL, 1, 0, 0, NULL, "two columns y [a] and u_x [a/time], periodic in y, linearly interpolated"},
     {"scale", SF_PARAM_NUMBER, "", "1", 0, -INF, INF, NULL, "factor applied to the tabulated velocity"},
@@ -69,6 +73,7 @@ static const struct sf_component_desc catalogue[] = {
     {"flow", "shear", NULL, NULL, "simple shear with Lees-Edwards boundaries", shear_params, N(shear_params)},
     {"flow", "kolmogorov", NULL, NULL, "Kolmogorov flow kappa sin(2 pi y/Ly), periodic", kolmogorov_params, N(kolmogorov_params)},
     {"flow", "sin3", NULL, NULL, "Kolmogorov-type flow kappa sin^3(2 pi y/Ly), periodic", sin3_params, N(sin3_params)},
+    {"flow", "harmonics", NULL, NULL, "a sum of harmonics kappa sum_m A_m sin(2 pi n_m y/Ly + P_m), periodic", harmonics_params, N(harmonics_params)},
     {"flow", "table", NULL, NULL, "u_x(y) from a two-column table, periodic", table_params, N(table_params)},
     {"flow", "rest", NULL, NULL, "quiescent fluid, u_inf = 0", NULL, 0},
     {"integrator", "verlet", NULL, NULL, "velocity Verlet with particle inertia (LAMMPS nve/sphere order)", verlet_params, N(verlet_params)},

@@ -8,8 +8,8 @@
 
 const char *sf_flow_name(enum sf_flow_kind kind)
 {
-    static const char *names[] = {"rest", "shear", "kolmogorov", "sin3", "table"};
-    return (unsigned)kind < 5 ? names[kind] : "?";
+    static const char *names[] = {"rest", "shear", "kolmogorov", "sin3", "table", "harmonics"};
+    return (unsigned)kind < sizeof names / sizeof *names ? names[kind] : "?";
 }
 
 void sf_flow_init(struct sf_flow *flow, enum sf_flow_kind kind, double rate, double Ly)
@@ -60,6 +60,11 @@ enum sf_err sf_flow_set_table(struct sf_flow *flow, size_t n, const double *y, c
     return SF_OK;
 }
 
+enum sf_err sf_flow_set_harmonics(struct sf_flow *flow, const char *modes, const char *what)
+{
+    return sf_parse_harmonics(modes, what, flow->modes, &flow->n_modes);
+}
+
 static enum sf_err read_table(struct sf_flow *flow, const char *path)
 {
     FILE *fp = fopen(path, "r");
@@ -108,6 +113,9 @@ enum sf_err sf_flow_from_scene(struct sf_flow *flow, const struct sf_scene *scen
     else if (!strcmp(name, "table")) {
         sf_flow_init(flow, SF_FLOW_TABLE, sf_scene_number(&scene->flow, "scale"), Ly);
         return read_table(flow, sf_scene_text(&scene->flow, "file"));
+    } else if (!strcmp(name, "harmonics")) {
+        sf_flow_init(flow, SF_FLOW_HARMONICS, sf_scene_number(&scene->flow, "amplitude"), Ly);
+        return sf_flow_set_harmonics(flow, sf_scene_text(&scene->flow, "modes"), "modes");
     } else if (strcmp(name, "rest")) return sf_err_set(SF_ERR_USAGE, "unknown flow '%s'", name);
     return SF_OK;
 }
@@ -141,6 +149,18 @@ static double wrap(double y, double L)
     return w < 0 ? w + L : w;
 }
 
+/* sum_m A_m sin(k n_m y + P_m) (deriv 0) or its y-derivative (deriv 1) */
+static double harmonic_sum(const struct sf_flow *f, double y, int deriv)
+{
+    double k = 2 * M_PI / f->Ly, s = 0;
+    for (int m = 0; m < f->n_modes; m++) {
+        const struct sf_harmonic *h = &f->modes[m];
+        double arg = k * h->n * y + h->phase;
+        s += deriv ? h->amplitude * k * h->n * cos(arg) : h->amplitude * sin(arg);
+    }
+    return s;
+}
+
 double sf_flow_velocity(const struct sf_flow *f, double y)
 {
     double k = 2 * M_PI / f->Ly, s;
@@ -154,6 +174,7 @@ double sf_flow_velocity(const struct sf_flow *f, double y)
         locate(f, wrap(y, f->Ly), &i0, &i1, &t, &w);
         return f->rate * ((1 - t) * f->table_u[i0] + t * f->table_u[i1]);
     }
+    case SF_FLOW_HARMONICS: return f->rate * harmonic_sum(f, y, 0);
     default: return 0;
     }
 }
@@ -171,6 +192,7 @@ double sf_flow_gradient(const struct sf_flow *f, double y)
         locate(f, wrap(y, f->Ly), &i0, &i1, &t, &w);
         return f->rate * (f->table_u[i1] - f->table_u[i0]) / w;
     }
+    case SF_FLOW_HARMONICS: return f->rate * harmonic_sum(f, y, 1);
     default: return 0;
     }
 }
@@ -190,6 +212,25 @@ double sf_flow_max_gradient(const struct sf_flow *f)
             if (g > m) m = g;
         }
         return fabs(f->rate) * m;
+    case SF_FLOW_HARMONICS: {
+        /* sample 64 points per period of the highest mode, then refine the
+         * best sample by golden-section search on its bracket */
+        int nmax = 1;
+        for (int i = 0; i < f->n_modes; i++) nmax = f->modes[i].n > nmax ? f->modes[i].n : nmax;
+        int ns = 64 * nmax;
+        double h = f->Ly / ns, ybest = 0;
+        for (int i = 0; i < ns; i++) {
+            double g = fabs(harmonic_sum(f, i * h, 1));
+            if (g > m) { m = g; ybest = i * h; }
+        }
+        double lo = ybest - h, hi = ybest + h, r = 0.5 * (sqrt(5.0) - 1);
+        for (int it = 0; it < 60; it++) {
+            double c = hi - r * (hi - lo), d = lo + r * (hi - lo);
+            if (fabs(harmonic_sum(f, c, 1)) > fabs(harmonic_sum(f, d, 1))) hi = d; else lo = c;
+        }
+        double g = fabs(harmonic_sum(f, 0.5 * (lo + hi), 1));
+        return fabs(f->rate) * (g > m ? g : m);
+    }
     default: return 0;
     }
 }

@@ -2,6 +2,7 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
@@ -64,4 +65,46 @@ enum sf_err sf_parse_bool(const char *text, const char *what, int *out)
         if (!strcasecmp(text, no[i])) { *out = 0; return SF_OK; }
     }
     return sf_err_set(SF_ERR_USAGE, "%s: expected on or off, got '%s'", what, text ? text : "");
+}
+
+enum sf_err sf_parse_harmonics(const char *text, const char *what, struct sf_harmonic *out, int *count)
+{
+    static const char *form = "expected N:AMPLITUDE[:PHASE_DEGREES],... with N in [1, 32]";
+    char buf[1024];
+    size_t len = text ? strlen(text) : 0;
+    if (!len || len >= sizeof buf || text[0] == ',' || text[len - 1] == ',' || strstr(text, ",,"))
+        return sf_err_set(SF_ERR_USAGE, "%s: %s, got '%s'", what, form, text ? text : "");
+    snprintf(buf, sizeof buf, "%s", text);
+    int m = 0, nonzero = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        char *f[4];
+        int nf = 0;
+        char *p = tok;
+        while (nf < 4) {
+            f[nf++] = p;
+            char *c = strchr(p, ':');
+            if (!c) break;
+            *c = '\0';
+            p = c + 1;
+        }
+        if (nf < 2 || nf > 3 || m == SF_MAX_HARMONICS)
+            return sf_err_set(SF_ERR_USAGE, "%s: %s, got '%s'", what, form, text);
+        long n;
+        double a, ph = 0;
+        if (sf_parse_long(f[0], 1, SF_MAX_HARMONICS, "N", &n) || sf_parse_double(f[1], -HUGE_VAL, HUGE_VAL, "A", &a) ||
+            (nf == 3 && sf_parse_double(f[2], -HUGE_VAL, HUGE_VAL, "P", &ph)))
+            return sf_err_set(SF_ERR_USAGE, "%s: %s, got '%s'", what, form, text);
+        for (int i = 0; i < m; i++)
+            if (out[i].n == n) return sf_err_set(SF_ERR_USAGE, "%s: harmonic %ld given twice in '%s'", what, n, text);
+        out[m].n = (int)n;
+        out[m].amplitude = a;
+        out[m].phase = ph * (M_PI / 180.0);
+        nonzero |= a != 0;
+        m++;
+    }
+    if (!m) return sf_err_set(SF_ERR_USAGE, "%s: %s, got '%s'", what, form, text);
+    if (!nonzero) return sf_err_set(SF_ERR_USAGE, "%s: every amplitude is zero in '%s'", what, text);
+    *count = m;
+    return SF_OK;
 }

@@ -93,6 +93,12 @@ static int convert(const struct sf_param_desc *p, const char *text, struct sf_sc
     case SF_PARAM_PATH:
         if (!*text) { snprintf(msg, msglen, "%s: expected a file name", p->name); return -1; }
         break;
+    case SF_PARAM_HARMONICS: {
+        struct sf_harmonic h[SF_MAX_HARMONICS];
+        int nh;
+        if (sf_parse_harmonics(text, p->name, h, &nh)) { snprintf(msg, msglen, "%s", sf_err_message()); return -1; }
+        break;
+    }
     }
     char *copy = strdup(text);
     if (!copy) { snprintf(msg, msglen, "out of memory"); return -1; }

@@ -19,7 +19,7 @@
 #include <stddef.h>
 #include "sf_err.h"
 
-enum sf_param_type { SF_PARAM_NUMBER = 0, SF_PARAM_INTEGER, SF_PARAM_BOOL, SF_PARAM_CHOICE, SF_PARAM_PATH };
+enum sf_param_type { SF_PARAM_NUMBER = 0, SF_PARAM_INTEGER, SF_PARAM_BOOL, SF_PARAM_CHOICE, SF_PARAM_PATH, SF_PARAM_HARMONICS };
 
 struct sf_param_desc {
     const char *name;

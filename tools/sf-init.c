@@ -36,10 +36,12 @@ static void usage(FILE *fp)
             "      --phi-start PHI0     volume fraction of the random start (default 0.30)\n"
             "      --growth-step DPHI   volume fraction added per growth stage (default 0.01)\n"
             "      --max-steps M        relaxation iterations allowed per stage (default 100000)\n"
-            "      --flow NAME          initial velocities: rest, shear, kolmogorov or sin3\n"
+            "      --flow NAME          initial velocities: rest, shear, kolmogorov, sin3 or harmonics\n"
             "                           (default rest, or shear when --shear-rate is given)\n"
             "      --shear-rate G       u_x = G (y - Ly/2); Lees-Edwards boundary, offset 0\n"
-            "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3\n"
+            "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3; harmonics:\n"
+            "                           K sum_m A_m sin(2 pi n_m y/Ly + P_m)\n"
+            "      --modes N:A[:P],...  harmonics: the modes (e.g. 1:1,2:0.3; phase P in degrees)\n"
             "  -o, --output FILE        output file (default stdout)\n"
             "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP);
 }
@@ -51,7 +53,8 @@ enum {
     OPT_MAX_STEPS,
     OPT_FLOW,
     OPT_SHEAR_RATE,
-    OPT_AMPLITUDE
+    OPT_AMPLITUDE,
+    OPT_MODES
 };
 
 struct options {
@@ -63,6 +66,7 @@ struct options {
     int have_shear_rate;
     double amplitude;         /* [a/time] */
     int have_amplitude;
+    const char *modes;        /* harmonics: "N:A[:P],..." */
     const char *output;
     int gzip;
 };
@@ -119,6 +123,7 @@ static int parse(int argc, char **argv, struct options *o)
         {"flow", required_argument, 0, OPT_FLOW},
         {"shear-rate", required_argument, 0, OPT_SHEAR_RATE},
         {"amplitude", required_argument, 0, OPT_AMPLITUDE},
+        {"modes", required_argument, 0, OPT_MODES},
         {"output", required_argument, 0, 'o'},
         {"gzip", no_argument, 0, 'z'},
         SF_TOOL_LONG_OPTIONS,
@@ -162,8 +167,9 @@ static int parse(int argc, char **argv, struct options *o)
         case OPT_GROWTH_STEP: note(sf_parse_double(optarg, 1e-6, 1, "--growth-step", &o->pack.growth_step), &n_errors); break;
         case OPT_MAX_STEPS: note(sf_parse_long(optarg, 1, 1000000000, "--max-steps", &o->pack.max_steps), &n_errors); break;
         case OPT_FLOW:
-            if (strcmp(optarg, "rest") && strcmp(optarg, "shear") && strcmp(optarg, "kolmogorov") && strcmp(optarg, "sin3")) {
-                sf_log_error("--flow: expected rest, shear, kolmogorov or sin3, got '%s'", optarg);
+            if (strcmp(optarg, "rest") && strcmp(optarg, "shear") && strcmp(optarg, "kolmogorov") && strcmp(optarg, "sin3") &&
+                strcmp(optarg, "harmonics")) {
+                sf_log_error("--flow: expected rest, shear, kolmogorov, sin3 or harmonics, got '%s'", optarg);
                 n_errors++;
             } else {
                 o->flow_name = optarg;
@@ -177,6 +183,13 @@ static int parse(int argc, char **argv, struct options *o)
             note(sf_parse_double(optarg, -INFINITY, INFINITY, "--amplitude", &o->amplitude), &n_errors);
             o->have_amplitude = 1;
             break;
+        case OPT_MODES: {
+            struct sf_harmonic h[SF_MAX_HARMONICS];
+            int nh;
+            note(sf_parse_harmonics(optarg, "--modes", h, &nh), &n_errors);
+            o->modes = optarg;
+            break;
+        }
         case 'o': o->output = optarg; break;
         case 'z': o->gzip = 1; break;
         case ':':
@@ -199,7 +212,8 @@ static int parse(int argc, char **argv, struct options *o)
     /* flow consistency */
     if (!o->flow_name) o->flow_name = o->have_shear_rate ? "shear" : "rest";
     int shear = !strcmp(o->flow_name, "shear");
-    int wave = !strcmp(o->flow_name, "kolmogorov") || !strcmp(o->flow_name, "sin3");
+    int harmonics = !strcmp(o->flow_name, "harmonics");
+    int wave = !strcmp(o->flow_name, "kolmogorov") || !strcmp(o->flow_name, "sin3") || harmonics;
     if (o->have_shear_rate && !shear) {
         sf_log_error("--shear-rate: only for --flow shear, not --flow %s", o->flow_name);
         n_errors++;
@@ -209,11 +223,16 @@ static int parse(int argc, char **argv, struct options *o)
         n_errors++;
     }
     if (o->have_amplitude && !wave) {
-        sf_log_error("--amplitude: only for --flow kolmogorov or sin3, not --flow %s", o->flow_name);
+        sf_log_error("--amplitude: only for --flow kolmogorov, sin3 or harmonics, not --flow %s", o->flow_name);
         n_errors++;
     }
     if (wave && !o->have_amplitude) {
         sf_log_error("--flow: %s needs --amplitude", o->flow_name);
+        n_errors++;
+    }
+    if (harmonics != (o->modes != NULL)) {
+        sf_log_error(harmonics ? "--flow: harmonics needs --modes" : "--modes: only for --flow harmonics, not --flow %s",
+                     o->flow_name);
         n_errors++;
     }
     if (n_errors) {
@@ -285,6 +304,7 @@ static enum sf_err set_metadata(struct sf_frame *f, const struct options *o, con
     if (!e) e = sf_frame_meta_set(f, "sf.init.flow", o->flow_name);
     if (!e) e = meta_number(f, "sf.init.shear_rate", o->have_shear_rate ? o->shear_rate : 0);
     if (!e) e = meta_number(f, "sf.init.amplitude", o->have_amplitude ? o->amplitude : 0);
+    if (!e && o->modes) e = sf_frame_meta_set(f, "sf.init.modes", o->modes);
     return e;
 }
 
@@ -295,8 +315,10 @@ static void set_velocities(struct sf_frame *f, const struct options *o)
     if (!strcmp(o->flow_name, "shear")) { kind = SF_FLOW_SHEAR; rate = o->shear_rate; }
     if (!strcmp(o->flow_name, "kolmogorov")) { kind = SF_FLOW_KOLMOGOROV; rate = o->amplitude; }
     if (!strcmp(o->flow_name, "sin3")) { kind = SF_FLOW_SIN3; rate = o->amplitude; }
+    if (!strcmp(o->flow_name, "harmonics")) { kind = SF_FLOW_HARMONICS; rate = o->amplitude; }
     struct sf_flow flow;
     sf_flow_init(&flow, kind, rate, f->box[1]);
+    if (kind == SF_FLOW_HARMONICS) sf_flow_set_harmonics(&flow, o->modes, "--modes"); /* checked when parsed */
     const double *x = sf_frame_f64(f, SF_FIELD_POSITION, 3);
     double *u = sf_frame_f64(f, SF_FIELD_VELOCITY, 3);
     for (size_t i = 0; i < f->n_particles; i++) {

@@ -46,7 +46,7 @@ static void list_effects(void)
             printf("\n");
             for (size_t p = 0; p < d->n_params; p++) {
                 const struct sf_param_desc *q = &d->params[p];
-                static const char *types[] = {"number", "integer", "bool", "choice", "path"};
+                static const char *types[] = {"number", "integer", "bool", "choice", "path", "harmonics"};
                 printf("  %s\t%s", q->name, q->type == SF_PARAM_CHOICE ? q->choices : types[q->type]);
                 printf("\t%s", q->required ? "required" : q->default_value ? q->default_value : "unset");
                 printf("\t[%s]\t%s\n", q->unit && q->unit[0] ? q->unit : "-", q->doc);

@@ -10,6 +10,8 @@ sf-init -q --box 12,12,12 --phi 0.4 --flow kolmogorov --amplitude 0.1 > kol.sf
 $check kol.sf sin=0.1 key=sf.init.amplitude:0.10000000000000001
 sf-init -q --box 12,12,12 --phi 0.4 --flow sin3 --amplitude 2 > sin3.sf
 $check sin3.sf sin3=2
+sf-init -q --box 12,12,12 --phi 0.4 --flow harmonics --amplitude 0.3 --modes 1:1,2:0.3,3:-0.1:90 > harm.sf
+$check harm.sf harmonics=0.3:1:1:0:2:0.3:0:3:-0.1:90 key=sf.init.modes:1:1,2:0.3,3:-0.1:90
 sf-init -q --box 12,12,12 --phi 0.4 --flow rest > rest.sf
 $check rest.sf rest
 expect2() { # pattern args...
@@ -24,3 +26,6 @@ expect2 '^sf-init: error: --flow: shear needs --shear-rate' --flow shear
 expect2 '^sf-init: error: --flow: kolmogorov needs --amplitude' --flow kolmogorov
 expect2 '^sf-init: error: --amplitude:' --amplitude 1
 expect2 '^sf-init: error: --flow:' --flow couette
+expect2 '^sf-init: error: --flow: harmonics needs --modes' --flow harmonics --amplitude 1
+expect2 '^sf-init: error: --modes: only for --flow harmonics' --flow kolmogorov --amplitude 1 --modes 1:1
+expect2 '^sf-init: error: --modes: expected N:AMPLITUDE' --flow harmonics --amplitude 1 --modes 1:1,0:2

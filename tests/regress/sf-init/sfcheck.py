@@ -8,6 +8,7 @@ usage: sfcheck.py FILE CHECK...
   species              radius 1 for species 0, RATIO for 1; ids 0..n-1
   shear=G              u_x = G (y - Ly/2), u_y = u_z = 0, lees-edwards, rate G, offset 0
   sin=K | sin3=K       u_x = K sin(2 pi y/Ly) (or sin^3), periodic
+  harmonics=K:N:A:P... u_x = K sum A sin(2 pi N y/Ly + P degrees), periodic (N:A:P repeated)
   rest                 all velocities zero, periodic
   key=NAME:VALUE       header key NAME has exactly VALUE
   same=OTHER           OTHER has the same header (but history) and identical arrays
@@ -94,6 +95,16 @@ def main():
                 fail("velocity is not the %s profile" % name)
             if h["boundary"] != "periodic":
                 fail("boundary is %s" % h["boundary"])
+        elif name == "harmonics":
+            parts = [float(v) for v in arg.split(":")]
+            k, modes = parts[0], parts[1:]
+            want = np.zeros(len(x))
+            for j in range(0, len(modes), 3):
+                n, amp, ph = modes[j:j + 3]
+                want += amp * np.sin(2 * math.pi * n * x[:, 1] / box[1] + math.radians(ph))
+            want *= k
+            if not np.allclose(u[:, 0], want, rtol=0, atol=1e-12 * max(1.0, abs(k))) or (u[:, 1:] != 0).any():
+                fail("velocity is not the harmonics profile")
         elif name == "rest":
             if (u != 0).any() or h["boundary"] != "periodic":
                 fail("not at rest in a periodic box")
