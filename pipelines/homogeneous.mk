@@ -10,7 +10,7 @@ HOM_DIR    ?= $(OUT)/hom
 HOM_TABLES := $(foreach p,$(HOM_PHI_LIST),$(HOM_DIR)/phi$(p).tsv)
 
 ifndef SF_TABLES_ONLY
-$(foreach p,$(HOM_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(HOM_DIR)/phi$(p),shear,$(ST),$(HOM_BOX),$(p),$(s),$(HOM_STRAIN)))))
+$(foreach p,$(HOM_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(HOM_DIR)/phi$(p),shear,$(ST),$(HOM_BOX),$(p),$(s),$(HOM_STRAIN),$(HOM_SKIP_STRAIN)))))
 $(foreach p,$(HOM_PHI_LIST),$(eval $(call profile_template,$(HOM_DIR)/phi$(p).tsv,$(HOM_DIR)/phi$(p),$(HOM_SKIP_STRAIN),$(HOM_BIN))))
 endif
 

@@ -13,10 +13,14 @@ VAL_DIR    ?= $(OUT)/val
 VAL_TABLES := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv)
 VAL_PREDS  := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/pred-L$(VAL_LY)-phi$(p).tsv)
 VAL_COMPARISON := $(VAL_DIR)/comparison.tsv
+# the two-harmonic forcing (HARM_MODES) at HARM_PHI_LIST, box LX x HARM_LY x LZ
+HARM_TABLES := $(foreach p,$(HARM_PHI_LIST),$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv)
 
 ifndef SF_TABLES_ONLY
-$(foreach p,$(VAL_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p),sin3,$(call sin3_amp,$(VAL_LY)),$(LX)$(comma)$(VAL_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN)))))
+$(foreach p,$(VAL_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p),sin3,$(call sin3_amp,$(VAL_LY)),$(LX)$(comma)$(VAL_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN),$(KOL_SKIP_STRAIN)))))
 $(foreach p,$(VAL_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv,$(VAL_DIR)/L$(VAL_LY)-phi$(p),$(KOL_SKIP_STRAIN))))
+$(foreach p,$(HARM_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),harmonics,$(call harm_amp,$(HARM_LY)),$(LX)$(comma)$(HARM_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN),$(KOL_SKIP_STRAIN)))))
+$(foreach p,$(HARM_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),$(KOL_SKIP_STRAIN))))
 
 # The prediction uses the simulated box's actual mean phi (header phi_mean);
 # bands only when the law carries uncertainties.
@@ -43,7 +47,8 @@ $(VAL_COMPARISON): $(VAL_PREDS)
 
 endif
 
-.PHONY: validate
-validate: $(VAL_PREDS) $(VAL_COMPARISON)
+.PHONY: validate harmonics-sim
+validate: $(VAL_PREDS) $(VAL_COMPARISON) $(HARM_TABLES)
+harmonics-sim: $(HARM_TABLES)
 
 .DEFAULT_GOAL := validate

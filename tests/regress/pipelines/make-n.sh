@@ -7,7 +7,9 @@ $M -f pipelines/homogeneous.mk OUT=o > hom.txt
 for p in 0.48 0.55 0.63; do grep -q "o/hom/phi$p.tsv" hom.txt || { echo "homogeneous: no phi $p"; exit 1; }; done
 grep -q 'o/hom/phi0.58/r2.sf' hom.txt
 ! grep -q 'o/hom/phi0.58/r3.sf' hom.txt
-grep -q 'sf-run .*--strain 4 ' hom.txt
+# two stages: equilibration (skip strain 1, its last frame only) then the sampled 3 strain units
+grep -q 'sf-run .*--strain 1 --every-strain 0.02 -i o/hom/phi0.58/r1.init.sf' hom.txt
+grep -q 'sf-run .*--strain 3 --every-strain 0.02 -i o/hom/phi0.58/r1.eq.sf' hom.txt
 grep -q 'integrator overdamped' hom.txt
 grep -q 'sf-bin .*-n 1 ' hom.txt
 # paper size: 6 realizations, phi to 0.65
@@ -22,8 +24,16 @@ done; done
 grep -q 'o/kol/L200-phi0.60/r6.sf' kol.txt
 grep -q 'box 20,200,20' kol.txt
 # frames: (strain 40 - skip 20) / 0.04 = 500 configurations per realization
-grep -q 'strain 40, frame every 0.04 strain' kol.txt
+grep -q 'strain 20 to 40, frame every 0.04 strain' kol.txt
 grep -q -- '--every-strain 0.04' kol.txt
+# production: the paper's geometry, overdamped, 4 realizations, the two-harmonic case
+$M -f pipelines/paper.mk OUT=o SIZE=production > prod.txt
+grep -q 'o/kol/L100-phi0.62/r4.sf' prod.txt && ! grep -q 'o/kol/L100-phi0.62/r5.sf' prod.txt
+grep -q 'o/hom/phi0.64/r4.sf' prod.txt
+grep -q 'integrator overdamped' prod.txt
+grep -q "modes 1:1,2:0.3" prod.txt
+grep -q 'sf-init .*--flow harmonics --amplitude 0.0994718 --modes 1:1,2:0.3' prod.txt
+grep -q 'o/val/harm-L100-phi0.57.tsv' prod.txt
 # fit: the law and collapse from both sets
 $M -f pipelines/fit.mk OUT=o > fit.txt
 grep -q 'o/fit/law.txt' fit.txt
