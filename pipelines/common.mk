@@ -177,7 +177,6 @@ FIT_FLAGS    ?=
 # FIT_FALLBACK=paper: if the fit fails (too few or too narrow data), use the
 # paper's constants and say so; none: fail.
 FIT_FALLBACK ?= paper
-PREDICT_DRAG ?= bidisperse
 PREDICT_FLAGS ?= --least-squares
 
 # the two-harmonic validation forcing (issue 17): kappa sum A_m sin(2 pi n_m y/Ly + P_m)

@@ -11,7 +11,8 @@ include $(PIPE)/fit.mk
 
 VAL_DIR    ?= $(OUT)/val
 VAL_TABLES := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv)
-VAL_PREDS  := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/pred-L$(VAL_LY)-phi$(p).tsv)
+VAL_PREDS  := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/pred-L$(VAL_LY)-phi$(p).tsv) \
+              $(foreach p,$(HARM_PHI_LIST),$(VAL_DIR)/pred-harm-L$(HARM_LY)-phi$(p).tsv)
 VAL_COMPARISON := $(VAL_DIR)/comparison.tsv
 # the two-harmonic forcing (HARM_MODES) at HARM_PHI_LIST, box LX x HARM_LY x LZ
 HARM_TABLES := $(foreach p,$(HARM_PHI_LIST),$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv)
@@ -22,16 +23,15 @@ $(foreach p,$(VAL_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/L$(VAL_LY)
 $(foreach p,$(HARM_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),harmonics,$(call harm_amp,$(HARM_LY)),$(LX)$(comma)$(HARM_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN),$(KOL_SKIP_STRAIN)))))
 $(foreach p,$(HARM_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),$(KOL_SKIP_STRAIN))))
 
-# The prediction uses the simulated box's actual mean phi (header phi_mean);
-# bands only when the law carries uncertainties.
+# The prediction is for the simulated case: sf-predict --compare takes Ly, the
+# box's actual mean phi, the forcing, the drag and the block width from the
+# profile's header; bands only when the law carries uncertainties. The
+# block-by-block comparison goes to cmp-*.tsv.
 $(VAL_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW)
 	@echo "predict $@"
-	@phi=$$(awk '$$1=="#" && $$2=="phi_mean" {print $$3; exit}' $<); \
-	ly=$$(awk '$$1=="#" && $$2=="Ly" {print $$3; exit}' $<); \
-	bands=$$(awk '$$4=="+-" && $$5+0 > 0 {print "--bands $(BANDS)"; exit}' $(LAW)); \
-	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) --forcing sin3 --Ly $$ly --phi $$phi \
-	  --block-width $(BLOCK_WIDTH) --drag $(PREDICT_DRAG) $$bands $(PREDICT_FLAGS) \
-	  --compare $< -o $@
+	@bands=$$(awk '$$4=="+-" && $$5+0 > 0 {print "--bands $(BANDS)"; exit}' $(LAW)); \
+	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) $$bands $(PREDICT_FLAGS) \
+	  --compare $< --comparison $(VAL_DIR)/cmp-$*.tsv -o $@
 
 $(VAL_COMPARISON): $(VAL_PREDS)
 	@echo "compare $@"
@@ -48,7 +48,7 @@ $(VAL_COMPARISON): $(VAL_PREDS)
 endif
 
 .PHONY: validate harmonics-sim
-validate: $(VAL_PREDS) $(VAL_COMPARISON) $(HARM_TABLES)
+validate: $(VAL_PREDS) $(VAL_COMPARISON)
 harmonics-sim: $(HARM_TABLES)
 
 .DEFAULT_GOAL := validate

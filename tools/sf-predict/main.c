@@ -1,6 +1,7 @@
-/* sf-predict: steady Kolmogorov-flow profiles phi, J, mu, Theta, u and the
- * forcing amplitude Lambda from the scaling law alone (SPEC §5.2-§5.4). */
+/* sf-predict: steady profiles phi, J, mu, Theta, u and the forcing amplitude
+ * Lambda of a periodic forcing from a scaling law alone. */
 #include "predict.h"
+#include "sf_compare.h"
 #include "sf_frame.h"
 #include "sf_io.h"
 #include "sf_law.h"
@@ -14,12 +15,13 @@
 #include <gsl/gsl_linalg.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
-#include <gsl/gsl_sort.h>
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #define PROG "sf-predict"
 
@@ -28,45 +30,360 @@ static void usage(FILE *fp)
     fprintf(fp,
             "usage: " PROG " [options] [-o FILE]\n"
             "Predict steady profiles phi, J, mu, Theta, u and the forcing amplitude Lambda\n"
-            "of a Kolmogorov flow from a scaling law (SPEC 5.2-5.4).\n"
+            "of a periodic forcing from a scaling law and the momentum balance.\n"
             "  -l, --law paper|FILE     law constants (default paper; man sf-law.5)\n"
-            "  -f, --forcing sin|sin3|FILE  forcing shape; FILE: two columns y u, periodic (default sin)\n"
+            "  -f, --forcing sin|sin3|N:A[:P],...|FILE  forcing shape: sin(2 pi y/Ly), sin^3,\n"
+            "                           harmonics sum A sin(2 pi N y/Ly + P degrees), or a\n"
+            "                           periodic two-column table y u (default sin)\n"
             "  -L, --Ly LENGTH          box height [a] (default 100)\n"
             "  -p, --phi MEAN           mean volume fraction (default 0.55)\n"
             "  -w, --block-width D      block width [a] (default 1; Ly/D must be an integer)\n"
-            "      --centring half|integer  block centres at (k+1/2)D (default) or kD\n"
-            "  -d, --drag literal|bidisperse|FACTOR  drag factor: 1 (paper, 9/2 phi), 0.641\n"
-            "                           (50:50 radii 1 and 1.4, SPEC 5.3) or a number (default literal)\n"
+            "      --formulation flow|paper  flow: the momentum balance sets the stress and its\n"
+            "                           zeros (default); paper: the paper's discrete problem\n"
+            "      --domain full|quarter  flow: the whole period (default) or [0, Ly/4] with the\n"
+            "                           mirror conditions of an odd, quarter-even forcing\n"
+            "      --centring half|integer  paper: block centres at (k+1/2)D (default) or kD\n"
+            "  -d, --drag literal|bidisperse|FACTOR  drag factor: 1 (9/2 phi, the paper's text),\n"
+            "                           0.641 (radii 1 and 1.4 in equal numbers, each with its own\n"
+            "                           drag, as sf-run by default) or a number (default bidisperse)\n"
             "  -c, --closure paper|continuous|law  relation (2) switch rule (default law: the law file's)\n"
-            "  -s, --solver fv|lorentzian  finite volume (default) or the paper's Lorentzian ansatz\n"
-            "      --phi-lo X, --phi-hi X  bounds of the transform (default 0.47, 0.6104)\n"
-            "  -t, --tolerance X        on the residual norm ||R||_2 (default 1e-9)\n"
-            "      --mass-tolerance X   on |mean phi - MEAN| (default 1e-10)\n"
+            "  -s, --solver fv|lorentzian  paper: finite volume (default) or the Lorentzian ansatz\n"
+            "      --phi-lo X, --phi-hi X  the monotone branch of mu(phi) (flow: found from the law;\n"
+            "                           paper: the transform's bounds, default 0.47, 0.6104)\n"
+            "  -t, --tolerance X        on the residual norm ||R||_2 (default flow 1e-10, paper 1e-9)\n"
+            "      --mass-tolerance X   paper: on |mean phi - MEAN| (default 1e-10)\n"
             "      --max-iter N         iterations per solve (default 500)\n"
-            "      --no-continuation    do not continue in MEAN when a direct solve fails\n"
+            "      --starts N           flow: first guesses tried for other solutions (default 3)\n"
+            "      --no-continuation    do not continue in MEAN (or the forcing's shape) when a direct solve fails\n"
             "      --least-squares      accept a best fit when there is no solution (labelled)\n"
+            "      --all-solutions FILE flow: every distinct solution found, as a table\n"
+            "      --conditioning       flow: always report the Jacobian's singular values (default:\n"
+            "                           when it has at most 401 unknowns)\n"
             "      --bands N            N samples of the law's parameters (covariance) -> _lo/_hi columns\n"
             "      --seed S             random seed for --bands (default 1)\n"
-            "      --compare TABLE      RMS and max error against an sf-bin profile (y phi J mu Theta)\n"
-            "      --derive-forcing TABLE  write the forcing y u that balances the profile phi(y)\n"
-            "                           of TABLE (manufactured solutions), then exit\n"
+            "      --compare TABLE      errors against an sf-bin profile, on its blocks; Ly, MEAN, the\n"
+            "                           forcing, the drag and the block width come from its header\n"
+            "      --comparison FILE    with --compare: the block-by-block comparison as a table\n"
+            "      --derive-forcing TABLE  paper: write the forcing y u that balances the profile\n"
+            "                           phi(y) of TABLE (manufactured solutions), then exit\n"
             "  -o, --output FILE        output table (default stdout)\n" SF_TOOL_COMMON_HELP);
 }
 
-struct opts {
-    const char *law, *forcing, *compare, *derive, *output;
-    double Ly, phibar, dy, drag, phi_lo, phi_hi, tol, mass_tol;
-    const char *drag_name;
-    int centring, closure, solver, max_iter, continuation, least_squares, bands;
-    unsigned long seed;
+/* ---- small shared pieces ------------------------------------------------------ */
+
+void meta_add(struct meta_list *m, const char *key, const char *fmt, ...)
+{
+    if (m->n == m->cap) {
+        int cap = m->cap ? 2 * m->cap : 64;
+        char **k = realloc(m->key, cap * sizeof *k), **v = k ? realloc(m->val, cap * sizeof *v) : NULL;
+        if (k) m->key = k;
+        if (v) m->val = v;
+        if (!k || !v) return;
+        m->cap = cap;
+    }
+    char buf[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    m->key[m->n] = strdup(key);
+    m->val[m->n] = strdup(buf);
+    if (m->key[m->n] && m->val[m->n]) m->n++;
+}
+
+void meta_num(struct meta_list *m, const char *key, double v)
+{
+    if (isfinite(v)) meta_add(m, key, "%.17g", v);
+    else meta_add(m, key, "-");
+}
+
+void meta_free(struct meta_list *m)
+{
+    for (int i = 0; i < m->n; i++) free(m->key[i]), free(m->val[i]);
+    free(m->key);
+    free(m->val);
+    memset(m, 0, sizeof *m);
+}
+
+enum sf_err pr_out_alloc(struct pr_out *o, int n, int bands)
+{
+    memset(o, 0, sizeof *o);
+    o->n = n;
+    o->y = calloc((size_t)(9 + (bands ? 10 : 0)) * n, sizeof *o->y);
+    o->branch = calloc(2 * (size_t)n, sizeof *o->branch);
+    if (!o->y || !o->branch) {
+        free(o->y), free(o->branch);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    }
+    double *p = o->y + n;
+    double **f[] = {&o->phi, &o->J, &o->mu, &o->Theta, &o->u, &o->uinf, &o->sign, &o->tau};
+    for (int i = 0; i < 8; i++, p += n) *f[i] = p;
+    o->have_bands = bands;
+    if (bands)
+        for (int q = 0; q < 5; q++) {
+            o->lo[q] = p, p += n;
+            o->hi[q] = p, p += n;
+        }
+    o->flags = o->branch + n;
+    return SF_OK;
+}
+
+void pr_out_free(struct pr_out *o)
+{
+    free(o->y);
+    free(o->branch);
+    memset(o, 0, sizeof *o);
+}
+
+struct law_sampler {
+    struct sf_law law;
+    int idx[SF_LAW_N_PARAMS], np;
+    gsl_matrix *C;
+    gsl_rng *rng;
 };
 
-/* a two-column periodic table y u */
-static enum sf_err read_forcing(const char *path, double Ly, struct sf_flow *flow)
+enum sf_err law_sampler_create(struct law_sampler **out, const struct sf_law *law, unsigned long seed)
+{
+    struct law_sampler *ls = calloc(1, sizeof *ls);
+    if (!ls) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    ls->law = *law;
+    int have_cov = 0;
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+        for (int j = 0; j < SF_LAW_N_PARAMS; j++)
+            if (law->covariance[i][j] != 0) have_cov = 1;
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+        if ((have_cov ? law->covariance[i][i] : law->sigma[i] * law->sigma[i]) > 0) ls->idx[ls->np++] = i;
+    if (ls->np == 0) {
+        free(ls);
+        return sf_err_set(SF_ERR_USAGE, "--bands: the law has no uncertainties (all sigma 0)");
+    }
+    ls->C = gsl_matrix_alloc(ls->np, ls->np);
+    ls->rng = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!ls->C || !ls->rng) {
+        law_sampler_free(ls);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    }
+    for (int a = 0; a < ls->np; a++)
+        for (int c = 0; c < ls->np; c++)
+            gsl_matrix_set(ls->C, a, c,
+                           have_cov ? law->covariance[ls->idx[a]][ls->idx[c]]
+                                    : (a == c ? law->sigma[ls->idx[a]] * law->sigma[ls->idx[a]] : 0));
+    if (gsl_linalg_cholesky_decomp1(ls->C)) {
+        law_sampler_free(ls);
+        return sf_err_set(SF_ERR_USAGE, "--bands: the law's covariance matrix is not positive definite");
+    }
+    gsl_rng_set(ls->rng, seed);
+    *out = ls;
+    return SF_OK;
+}
+
+void law_sampler_next(struct law_sampler *ls, struct sf_law *out)
+{
+    double xi[SF_LAW_N_PARAMS];
+    for (int a = 0; a < ls->np; a++) xi[a] = gsl_ran_gaussian(ls->rng, 1.0);
+    sf_law_init(out);
+    memcpy(out->value, ls->law.value, sizeof out->value);
+    out->continuous = ls->law.continuous;
+    for (int a = 0; a < ls->np; a++) {
+        double d = 0;
+        for (int c = 0; c <= a; c++) d += gsl_matrix_get(ls->C, a, c) * xi[c];
+        out->value[ls->idx[a]] += d;
+    }
+}
+
+void law_sampler_free(struct law_sampler *ls)
+{
+    if (!ls) return;
+    gsl_matrix_free(ls->C);
+    gsl_rng_free(ls->rng);
+    free(ls);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+void band_quantiles(const double *samples, int n_ok, int w, double *lo, double *hi)
+{
+    double *col = n_ok >= 2 ? malloc((size_t)n_ok * sizeof *col) : NULL;
+    for (int q = 0; q < w; q++) {
+        if (!col) {
+            lo[q] = hi[q] = NAN; /* written as undefined */
+            continue;
+        }
+        for (int s = 0; s < n_ok; s++) col[s] = samples[(size_t)s * w + q];
+        qsort(col, (size_t)n_ok, sizeof *col, cmp_double);
+        lo[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)n_ok, 0.15865525393145707);
+        hi[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)n_ok, 0.84134474606854293);
+    }
+    free(col);
+}
+
+char *history_line(void)
+{
+    struct sf_frame f;
+    sf_frame_init(&f);
+    sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
+    char *h = f.history ? strdup(f.history) : NULL;
+    sf_frame_free(&f);
+    return h;
+}
+
+/* ---- options ------------------------------------------------------------------- */
+
+static enum sf_err parse_args(int argc, char **argv, struct opts *o)
+{
+    enum { O_CENTRING = 0x2000, O_PHILO, O_PHIHI, O_MASSTOL, O_MAXIT, O_NOCONT, O_LSQ, O_BANDS, O_SEED,
+           O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON };
+    static const struct option longs[] = {
+        {"law", required_argument, 0, 'l'},         {"forcing", required_argument, 0, 'f'},
+        {"Ly", required_argument, 0, 'L'},          {"phi", required_argument, 0, 'p'},
+        {"block-width", required_argument, 0, 'w'}, {"centring", required_argument, 0, O_CENTRING},
+        {"drag", required_argument, 0, 'd'},        {"closure", required_argument, 0, 'c'},
+        {"solver", required_argument, 0, 's'},      {"phi-lo", required_argument, 0, O_PHILO},
+        {"phi-hi", required_argument, 0, O_PHIHI},  {"tolerance", required_argument, 0, 't'},
+        {"mass-tolerance", required_argument, 0, O_MASSTOL},
+        {"max-iter", required_argument, 0, O_MAXIT}, {"no-continuation", no_argument, 0, O_NOCONT},
+        {"least-squares", no_argument, 0, O_LSQ},   {"bands", required_argument, 0, O_BANDS},
+        {"seed", required_argument, 0, O_SEED},     {"compare", required_argument, 0, O_COMPARE},
+        {"derive-forcing", required_argument, 0, O_DERIVE},
+        {"formulation", required_argument, 0, O_FORMULATION}, {"domain", required_argument, 0, O_DOMAIN},
+        {"starts", required_argument, 0, O_STARTS}, {"all-solutions", required_argument, 0, O_ALL},
+        {"conditioning", no_argument, 0, O_COND},   {"comparison", required_argument, 0, O_COMPARISON},
+        {"output", required_argument, 0, 'o'},      SF_TOOL_LONG_OPTIONS,
+        {0, 0, 0, 0}};
+    int bad = 0, c, fin, have_tol = 0;
+    long lv;
+    enum sf_err e;
+#define NUM(call)                                                                                        \
+    do {                                                                                                 \
+        if ((e = (call))) {                                                                              \
+            fprintf(stderr, PROG ": error: %s\n", sf_err_message());                                    \
+            bad = 1;                                                                                     \
+        }                                                                                                \
+    } while (0)
+#define CHOICE(opt, ...) fprintf(stderr, PROG ": error: " opt ": expected " __VA_ARGS__), bad = 1
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "l:f:L:p:w:d:c:s:t:o:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
+        if (sf_tool_common_option(c, &fin)) {
+            if (fin) {
+                if (c == SF_OPT_HELP) usage(stdout);
+                exit(sf_io_close_stdout() ? 1 : 0);
+            }
+            continue;
+        }
+        switch (c) {
+        case 'l': o->law = optarg; break;
+        case 'f': o->forcing = optarg; o->have_forcing = 1; break;
+        case 'L': NUM(sf_parse_positive(optarg, "--Ly", &o->Ly)); o->have_Ly = 1; break;
+        case 'p': NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi", &o->phibar)); o->have_phi = 1; break;
+        case 'w': NUM(sf_parse_positive(optarg, "--block-width", &o->dy)); o->have_dy = 1; break;
+        case O_CENTRING:
+            if (!strcmp(optarg, "half")) o->centring = PR_CENTRE_HALF;
+            else if (!strcmp(optarg, "integer")) o->centring = PR_CENTRE_INTEGER;
+            else CHOICE("--centring", "half or integer, got '%s'\n", optarg);
+            break;
+        case 'd':
+            o->drag_name = optarg;
+            o->have_drag = 1;
+            if (!strcmp(optarg, "literal")) o->drag = 1.0;
+            else if (!strcmp(optarg, "bidisperse")) o->drag = 1.2 / 1.872; /* <a> a^2/<a^3>, radii 1, 1.4 */
+            else NUM(sf_parse_positive(optarg, "--drag", &o->drag));
+            break;
+        case 'c':
+            if (!strcmp(optarg, "paper")) o->closure = 0;
+            else if (!strcmp(optarg, "continuous")) o->closure = 1;
+            else if (!strcmp(optarg, "law")) o->closure = -1;
+            else CHOICE("--closure", "paper, continuous or law, got '%s'\n", optarg);
+            break;
+        case 's':
+            if (!strcmp(optarg, "fv")) o->solver = 0;
+            else if (!strcmp(optarg, "lorentzian")) o->solver = 1;
+            else CHOICE("--solver", "fv or lorentzian, got '%s'\n", optarg);
+            break;
+        case O_FORMULATION:
+            if (!strcmp(optarg, "flow")) o->formulation = FORM_FLOW;
+            else if (!strcmp(optarg, "paper")) o->formulation = FORM_PAPER;
+            else CHOICE("--formulation", "flow or paper, got '%s'\n", optarg);
+            break;
+        case O_DOMAIN:
+            if (!strcmp(optarg, "full")) o->quarter = 0;
+            else if (!strcmp(optarg, "quarter")) o->quarter = 1;
+            else CHOICE("--domain", "full or quarter, got '%s'\n", optarg);
+            break;
+        case O_PHILO: NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi-lo", &o->phi_lo)); o->have_phi_lo = 1; break;
+        case O_PHIHI: NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi-hi", &o->phi_hi)); o->have_phi_hi = 1; break;
+        case 't': NUM(sf_parse_positive(optarg, "--tolerance", &o->tol)); have_tol = 1; break;
+        case O_MASSTOL: NUM(sf_parse_positive(optarg, "--mass-tolerance", &o->mass_tol)); break;
+        case O_MAXIT: NUM(sf_parse_long(optarg, 1, 1000000, "--max-iter", &lv)); o->max_iter = (int)lv; break;
+        case O_STARTS: NUM(sf_parse_long(optarg, 1, 5, "--starts", &lv)); o->starts = (int)lv; break;
+        case O_NOCONT: o->continuation = 0; break;
+        case O_LSQ: o->least_squares = 1; break;
+        case O_COND: o->conditioning = 1; break;
+        case O_BANDS: NUM(sf_parse_long(optarg, 2, 100000, "--bands", &lv)); o->bands = (int)lv; break;
+        case O_SEED: NUM(sf_parse_long(optarg, 0, 4294967295L, "--seed", &lv)); o->seed = (unsigned long)lv; break;
+        case O_COMPARE: o->compare = optarg; break;
+        case O_COMPARISON: o->comparison = optarg; break;
+        case O_DERIVE: o->derive = optarg; break;
+        case O_ALL: o->all_solutions = optarg; break;
+        case 'o': o->output = optarg; break;
+        default:
+            if (optopt) fprintf(stderr, PROG ": error: -%c: unknown option or missing argument\n", optopt);
+            else fprintf(stderr, PROG ": error: %s: unknown option or missing argument\n", argv[optind - 1]);
+            bad = 1;
+            break;
+        }
+    }
+#undef NUM
+#undef CHOICE
+    if (optind < argc) {
+        fprintf(stderr, PROG ": error: %s: unexpected operand\n", argv[optind]);
+        bad = 1;
+    }
+    if (!have_tol) o->tol = o->formulation == FORM_PAPER ? 1e-9 : 1e-10;
+    if (o->formulation == FORM_PAPER) {
+        if (!o->have_phi_lo) o->phi_lo = 0.47;
+        if (!o->have_phi_hi) o->phi_hi = 0.6104;
+        if (!(o->phi_lo < o->phi_hi)) {
+            fprintf(stderr, PROG ": error: --phi-lo: %g must be below --phi-hi %g\n", o->phi_lo, o->phi_hi);
+            bad = 1;
+        } else if (!o->derive && !o->compare && !(o->phibar > o->phi_lo && o->phibar < o->phi_hi)) {
+            fprintf(stderr, PROG ": error: --phi: %g is not inside (--phi-lo, --phi-hi) = (%g, %g)\n", o->phibar,
+                    o->phi_lo, o->phi_hi);
+            bad = 1;
+        }
+        if (o->quarter) {
+            fprintf(stderr, PROG ": error: --domain quarter: only with --formulation flow\n");
+            bad = 1;
+        }
+    } else {
+        if (o->derive) {
+            fprintf(stderr, PROG ": error: --derive-forcing: only with --formulation paper\n");
+            bad = 1;
+        }
+        if (o->have_phi_lo && o->have_phi_hi && !(o->phi_lo < o->phi_hi)) {
+            fprintf(stderr, PROG ": error: --phi-lo: %g must be below --phi-hi %g\n", o->phi_lo, o->phi_hi);
+            bad = 1;
+        }
+    }
+    if (o->comparison && !o->compare) {
+        fprintf(stderr, PROG ": error: --comparison: needs --compare\n");
+        bad = 1;
+    }
+    if (o->compare && o->centring == PR_CENTRE_INTEGER) {
+        fprintf(stderr, PROG ": error: --compare: needs the block centres of sf-bin, (k+1/2) width (--centring half)\n");
+        bad = 1;
+    }
+    return bad ? SF_ERR_USAGE : SF_OK;
+}
+
+/* sin | sin3 | N:A[:P],... | a table file (two columns y u) */
+static enum sf_err read_forcing_table(const char *path, double Ly, struct sf_flow *flow)
 {
     FILE *fp = fopen(path, "r");
-    if (!fp)
-        return sf_err_set(SF_ERR_IO, "%s: %s", path, strerror(errno));
+    if (!fp) return sf_err_set(SF_ERR_IO, "%s: %s", path, strerror(errno));
     size_t n = 0, cap = 0;
     double *y = NULL, *u = NULL;
     char *line = NULL;
@@ -76,25 +393,20 @@ static enum sf_err read_forcing(const char *path, double Ly, struct sf_flow *flo
     while (getline(&line, &lcap, fp) >= 0) {
         lineno++;
         char *p = line;
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (*p == '#' || *p == '\n' || *p == '\0')
-            continue;
+        while (*p == ' ' || *p == '\t') p++;
+        if (*p == '#' || *p == '\n' || *p == '\0') continue;
         char *tok[3];
         int nt = 0;
-        for (char *t = strtok(p, " \t\r\n"); t && nt < 3; t = strtok(NULL, " \t\r\n"))
-            tok[nt++] = t;
+        for (char *t = strtok(p, " \t\r\n"); t && nt < 3; t = strtok(NULL, " \t\r\n")) tok[nt++] = t;
         if (nt != 2) {
             e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: expected two columns y u", path, lineno);
             break;
         }
         if (n == cap) {
             cap = cap ? 2 * cap : 64;
-            double *ny = realloc(y, cap * sizeof *y), *nu = realloc(u, cap * sizeof *u);
-            if (ny)
-                y = ny;
-            if (nu)
-                u = nu;
+            double *ny = realloc(y, cap * sizeof *y), *nu = ny ? realloc(u, cap * sizeof *u) : NULL;
+            if (ny) y = ny;
+            if (nu) u = nu;
             if (!ny || !nu) {
                 e = sf_err_set(SF_ERR_NOMEM, "out of memory");
                 break;
@@ -118,556 +430,201 @@ static enum sf_err read_forcing(const char *path, double Ly, struct sf_flow *flo
     return e;
 }
 
-static int cmp_double(const void *a, const void *b)
+static enum sf_err make_forcing(const char *spec, double Ly, struct sf_flow *flow)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
+    if (!strcmp(spec, "sin")) {
+        sf_flow_init(flow, SF_FLOW_KOLMOGOROV, 1.0, Ly);
+        return SF_OK;
+    }
+    if (!strcmp(spec, "sin3")) {
+        sf_flow_init(flow, SF_FLOW_SIN3, 1.0, Ly);
+        return SF_OK;
+    }
+    if (strchr(spec, ':') && access(spec, F_OK) != 0) {
+        sf_flow_init(flow, SF_FLOW_HARMONICS, 1.0, Ly);
+        return sf_flow_set_harmonics(flow, spec, "--forcing");
+    }
+    if (access(spec, F_OK) != 0)
+        return sf_err_set(SF_ERR_USAGE, "--forcing: expected sin, sin3, harmonics N:A[:P],... or a table file, got "
+                                        "'%s' (no such file)", spec);
+    return sf_err_wrap(read_forcing_table(spec, Ly, flow), "--forcing");
 }
 
-/* periodic linear interpolation of block values at y */
-static double interp(const struct pr_model *m, const double *v, double y)
+/* --compare: the case comes from the profile's header; explicit options must agree */
+static enum sf_err case_from_profile(struct opts *o, const struct sf_profile *pr, struct sf_flow *flow,
+                                     int *have_flow)
 {
-    double t = (y - m->y[0]) / m->dy;
-    t = fmod(t, (double)m->n);
-    if (t < 0)
-        t += m->n;
-    int i = (int)floor(t);
-    double a = t - i;
-    int i0 = i % m->n, i1 = (i + 1) % m->n;
-    return (1 - a) * v[i0] + a * v[i1];
-}
-
-static enum sf_err parse_args(int argc, char **argv, struct opts *o)
-{
-    enum { O_CENTRING = 0x2000, O_PHILO, O_PHIHI, O_MASSTOL, O_MAXIT, O_NOCONT, O_LSQ, O_BANDS, O_SEED,
-           O_COMPARE, O_DERIVE };
-    static const struct option longs[] = {
-        {"law", required_argument, 0, 'l'},         {"forcing", required_argument, 0, 'f'},
-        {"Ly", required_argument, 0, 'L'},          {"phi", required_argument, 0, 'p'},
-        {"block-width", required_argument, 0, 'w'}, {"centring", required_argument, 0, O_CENTRING},
-        {"drag", required_argument, 0, 'd'},        {"closure", required_argument, 0, 'c'},
-        {"solver", required_argument, 0, 's'},      {"phi-lo", required_argument, 0, O_PHILO},
-        {"phi-hi", required_argument, 0, O_PHIHI},  {"tolerance", required_argument, 0, 't'},
-        {"mass-tolerance", required_argument, 0, O_MASSTOL},
-        {"max-iter", required_argument, 0, O_MAXIT}, {"no-continuation", no_argument, 0, O_NOCONT},
-        {"least-squares", no_argument, 0, O_LSQ},   {"bands", required_argument, 0, O_BANDS},
-        {"seed", required_argument, 0, O_SEED},     {"compare", required_argument, 0, O_COMPARE},
-        {"derive-forcing", required_argument, 0, O_DERIVE},
-        {"output", required_argument, 0, 'o'},      SF_TOOL_LONG_OPTIONS,
-        {0, 0, 0, 0}};
-    int bad = 0, c, fin;
-    long lv;
-    enum sf_err e;
-#define NUM(call)                                                                                        \
-    do {                                                                                                 \
-        if ((e = (call))) {                                                                              \
-            fprintf(stderr, PROG ": error: %s\n", sf_err_message());                                    \
-            bad = 1;                                                                                     \
-        }                                                                                                \
-    } while (0)
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "l:f:L:p:w:d:c:s:t:o:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
-        if (sf_tool_common_option(c, &fin)) {
-            if (fin) {
-                if (c == SF_OPT_HELP)
-                    usage(stdout);
-                exit(sf_io_close_stdout() ? 1 : 0);
-            }
-            continue;
-        }
-        switch (c) {
-        case 'l': o->law = optarg; break;
-        case 'f': o->forcing = optarg; break;
-        case 'L': NUM(sf_parse_positive(optarg, "--Ly", &o->Ly)); break;
-        case 'p': NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi", &o->phibar)); break;
-        case 'w': NUM(sf_parse_positive(optarg, "--block-width", &o->dy)); break;
-        case O_CENTRING:
-            if (!strcmp(optarg, "half")) o->centring = PR_CENTRE_HALF;
-            else if (!strcmp(optarg, "integer")) o->centring = PR_CENTRE_INTEGER;
-            else { fprintf(stderr, PROG ": error: --centring: expected half or integer, got '%s'\n", optarg); bad = 1; }
-            break;
-        case 'd':
-            o->drag_name = optarg;
-            if (!strcmp(optarg, "literal")) o->drag = 1.0;
-            else if (!strcmp(optarg, "bidisperse")) o->drag = 1.2 / 1.872; /* <a> a^2/<a^3>, radii 1, 1.4 */
-            else NUM(sf_parse_positive(optarg, "--drag", &o->drag));
-            break;
-        case 'c':
-            if (!strcmp(optarg, "paper")) o->closure = 0;
-            else if (!strcmp(optarg, "continuous")) o->closure = 1;
-            else if (!strcmp(optarg, "law")) o->closure = -1;
-            else { fprintf(stderr, PROG ": error: --closure: expected paper, continuous or law, got '%s'\n", optarg); bad = 1; }
-            break;
-        case 's':
-            if (!strcmp(optarg, "fv")) o->solver = 0;
-            else if (!strcmp(optarg, "lorentzian")) o->solver = 1;
-            else { fprintf(stderr, PROG ": error: --solver: expected fv or lorentzian, got '%s'\n", optarg); bad = 1; }
-            break;
-        case O_PHILO: NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi-lo", &o->phi_lo)); break;
-        case O_PHIHI: NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi-hi", &o->phi_hi)); break;
-        case 't': NUM(sf_parse_positive(optarg, "--tolerance", &o->tol)); break;
-        case O_MASSTOL: NUM(sf_parse_positive(optarg, "--mass-tolerance", &o->mass_tol)); break;
-        case O_MAXIT: NUM(sf_parse_long(optarg, 1, 1000000, "--max-iter", &lv)); o->max_iter = (int)lv; break;
-        case O_NOCONT: o->continuation = 0; break;
-        case O_LSQ: o->least_squares = 1; break;
-        case O_BANDS: NUM(sf_parse_long(optarg, 2, 100000, "--bands", &lv)); o->bands = (int)lv; break;
-        case O_SEED: NUM(sf_parse_long(optarg, 0, 4294967295L, "--seed", &lv)); o->seed = (unsigned long)lv; break;
-        case O_COMPARE: o->compare = optarg; break;
-        case O_DERIVE: o->derive = optarg; break;
-        case 'o': o->output = optarg; break;
-        default:
-            if (optopt)
-                fprintf(stderr, PROG ": error: -%c: unknown option or missing argument\n", optopt);
-            else
-                fprintf(stderr, PROG ": error: %s: unknown option or missing argument\n", argv[optind - 1]);
-            bad = 1;
-            break;
-        }
-    }
-#undef NUM
-    if (optind < argc) {
-        fprintf(stderr, PROG ": error: %s: unexpected operand\n", argv[optind]);
-        bad = 1;
-    }
-    if (!(o->phi_lo < o->phi_hi)) {
-        fprintf(stderr, PROG ": error: --phi-lo: %g must be below --phi-hi %g\n", o->phi_lo, o->phi_hi);
-        bad = 1;
-    } else if (!o->derive && !(o->phibar > o->phi_lo && o->phibar < o->phi_hi)) {
-        fprintf(stderr, PROG ": error: --phi: %g is not inside (--phi-lo, --phi-hi) = (%g, %g)\n", o->phibar,
-                o->phi_lo, o->phi_hi);
-        bad = 1;
-    }
-    return bad ? SF_ERR_USAGE : SF_OK;
-}
-
-static enum sf_err solve_one(struct pr_model *m, const struct opts *o, const struct pr_options *po,
-                             const struct pr_result *start, struct pr_result *r, char *path, size_t cap,
-                             int *n_peaks)
-{
-    if (o->solver == 1)
-        return pr_solve_lorentzian(m, po, r, n_peaks);
-    return pr_solve_fv(m, po, start, r, path, cap);
-}
-
-/* --bands: sample the law's parameters with their covariance */
-struct bands {
-    int n_ok, n_fail;
-    double *lo, *hi; /* 5 quantities x n blocks, plus Lambda */
-    double Lambda_lo, Lambda_hi;
-};
-
-static enum sf_err run_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *flow,
-                             const struct pr_options *po, const struct pr_result *nominal, int n,
-                             struct bands *b)
-{
-    int idx[SF_LAW_N_PARAMS], np = 0;
-    int have_cov = 0;
-    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
-        for (int j = 0; j < SF_LAW_N_PARAMS; j++)
-            if (law->covariance[i][j] != 0)
-                have_cov = 1;
-    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
-        if ((have_cov ? law->covariance[i][i] : law->sigma[i] * law->sigma[i]) > 0)
-            idx[np++] = i;
-    memset(b, 0, sizeof *b);
-    if (np == 0)
-        return sf_err_set(SF_ERR_USAGE, "--bands: the law has no uncertainties (all sigma 0)");
-    gsl_matrix *C = gsl_matrix_alloc(np, np);
-    for (int a = 0; a < np; a++)
-        for (int c = 0; c < np; c++)
-            gsl_matrix_set(C, a, c,
-                           have_cov ? law->covariance[idx[a]][idx[c]]
-                                    : (a == c ? law->sigma[idx[a]] * law->sigma[idx[a]] : 0));
-    if (gsl_linalg_cholesky_decomp1(C)) {
-        gsl_matrix_free(C);
-        return sf_err_set(SF_ERR_USAGE, "--bands: the law's covariance matrix is not positive definite");
-    }
-    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-    gsl_rng_set(rng, o->seed);
-    int N = o->bands, nq = 5;
-    double *samples = malloc(sizeof(double) * ((size_t)N * (nq * n + 1)));
-    b->lo = calloc((size_t)nq * n + 1, sizeof *b->lo);
-    b->hi = calloc((size_t)nq * n + 1, sizeof *b->hi);
-    struct pr_result r;
-    if (!samples || !b->lo || !b->hi || pr_result_alloc(&r, n)) {
-        free(samples);
-        gsl_matrix_free(C);
-        gsl_rng_free(rng);
-        return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    }
-    char path[256];
-    for (int s = 0; s < N && !sf_tool_interrupted(); s++) {
-        double xi[SF_LAW_N_PARAMS];
-        for (int a = 0; a < np; a++)
-            xi[a] = gsl_ran_gaussian(rng, 1.0);
-        struct sf_law sl;
-        sf_law_init(&sl);
-        memcpy(sl.value, law->value, sizeof sl.value);
-        sl.continuous = law->continuous;
-        for (int a = 0; a < np; a++) {
-            double d = 0;
-            for (int c = 0; c <= a; c++)
-                d += gsl_matrix_get(C, a, c) * xi[c];
-            sl.value[idx[a]] += d;
-        }
-        struct sf_closure cl;
-        struct pr_model m;
-        int peaks = 0, ok = 0;
-        if (sf_closure_init(&cl, &sl, o->closure) == SF_OK &&
-            pr_model_init(&m, &cl, flow, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi) ==
-                SF_OK) {
-            if (solve_one(&m, o, po, nominal, &r, path, sizeof path, &peaks) == SF_OK &&
-                (r.converged || o->least_squares))
-                ok = 1;
-            pr_model_free(&m);
-        }
-        if (!ok) {
-            b->n_fail++;
-            continue;
-        }
-        double *row = samples + (size_t)b->n_ok * (nq * n + 1);
-        for (int k = 0; k < n; k++) {
-            row[k] = r.phi[k];
-            row[n + k] = r.J[k];
-            row[2 * n + k] = r.mu[k];
-            row[3 * n + k] = r.Theta[k];
-            row[4 * n + k] = r.u[k];
-        }
-        row[nq * n] = r.Lambda;
-        b->n_ok++;
-        if (sf_tool_progress_due())
-            sf_tool_progress("bands: %d/%d samples (%d failed)", s + 1, N, b->n_fail);
-    }
-    if (b->n_ok >= 2) {
-        double *col = malloc((size_t)b->n_ok * sizeof *col);
-        for (int q = 0; q <= nq * n && col; q++) {
-            for (int s = 0; s < b->n_ok; s++)
-                col[s] = samples[(size_t)s * (nq * n + 1) + q];
-            qsort(col, (size_t)b->n_ok, sizeof *col, cmp_double);
-            b->lo[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)b->n_ok, 0.15865525393145707);
-            b->hi[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)b->n_ok, 0.84134474606854293);
-        }
-        free(col);
-        b->Lambda_lo = b->lo[nq * n];
-        b->Lambda_hi = b->hi[nq * n];
+    if (o->have_Ly && fabs(o->Ly - pr->Ly) > 1e-9 * pr->Ly)
+        return sf_err_set(SF_ERR_USAGE, "--compare: %s is for Ly = %g, not --Ly %g", pr->path, pr->Ly, o->Ly);
+    o->Ly = pr->Ly;
+    /* a box of N spheres reaches a nominal phi only to within one sphere:
+     * allow the volume fraction of one large sphere (radius 1.4 a) */
+    double Lx = NAN, Lz = NAN, tol_phi = 1e-3;
+    const char *sx = sf_table_meta(&pr->t, "Lx"), *sz = sf_table_meta(&pr->t, "Lz");
+    if (sx && sz && sscanf(sx, "%lf", &Lx) == 1 && sscanf(sz, "%lf", &Lz) == 1 && Lx > 0 && Lz > 0)
+        tol_phi = 4.0 / 3.0 * M_PI * 1.4 * 1.4 * 1.4 / (Lx * pr->Ly * Lz);
+    if (o->have_phi && fabs(o->phibar - pr->phibar) > tol_phi)
+        return sf_err_set(SF_ERR_USAGE, "--compare: %s has mean phi %.6g, not --phi %g (omit --phi to take the "
+                                        "profile's)", pr->path, pr->phibar, o->phibar);
+    if (!o->have_phi) o->phibar = pr->phibar;
+    if (o->have_dy) {
+        double r = pr->width / o->dy;
+        if (fabs(r - floor(r + 0.5)) > 1e-9 * r || r < 0.5)
+            return sf_err_set(SF_ERR_USAGE, "--compare: %s has blocks of %g a; --block-width %g must divide it",
+                              pr->path, pr->width, o->dy);
     } else {
-        for (int q = 0; q <= nq * n; q++)
-            b->lo[q] = b->hi[q] = NAN; /* written as "-" (undefined) */
-        b->Lambda_lo = b->Lambda_hi = NAN;
+        o->dy = pr->width;
     }
-    free(samples);
-    pr_result_free(&r);
-    gsl_matrix_free(C);
-    gsl_rng_free(rng);
+    if (isfinite(pr->drag_factor)) {
+        if (o->have_drag && fabs(o->drag - pr->drag_factor) > 1e-12 * pr->drag_factor)
+            return sf_err_set(SF_ERR_USAGE, "--compare: %s was simulated with drag factor %.6g (%s), not --drag %s",
+                              pr->path, pr->drag_factor, pr->drag_name, o->drag_name);
+        o->drag = pr->drag_factor;
+        o->drag_name = pr->drag_name;
+    }
+    if (!pr->have_flow)
+        return sf_err_set(SF_ERR_USAGE, "--compare: %s has no periodic forcing in its header (flow %s)", pr->path,
+                          pr->forcing[0] ? pr->forcing : "unknown");
+    if (o->have_forcing) {
+        enum sf_err e = make_forcing(o->forcing, o->Ly, flow);
+        if (e) return e;
+        *have_flow = 1;
+        if (!sf_flow_same_shape(flow, &pr->flow, o->Ly))
+            return sf_err_set(SF_ERR_USAGE, "--compare: %s was driven by '%s', not --forcing %s", pr->path, pr->forcing,
+                              o->forcing);
+    } else {
+        *flow = pr->flow; /* shallow: the profile owns a table flow's arrays */
+        *have_flow = 2;
+        o->forcing = pr->forcing;
+    }
     return SF_OK;
 }
 
-static void meta_num(FILE *fp, const char *key, double v)
+static void write_comparison_meta(struct meta_list *meta, const struct sf_profile *pr, const struct sf_compare_result *c)
 {
-    char buf[64];
-    if (isfinite(v))
-        snprintf(buf, sizeof buf, "%.17g", v);
-    else
-        snprintf(buf, sizeof buf, "-");
-    sf_table_write_meta(fp, key, buf);
+    meta_add(meta, "compare", "%s", pr->path);
+    meta_num(meta, "compare_blocks", c->n_blocks);
+    meta_num(meta, "compare_block_width", pr->width);
+    for (int q = 0; q < SF_COMPARE_NQ; q++) {
+        char key[48];
+        snprintf(key, sizeof key, "compare_%s", sf_compare_name(q));
+        if (c->n[q])
+            meta_add(meta, key, "rms %.17g max %.17g n %ld%s", c->rms[q], c->max[q], c->n[q],
+                     q == SF_COMPARE_U ? " (u/kappa against u/Lambda, A = 1)" : "");
+        else
+            meta_add(meta, key, "- (no data)");
+        if (isfinite(c->rel_rms[q])) {
+            snprintf(key, sizeof key, "compare_%s_relative", sf_compare_name(q));
+            meta_add(meta, key, "rms %.17g max %.17g", c->rel_rms[q], c->rel_max[q]);
+        }
+        if (isfinite(c->inside[q])) {
+            snprintf(key, sizeof key, "compare_%s_in_band", sf_compare_name(q));
+            meta_add(meta, key, "%.17g (with its error bar: %.17g)", c->inside[q], c->overlap[q]);
+        }
+    }
+    if (c->n_logJ) meta_add(meta, "compare_log10_J", "rms %.17g max %.17g n %ld", c->logJ_rms, c->logJ_max, c->n_logJ);
+    meta_num(meta, "compare_P_predicted", c->P_pred);
+    meta_num(meta, "compare_P_measured", c->P_meas);
 }
 
-static char *history_line(void)
+static enum sf_err write_comparison(const char *path, const struct sf_profile *pr, const struct sf_compare_result *c)
 {
-    struct sf_frame f;
-    sf_frame_init(&f);
-    sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
-    char *h = f.history ? strdup(f.history) : NULL;
-    sf_frame_free(&f);
-    return h;
-}
-
-static int derive_forcing(const struct opts *o, const struct sf_closure *cl, const struct sf_flow *flow)
-{
-    struct sf_table t;
-    memset(&t, 0, sizeof t);
-    enum sf_err e = sf_table_read(o->derive, &t);
-    if (e)
-        return sf_log_fail(sf_err_wrap(e, "--derive-forcing"));
-    int cy = sf_table_column(&t, "y"), cp = sf_table_column(&t, "phi");
-    struct pr_model m;
-    if (cy < 0 || cp < 0) {
-        sf_table_free(&t);
-        return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: needs columns y and phi", o->derive));
-    }
-    if ((e = pr_model_init(&m, cl, flow, o->Ly, o->dy, o->centring, o->drag, 0.5, o->phi_lo, o->phi_hi))) {
-        sf_table_free(&t);
-        return sf_log_fail(e);
-    }
-    if (t.n_rows != (size_t)m.n) {
-        sf_table_free(&t);
-        pr_model_free(&m);
-        return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: %zu rows, expected one per block (%d)", o->derive,
-                                      t.n_rows, m.n));
-    }
-    double *phi = malloc(m.n * sizeof *phi), *Lf = malloc(m.n * sizeof *Lf);
-    int bad = 0;
-    for (int k = 0; k < m.n; k++) {
-        phi[k] = sf_table_get(&t, k, cp);
-        if (!(fabs(sf_table_get(&t, k, cy) - m.y[k]) < 1e-9 * m.Ly) || !(phi[k] > 0 && phi[k] < 1))
-            bad = 1;
-    }
-    if (bad) {
-        free(phi);
-        free(Lf);
-        sf_table_free(&t);
-        pr_model_free(&m);
-        return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: rows must be the block centres in order with 0 < phi < 1",
-                                      o->derive));
-    }
-    pr_balancing_forcing(&m, phi, Lf);
     struct sf_outfile out;
-    if ((e = sf_outfile_open(&out, o->output)))
-        return sf_log_fail(e);
+    enum sf_err e = sf_outfile_open(&out, path);
+    if (e) return e;
+    sf_table_write_magic(out.fp);
+    sf_table_write_meta(out.fp, "tool", PROG);
+    sf_table_write_meta(out.fp, "kind", "comparison");
+    sf_table_write_meta(out.fp, "profile", pr->path);
     char *h = history_line();
-    fprintf(out.fp, "# forcing that balances the phi(y) of %s (Lambda = 1)\n", o->derive);
-    if (h)
-        fprintf(out.fp, "# history %s\n", h);
+    if (h) sf_table_write_meta(out.fp, "history", h);
     free(h);
-    for (int k = 0; k < m.n; k++)
-        fprintf(out.fp, "%.17g\t%.17g\n", m.y[k], Lf[k]);
-    free(phi);
-    free(Lf);
-    sf_table_free(&t);
-    pr_model_free(&m);
-    if ((e = sf_outfile_commit(&out)))
-        return sf_log_fail(e);
-    return 0;
-}
-
-int main(int argc, char **argv)
-{
-    sf_tool_init(PROG, argc, argv);
-    gsl_set_error_handler_off();
-    struct opts o = {.law = "paper", .forcing = "sin", .Ly = 100, .phibar = 0.55, .dy = 1, .drag = 1,
-                     .drag_name = "literal", .phi_lo = 0.47, .phi_hi = 0.6104, .tol = 1e-9,
-                     .mass_tol = 1e-10, .closure = -1, .max_iter = 500, .continuation = 1, .seed = 1};
-    if (parse_args(argc, argv, &o)) {
-        fprintf(stderr, "usage: " PROG " [options] (see --help)\n");
-        return 2;
+    static const char *cols[] = {"phi", "J", "mu", "Theta", "ux"};
+    const char *names[32] = {"y"}, *units[32] = {"a"};
+    static char nm[32][24];
+    int nc = 1;
+    for (int q = 0; q < SF_COMPARE_NQ; q++) {
+        const char *b = sf_compare_name(q);
+        snprintf(nm[nc], sizeof nm[0], "%s_sim", b), names[nc] = nm[nc], units[nc] = q == 4 ? "kappa" : "-", nc++;
+        snprintf(nm[nc], sizeof nm[0], "%s_sim_err", b), names[nc] = nm[nc], units[nc] = q == 4 ? "kappa" : "-", nc++;
+        snprintf(nm[nc], sizeof nm[0], "%s_pred", b), names[nc] = nm[nc], units[nc] = q == 4 ? "kappa" : "-", nc++;
+        if (q < 4 && c->lo[q]) {
+            snprintf(nm[nc], sizeof nm[0], "%s_pred_lo", b), names[nc] = nm[nc], units[nc] = "-", nc++;
+            snprintf(nm[nc], sizeof nm[0], "%s_pred_hi", b), names[nc] = nm[nc], units[nc] = "-", nc++;
+        }
     }
-    sf_tool_catch_signals();
-    struct sf_law law;
-    sf_law_init(&law);
-    enum sf_err e;
-    if (!strcmp(o.law, "paper"))
-        sf_law_paper(&law);
-    else if ((e = sf_law_read(o.law, &law)))
-        return sf_log_fail(sf_err_wrap(e, "--law"));
-    struct sf_closure cl;
-    if ((e = sf_closure_init(&cl, &law, o.closure)))
-        return sf_log_fail(sf_err_wrap(e, "--law %s", o.law));
-    struct sf_flow flow;
-    if (!strcmp(o.forcing, "sin"))
-        sf_flow_init(&flow, SF_FLOW_KOLMOGOROV, 1.0, o.Ly);
-    else if (!strcmp(o.forcing, "sin3"))
-        sf_flow_init(&flow, SF_FLOW_SIN3, 1.0, o.Ly);
-    else if ((e = read_forcing(o.forcing, o.Ly, &flow)))
-        return sf_log_fail(sf_err_wrap(e, "--forcing"));
-
-    if (o.derive) {
-        int rc = derive_forcing(&o, &cl, &flow);
-        sf_flow_free(&flow);
-        sf_law_free(&law);
-        return rc;
-    }
-
-    struct pr_model m;
-    if ((e = pr_model_init(&m, &cl, &flow, o.Ly, o.dy, o.centring, o.drag, o.phibar, o.phi_lo, o.phi_hi)))
-        return sf_log_fail(e);
-    int n = m.n;
-    struct pr_options po = {.tol = o.tol, .mass_tol = o.mass_tol, .max_iter = o.max_iter,
-                            .continuation = o.continuation};
-    struct pr_result r;
-    if ((e = pr_result_alloc(&r, n)))
-        return sf_log_fail(e);
-    char path[512];
-    int n_peaks = 0;
-    path[0] = '\0';
-    if ((e = solve_one(&m, &o, &po, NULL, &r, path, sizeof path, &n_peaks)))
-        return sf_log_fail(e);
-    int n_gap = 0, n_low = 0, n_clamped = 0, n_zero = 0;
-    for (int k = 0; k < n; k++) {
-        n_gap += (r.flags[k] & SF_CLOSURE_FLAG_GAP) != 0;
-        n_low += (r.flags[k] & SF_CLOSURE_FLAG_LOW) != 0;
-        n_clamped += (r.flags[k] & SF_CLOSURE_FLAG_CLAMPED) != 0;
-        n_zero += m.s[k] == 0;
-    }
-    sf_log_verbose("solver: %s; Lambda %.10g, ||R|| %.3g, max |R_k| %.3g, mass error %.3g, %d iterations",
-                   path[0] ? path : (o.solver ? "lorentzian" : "fv"), r.Lambda, r.rnorm, r.rmax, r.mass_error,
-                   r.iterations);
-    if (!r.converged && !o.least_squares) {
-        sf_log_error("no solution within tolerance for %s at phi = %g, Ly = %g: ||R|| = %.3g (tolerance %g), "
-                     "mass error %.3g, mean phi %.6g; --least-squares gives the best fit",
-                     o.forcing, o.phibar, o.Ly, r.rnorm, o.tol, r.mass_error, o.phibar + r.mass_error);
-        return 1;
-    }
-    if (!r.converged)
-        sf_log_warn("best fit only (no solution within tolerance): ||R|| = %.3g, mass error %.3g", r.rnorm,
-                    r.mass_error);
-    if (n_gap)
-        sf_log_info("%d blocks in the branch gap (J pinned at J_switch)", n_gap);
-    if (n_low)
-        sf_log_info("%d blocks below the mu maximum (phi < %.6g): non-monotone side", n_low, cl.phi_mu_max);
-    if (n_clamped)
-        sf_log_warn("%d blocks outside the admissible set (clamped)", n_clamped);
-
-    struct bands bd;
-    memset(&bd, 0, sizeof bd);
-    if (o.bands) {
-        if ((e = run_bands(&o, &law, &flow, &po, &r, n, &bd)))
-            return sf_log_fail(e);
-        if (bd.n_ok < 2)
-            sf_log_warn("--bands: only %d of %d samples solved; bands undefined", bd.n_ok, o.bands);
-    }
-
-    /* --compare */
-    static const char *cq[] = {"phi", "J", "mu", "Theta"};
-    double crms[4] = {0}, cmax[4] = {0};
-    long cn[4] = {0};
-    double clog_rms = 0, clog_max = 0;
-    long clog_n = 0;
-    if (o.compare) {
-        struct sf_table t;
-        memset(&t, 0, sizeof t);
-        if ((e = sf_table_read(o.compare, &t)))
-            return sf_log_fail(sf_err_wrap(e, "--compare"));
-        int cy = sf_table_column(&t, "y");
-        if (cy < 0)
-            return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "--compare: %s: no column 'y'", o.compare));
-        const double *pv[4] = {r.phi, r.J, r.mu, r.Theta};
-        for (int q = 0; q < 4; q++) {
-            int col = sf_table_column(&t, cq[q]);
-            if (col < 0)
-                continue;
-            for (size_t i = 0; i < t.n_rows; i++) {
-                double ys = sf_table_get(&t, i, cy), vs = sf_table_get(&t, i, col);
-                if (!isfinite(ys) || !isfinite(vs))
-                    continue;
-                double vp = interp(&m, pv[q], ys), d = vs - vp;
-                crms[q] += d * d;
-                cmax[q] = fmax(cmax[q], fabs(d));
-                cn[q]++;
-                if (q == 1 && vs > 0) {
-                    double dl = log10(vs) - log10(vp);
-                    clog_rms += dl * dl;
-                    clog_max = fmax(clog_max, fabs(dl));
-                    clog_n++;
-                }
+    sf_table_write_columns(out.fp, (size_t)nc, names, units);
+    const double *pred[] = {c->phi, c->J, c->mu, c->Theta, c->u};
+    for (int j = 0; j < c->n_blocks; j++) {
+        double row[32];
+        int k = 0;
+        row[k++] = (j + 0.5) * pr->width;
+        for (int q = 0; q < SF_COMPARE_NQ; q++) {
+            int col = sf_table_column(&pr->t, cols[q]);
+            char en[32];
+            snprintf(en, sizeof en, "%s_err", cols[q]);
+            int ce = sf_table_column(&pr->t, en);
+            double scale = q == 4 ? pr->amplitude : 1.0;
+            row[k++] = col >= 0 ? sf_table_get(&pr->t, j, col) / scale : NAN;
+            row[k++] = ce >= 0 ? sf_table_get(&pr->t, j, ce) / fabs(scale) : NAN;
+            row[k++] = pred[q][j];
+            if (q < 4 && c->lo[q]) {
+                row[k++] = c->lo[q][j];
+                row[k++] = c->hi[q][j];
             }
         }
-        for (int q = 0; q < 4; q++) {
-            crms[q] = cn[q] ? sqrt(crms[q] / cn[q]) : NAN;
-            if (!cn[q])
-                cmax[q] = NAN;
-            if (cn[q])
-                sf_log_info("compare %s: rms %.4g max %.4g (%ld rows)", cq[q], crms[q], cmax[q], cn[q]);
-            else
-                sf_log_warn("compare %s: no defined values in %s", cq[q], o.compare);
-        }
-        clog_rms = clog_n ? sqrt(clog_rms / clog_n) : NAN;
-        if (clog_n)
-            sf_log_info("compare log10 J: rms %.4g max %.4g", clog_rms, clog_max);
-        sf_table_free(&t);
+        sf_table_write_row(out.fp, (size_t)k, row);
     }
+    return sf_outfile_commit(&out);
+}
 
-    /* never NaN */
-    for (int k = 0; k < n; k++)
-        if (!isfinite(r.phi[k]) || !isfinite(r.J[k]) || !isfinite(r.mu[k]) || !isfinite(r.Theta[k]) ||
-            !isfinite(r.u[k]) || !isfinite(r.Lambda))
-            return sf_log_fail(sf_err_set(SF_ERR_NUMERIC, "non-finite value in the prediction at y = %g", m.y[k]));
-
+static enum sf_err write_table(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
+                               const struct pr_out *r, const struct meta_list *meta)
+{
     struct sf_outfile out;
-    if ((e = sf_outfile_open(&out, o.output)))
-        return sf_log_fail(e);
+    enum sf_err e = sf_outfile_open(&out, o->output);
+    if (e) return e;
     FILE *fp = out.fp;
-    char buf[1024];
+    char buf[128];
     sf_table_write_magic(fp);
     sf_table_write_meta(fp, "tool", PROG);
     char *h = history_line();
-    if (h)
-        sf_table_write_meta(fp, "history", h);
+    if (h) sf_table_write_meta(fp, "history", h);
     free(h);
-    sf_table_write_meta(fp, "status", r.converged ? "converged" : "best-fit (least squares; NOT a solution)");
-    sf_table_write_meta(fp, "law", o.law);
+    sf_table_write_meta(fp, "status", r->status);
+    sf_table_write_meta(fp, "law", o->law);
     for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
         snprintf(buf, sizeof buf, "law_%s", sf_law_param_name(i));
-        meta_num(fp, buf, law.value[i]);
-    }
-    sf_table_write_meta(fp, "closure", cl.continuous ? "continuous (max of both branches)"
-                                                     : "paper (switch at J_switch; gap pinned)");
-    meta_num(fp, "gap_lo", cl.gap_lo);
-    meta_num(fp, "gap_hi", cl.gap_hi);
-    meta_num(fp, "phi_mu_max", cl.phi_mu_max);
-    sf_table_write_meta(fp, "solver", o.solver ? "lorentzian (periodic Lorentzian ansatz)"
-                                               : "fv (finite volume, Levenberg-Marquardt, logistic bounds)");
-    if (o.solver)
-        meta_num(fp, "lorentzian_peaks", n_peaks);
-    else
-        sf_table_write_meta(fp, "solve_path", path);
-    sf_table_write_meta(fp, "forcing", o.forcing);
-    meta_num(fp, "Ly", o.Ly);
-    meta_num(fp, "phi_mean", o.phibar);
-    meta_num(fp, "block_width", o.dy);
-    meta_num(fp, "n_blocks", n);
-    sf_table_write_meta(fp, "centring", o.centring == PR_CENTRE_HALF ? "half ((k+1/2) width)" : "integer (k width)");
-    snprintf(buf, sizeof buf, "%s (%.17g x 9/2 phi)", o.drag_name, o.drag);
-    sf_table_write_meta(fp, "drag", buf);
-    sf_table_write_meta(fp, "velocity", "midpoint cumulative from y = 0");
-    meta_num(fp, "phi_lo", o.phi_lo);
-    meta_num(fp, "phi_hi", o.phi_hi);
-    meta_num(fp, "tolerance", o.tol);
-    meta_num(fp, "mass_tolerance", o.mass_tol);
-    meta_num(fp, "max_iter", o.max_iter);
-    sf_table_write_meta(fp, "continuation", o.continuation ? "on" : "off");
-    sf_table_write_meta(fp, "least_squares", o.least_squares ? "on" : "off");
-    meta_num(fp, "Lambda", r.Lambda);
-    meta_num(fp, "residual_norm", r.rnorm);
-    meta_num(fp, "residual_max", r.rmax);
-    meta_num(fp, "mass_error", r.mass_error);
-    meta_num(fp, "iterations", r.iterations);
-    meta_num(fp, "n_gap_blocks", n_gap);
-    meta_num(fp, "n_low_blocks", n_low);
-    meta_num(fp, "n_clamped_blocks", n_clamped);
-    meta_num(fp, "n_zero_sign_blocks", n_zero);
-    sf_table_write_meta(fp, "flags", "1 = gap (J pinned), 2 = below the mu maximum, 4 = clamped");
-    sf_table_write_meta(fp, "u_unit", "u eta/(a P); u_inf = Lambda f(y)");
-    if (o.bands) {
-        meta_num(fp, "bands", o.bands);
-        meta_num(fp, "bands_seed", (double)o.seed);
-        meta_num(fp, "bands_solved", bd.n_ok);
-        meta_num(fp, "bands_failed", bd.n_fail);
-        sf_table_write_meta(fp, "bands_quantiles", "0.1587 0.8413 (one sigma)");
-        meta_num(fp, "Lambda_lo", bd.Lambda_lo);
-        meta_num(fp, "Lambda_hi", bd.Lambda_hi);
-    }
-    if (o.compare) {
-        sf_table_write_meta(fp, "compare", o.compare);
-        for (int q = 0; q < 4; q++) {
-            if (cn[q])
-                snprintf(buf, sizeof buf, "rms %.17g max %.17g n %ld", crms[q], cmax[q], cn[q]);
-            else
-                snprintf(buf, sizeof buf, "- (no data)");
-            char key[32];
-            snprintf(key, sizeof key, "compare_%s", cq[q]);
-            sf_table_write_meta(fp, key, buf);
-        }
-        if (clog_n) {
-            snprintf(buf, sizeof buf, "rms %.17g max %.17g n %ld", clog_rms, clog_max, clog_n);
-            sf_table_write_meta(fp, "compare_log10_J", buf);
+        if (isfinite(law->value[i])) {
+            char v[64];
+            snprintf(v, sizeof v, "%.17g", law->value[i]);
+            sf_table_write_meta(fp, buf, v);
+        } else {
+            sf_table_write_meta(fp, buf, "-");
         }
     }
+    sf_table_write_meta(fp, "closure", cl->continuous ? "continuous (max of both branches)"
+                                                      : "paper (switch at J_switch; gap pinned)");
+    struct meta_list head = {0};
+    meta_num(&head, "gap_lo", cl->gap_lo);
+    meta_num(&head, "gap_hi", cl->gap_hi);
+    meta_num(&head, "phi_mu_max", cl->phi_mu_max);
+    meta_add(&head, "forcing", "%s", o->forcing);
+    meta_num(&head, "Ly", o->Ly);
+    meta_num(&head, "phi_mean", o->phibar);
+    meta_num(&head, "block_width", r->dy);
+    meta_num(&head, "n_blocks", r->n);
+    meta_add(&head, "drag", "%s (%.17g x 9/2 phi)", o->drag_name, o->drag);
+    meta_add(&head, "u_unit", "u eta/(a P); u_inf = Lambda f(y)");
+    for (int i = 0; i < head.n; i++) sf_table_write_meta(fp, head.key[i], head.val[i]);
+    meta_free(&head);
+    for (int i = 0; i < meta->n; i++) sf_table_write_meta(fp, meta->key[i], meta->val[i]);
     const char *names[32] = {"y", "phi", "J", "mu", "Theta", "u", "u_inf", "sign", "branch", "flags"};
     const char *units[32] = {"a", "-", "-", "-", "-", "aP/eta", "aP/eta", "-", "-", "-"};
     int nc = 10;
     static const char *bq[] = {"phi", "J", "mu", "Theta", "u"};
     static char bnames[10][16];
-    if (o.bands)
+    if (r->have_bands)
         for (int q = 0; q < 5; q++) {
             snprintf(bnames[2 * q], sizeof bnames[0], "%s_lo", bq[q]);
             snprintf(bnames[2 * q + 1], sizeof bnames[0], "%s_hi", bq[q]);
@@ -677,23 +634,100 @@ int main(int argc, char **argv)
             nc += 2;
         }
     sf_table_write_columns(fp, (size_t)nc, names, units);
-    for (int k = 0; k < n; k++) {
-        double row[32] = {m.y[k], r.phi[k], r.J[k], r.mu[k], r.Theta[k], r.u[k], r.uinf[k], m.s[k],
-                          r.branch[k], r.flags[k]};
-        if (o.bands)
+    for (int k = 0; k < r->n; k++) {
+        double row[32] = {r->y[k], r->phi[k], r->J[k], r->mu[k], r->Theta[k], r->u[k], r->uinf[k], r->sign[k],
+                          r->branch[k], r->flags[k]};
+        if (r->have_bands)
             for (int q = 0; q < 5; q++) {
-                row[10 + 2 * q] = bd.lo[q * n + k];
-                row[11 + 2 * q] = bd.hi[q * n + k];
+                row[10 + 2 * q] = r->lo[q][k];
+                row[11 + 2 * q] = r->hi[q][k];
             }
         sf_table_write_row(fp, (size_t)nc, row);
     }
-    if ((e = sf_outfile_commit(&out)))
-        return sf_log_fail(e);
-    free(bd.lo);
-    free(bd.hi);
-    pr_result_free(&r);
-    pr_model_free(&m);
-    sf_flow_free(&flow);
+    return sf_outfile_commit(&out);
+}
+
+int main(int argc, char **argv)
+{
+    sf_tool_init(PROG, argc, argv);
+    gsl_set_error_handler_off();
+    struct opts o = {.law = "paper", .forcing = "sin", .Ly = 100, .phibar = 0.55, .dy = 1, .drag = 1.2 / 1.872,
+                     .drag_name = "bidisperse", .mass_tol = 1e-10, .closure = -1, .max_iter = 500, .continuation = 1, .seed = 1,
+                     .starts = 3, .conditioning = -1};
+    if (parse_args(argc, argv, &o)) {
+        fprintf(stderr, "usage: " PROG " [options] (see --help)\n");
+        return 2;
+    }
+    sf_tool_catch_signals();
+    struct sf_law law;
+    sf_law_init(&law);
+    enum sf_err e;
+    if (!strcmp(o.law, "paper")) sf_law_paper(&law);
+    else if (access(o.law, F_OK) != 0)
+        return sf_log_fail(sf_err_set(SF_ERR_USAGE, "--law: expected paper or a law file, got '%s' (no such file)", o.law));
+    else if ((e = sf_law_read(o.law, &law)))
+        return sf_log_fail(sf_err_wrap(e, "--law"));
+    struct sf_closure cl;
+    if ((e = sf_closure_init(&cl, &law, o.closure))) return sf_log_fail(sf_err_wrap(e, "--law %s", o.law));
+
+    struct sf_profile prof;
+    struct sf_flow flow;
+    int have_flow = 0;
+    if (o.compare) {
+        if ((e = sf_profile_read(o.compare, &prof))) return sf_log_fail(sf_err_wrap(e, "--compare"));
+        if ((e = case_from_profile(&o, &prof, &flow, &have_flow))) return sf_log_fail(e);
+        if (o.formulation == FORM_PAPER && !(o.phibar > o.phi_lo && o.phibar < o.phi_hi))
+            return sf_log_fail(sf_err_set(SF_ERR_USAGE, "--phi: %g (from %s) is not inside (--phi-lo, --phi-hi)",
+                                          o.phibar, o.compare));
+    } else {
+        if ((e = make_forcing(o.forcing, o.Ly, &flow))) return sf_log_fail(e);
+        have_flow = 1;
+    }
+    if (o.derive) {
+        int rc = derive_forcing(&o, &cl, &flow);
+        sf_flow_free(&flow);
+        return rc;
+    }
+    struct pr_out r;
+    struct meta_list meta = {0};
+    int rc = o.formulation == FORM_PAPER ? run_paper(&o, &law, &cl, &flow, &r, &meta)
+                                         : run_flow(&o, &law, &cl, &flow, &r, &meta);
+    if (rc) return rc;
+    for (int k = 0; k < r.n; k++)
+        if (!isfinite(r.phi[k]) || !isfinite(r.J[k]) || !isfinite(r.mu[k]) || !isfinite(r.Theta[k]) ||
+            !isfinite(r.u[k]) || !isfinite(r.Lambda))
+            return sf_log_fail(sf_err_set(SF_ERR_NUMERIC, "non-finite value in the prediction at y = %g", r.y[k]));
+    if (o.compare) {
+        struct sf_prediction_view v = {.n = r.n, .dy = r.dy, .Lambda = r.Lambda, .phi = r.phi, .tau = r.tau,
+                                       .Theta = r.Theta, .u = r.u};
+        if (r.have_bands) {
+            v.phi_lo = r.lo[0], v.phi_hi = r.hi[0], v.J_lo = r.lo[1], v.J_hi = r.hi[1];
+            v.mu_lo = r.lo[2], v.mu_hi = r.hi[2], v.Theta_lo = r.lo[3], v.Theta_hi = r.hi[3];
+        }
+        struct sf_compare_result c;
+        if ((e = sf_compare(&prof, &v, &c))) return sf_log_fail(e);
+        for (int q = 0; q < SF_COMPARE_NQ; q++) {
+            if (!c.n[q]) {
+                sf_log_warn("compare %s: no defined values in %s", sf_compare_name(q), o.compare);
+                continue;
+            }
+            sf_log_info("compare %s: rms %.4g max %.4g (%ld blocks)%s", sf_compare_name(q), c.rms[q], c.max[q], c.n[q],
+                        q == SF_COMPARE_U ? ", u/kappa" : "");
+        }
+        if (c.n_logJ) sf_log_info("compare log10 J: rms %.4g max %.4g", c.logJ_rms, c.logJ_max);
+        if (!isfinite(c.P_pred) || !isfinite(c.P_meas))
+            sf_log_verbose("compare P: not available (the profile lacks the amplitude or P_mean)");
+        else
+            sf_log_info("compare P: predicted %.4g, measured %.4g (eta kappa/a units)", c.P_pred, c.P_meas);
+        write_comparison_meta(&meta, &prof, &c);
+        if (o.comparison && (e = write_comparison(o.comparison, &prof, &c))) return sf_log_fail(e);
+        sf_compare_free(&c);
+    }
+    if ((e = write_table(&o, &law, &cl, &r, &meta))) return sf_log_fail(e);
+    meta_free(&meta);
+    pr_out_free(&r);
+    if (have_flow == 1) sf_flow_free(&flow);
+    if (o.compare) sf_profile_free(&prof);
     sf_law_free(&law);
     return sf_io_close_stdout() ? 1 : 0;
 }

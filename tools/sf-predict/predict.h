@@ -1,7 +1,9 @@
-/* sf-predict internals: the discrete prediction problem of SPEC §5.4 and its
- * two solvers (finite volume, Lorentzian ansatz). */
-#ifndef SF_PREDICT_H
-#define SF_PREDICT_H
+/* sf-predict internals: the paper's discrete prediction problem (SPEC §5.4)
+ * and its two solvers (finite volume, Lorentzian ansatz) for --formulation
+ * paper; the tool's shared pieces. The default formulation is the library's
+ * (common/sf_predict.h). */
+#ifndef SF_PREDICT_TOOL_H
+#define SF_PREDICT_TOOL_H
 
 #include "sf_closure.h"
 #include "sf_flow.h"
@@ -64,5 +66,61 @@ enum sf_err pr_solve_lorentzian(struct pr_model *m, const struct pr_options *o, 
 
 /* The forcing Lambda f_k that balances the profile phi exactly (manufactured solutions). */
 void pr_balancing_forcing(const struct pr_model *m, const double *phi, double *Lf);
+
+/* ---- the tool ------------------------------------------------------------------ */
+
+#include <stdio.h>
+#include "sf_law.h"
+
+enum { FORM_FLOW = 0, FORM_PAPER = 1 };
+
+struct opts {
+    const char *law, *forcing, *compare, *derive, *output, *all_solutions, *comparison;
+    double Ly, phibar, dy, drag, phi_lo, phi_hi, tol, mass_tol;
+    const char *drag_name;
+    int formulation, quarter, centring, closure, solver, max_iter, continuation, least_squares, bands, starts;
+    int conditioning;
+    int have_Ly, have_phi, have_dy, have_drag, have_forcing, have_phi_lo, have_phi_hi;
+    unsigned long seed;
+};
+
+/* header lines collected by a formulation, written by the shared writer */
+struct meta_list {
+    int n, cap;
+    char **key, **val;
+};
+void meta_add(struct meta_list *m, const char *key, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+void meta_num(struct meta_list *m, const char *key, double v);
+void meta_free(struct meta_list *m);
+
+/* a prediction over the full period, ready to write and compare */
+struct pr_out {
+    int n;
+    double dy, Lambda;
+    double *y, *phi, *J, *mu, *Theta, *u, *uinf, *sign, *tau;
+    int *branch, *flags;
+    int have_bands;
+    double *lo[5], *hi[5];      /* phi J mu Theta u */
+    int converged;
+    const char *status;
+};
+enum sf_err pr_out_alloc(struct pr_out *o, int n, int bands);
+void pr_out_free(struct pr_out *o);
+
+/* samples of the law's parameters from its covariance (or sigmas) */
+struct law_sampler;
+enum sf_err law_sampler_create(struct law_sampler **ls, const struct sf_law *law, unsigned long seed);
+void law_sampler_next(struct law_sampler *ls, struct sf_law *out);
+void law_sampler_free(struct law_sampler *ls);
+/* one-sigma quantiles of samples (n_ok rows of width w) into lo, hi (w each) */
+void band_quantiles(const double *samples, int n_ok, int w, double *lo, double *hi);
+
+/* the two formulations: fill out (and meta); return 0, or an exit status */
+int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl, const struct sf_flow *shape,
+             struct pr_out *out, struct meta_list *meta);
+int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
+              const struct sf_flow *shape, struct pr_out *out, struct meta_list *meta);
+int derive_forcing(const struct opts *o, const struct sf_closure *cl, const struct sf_flow *flow);
+char *history_line(void);
 
 #endif

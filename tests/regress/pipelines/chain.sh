@@ -11,7 +11,7 @@ sf-init -q --phi 0.55 --box 7,14,7 --seed 3 --flow kolmogorov --amplitude 0.2 \
   | sf-run -q -j 1 -n 3000 --every 500 kol.scene \
   | sf-fluct -q | sf-bin -q -o pipe.tsv
 sf-fit -q --law paper -o law.txt
-sf-predict -q --law law.txt --forcing sin --Ly 14 --phi 0.55 --least-squares --compare pipe.tsv -o pred.tsv
+sf-predict -q --law law.txt --least-squares --compare pipe.tsv -o pred.tsv
 grep -q '^# compare_phi rms' pred.tsv
 [ "$(grep -vc '^#' pipe.tsv)" -eq 14 ]
 # 2. the make chain

@@ -1,7 +1,8 @@
-# sin at phi = 0.55, Ly = 100a (inside the window where the paper-literal
-# model has a solution): converged, mass exact, symmetric, closure consistent.
+# The paper's formulation (--formulation paper, its literal drag): sin at
+# phi = 0.55, Ly = 100a (inside the window where the paper-literal model has a
+# solution): converged, mass exact, symmetric, closure consistent.
 set -e
-sf-predict --phi 0.55 --Ly 100 -o p.tsv
+sf-predict --formulation paper --drag literal --phi 0.55 --Ly 100 -o p.tsv
 grep -q '^# status converged$' p.tsv
 awk '/^# residual_norm/{if (!($3 < 1e-9)) {print "residual", $3; exit 1}}
      /^# mass_error/{m = $3 < 0 ? -$3 : $3; if (!(m < 1e-10)) {print "mass", $3; exit 1}}
@@ -43,6 +44,6 @@ lambda = 1.533
 p = 0.8
 q = 1.2
 LAW
-sf-predict --law paper.law --phi 0.55 -o q.tsv
+sf-predict --formulation paper --drag literal --law paper.law --phi 0.55 -o q.tsv
 grep -v '^# \(history\|law \)' p.tsv > a; grep -v '^# \(history\|law \)' q.tsv > b
 cmp a b

@@ -1,0 +1,292 @@
+/* sf_compare: prediction against a measured profile (see sf_compare.h). */
+#include "sf_compare.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sf_parse.h"
+#include "sf_scene.h"
+
+const char *sf_compare_name(int q)
+{
+    static const char *names[] = {"phi", "J", "mu", "Theta", "u"};
+    return q >= 0 && q < SF_COMPARE_NQ ? names[q] : "?";
+}
+
+static enum sf_err meta_number(const struct sf_profile *p, const char *key, double *v, int required)
+{
+    const char *s = sf_table_meta(&p->t, key);
+    if (!s) {
+        *v = NAN;
+        return required ? sf_err_set(SF_ERR_FORMAT, "%s: no '%s' in the header", p->path, key) : SF_OK;
+    }
+    char buf[64];
+    snprintf(buf, sizeof buf, "%s", s);
+    char *sp = strpbrk(buf, " \t");
+    if (sp) *sp = '\0';
+    if (sf_parse_double(buf, -HUGE_VAL, HUGE_VAL, key, v))
+        return sf_err_set(SF_ERR_FORMAT, "%s: header '%s': expected a number, got '%s'", p->path, key, s);
+    return SF_OK;
+}
+
+/* the scene an sf-bin table carries: its "scene" lines, in order */
+static char *scene_text(const struct sf_table *t)
+{
+    size_t len = 0;
+    for (size_t i = 0; i < t->n_meta; i++)
+        if (!strcmp(t->meta[i].key, "scene")) len += strlen(t->meta[i].value) + 1;
+    if (!len) return NULL;
+    char *s = malloc(len + 1), *q = s;
+    if (!s) return NULL;
+    for (size_t i = 0; i < t->n_meta; i++)
+        if (!strcmp(t->meta[i].key, "scene")) {
+            size_t l = strlen(t->meta[i].value);
+            memcpy(q, t->meta[i].value, l);
+            q[l] = '\n';
+            q += l + 1;
+        }
+    *q = '\0';
+    return s;
+}
+
+static enum sf_err flow_from_scene_lines(struct sf_profile *p)
+{
+    char *text = scene_text(&p->t);
+    if (!text) return SF_OK;
+    struct sf_scene sc;
+    enum sf_err e = sf_scene_parse(text, p->path, &sc);
+    free(text);
+    if (e) {
+        sf_scene_free(&sc);
+        return sf_err_set(SF_ERR_FORMAT, "%s: the scene in the header does not parse", p->path);
+    }
+    const char *name = sc.flow.desc ? sc.flow.desc->name : "rest";
+    if (!strcmp(name, "kolmogorov")) {
+        snprintf(p->forcing, sizeof p->forcing, "sin");
+        sf_flow_init(&p->flow, SF_FLOW_KOLMOGOROV, 1.0, p->Ly);
+    } else if (!strcmp(name, "sin3")) {
+        snprintf(p->forcing, sizeof p->forcing, "sin3");
+        sf_flow_init(&p->flow, SF_FLOW_SIN3, 1.0, p->Ly);
+    } else if (!strcmp(name, "harmonics")) {
+        snprintf(p->forcing, sizeof p->forcing, "%s", sf_scene_text(&sc.flow, "modes"));
+        sf_flow_init(&p->flow, SF_FLOW_HARMONICS, 1.0, p->Ly);
+        if ((e = sf_flow_set_harmonics(&p->flow, p->forcing, "modes"))) goto done;
+    } else if (!strcmp(name, "table")) {
+        snprintf(p->forcing, sizeof p->forcing, "%s", sf_scene_text(&sc.flow, "file"));
+        e = sf_flow_from_scene(&p->flow, &sc, p->Ly);
+        if (e) goto done;
+        p->flow.rate = 1.0;
+    } else {
+        snprintf(p->forcing, sizeof p->forcing, "%s", name);
+        goto done; /* shear or rest: no periodic forcing to predict */
+    }
+    p->have_flow = 1;
+    if (sc.flow.desc && sc.flow.desc->n_params && !strcmp(sc.flow.desc->params[0].name, "amplitude"))
+        p->amplitude = sf_scene_number(&sc.flow, "amplitude");
+done:
+    sf_scene_free(&sc);
+    return e;
+}
+
+enum sf_err sf_profile_read(const char *path, struct sf_profile *p)
+{
+    memset(p, 0, sizeof *p);
+    p->path = path;
+    p->amplitude = p->drag_factor = p->P_mean = NAN;
+    enum sf_err e = sf_table_read(path, &p->t);
+    if (e) return e;
+    if ((e = meta_number(p, "Ly", &p->Ly, 1)) || (e = meta_number(p, "phi_mean", &p->phibar, 1)) ||
+        (e = meta_number(p, "block_width", &p->width, 1)) || (e = meta_number(p, "P_mean", &p->P_mean, 0)))
+        goto fail;
+    int cy = sf_table_column(&p->t, "y");
+    if (cy < 0 || sf_table_column(&p->t, "phi") < 0) {
+        e = sf_err_set(SF_ERR_FORMAT, "%s: needs the columns y and phi", path);
+        goto fail;
+    }
+    if (!(p->Ly > 0) || !(p->width > 0)) {
+        e = sf_err_set(SF_ERR_FORMAT, "%s: Ly and block_width must be positive", path);
+        goto fail;
+    }
+    p->n = (int)p->t.n_rows;
+    double nb = p->Ly / p->width;
+    if (fabs(nb - p->n) > 1e-9 * nb) {
+        e = sf_err_set(SF_ERR_FORMAT, "%s: %d rows, but Ly/block_width = %g blocks", path, p->n, nb);
+        goto fail;
+    }
+    for (int k = 0; k < p->n; k++)
+        if (!(fabs(sf_table_get(&p->t, k, cy) - (k + 0.5) * p->width) <= 1e-9 * p->Ly)) {
+            e = sf_err_set(SF_ERR_FORMAT, "%s: row %d is at y = %g, not at the block centre (k + 1/2) width = %g", path,
+                           k + 1, sf_table_get(&p->t, k, cy), (k + 0.5) * p->width);
+            goto fail;
+        }
+    /* the forcing: an sf-predict table names it, an sf-bin table carries its scene */
+    const char *fname = sf_table_meta(&p->t, "forcing");
+    const char *tool = sf_table_meta(&p->t, "tool");
+    if (tool && !strcmp(tool, "sf-predict") && fname) {
+        snprintf(p->forcing, sizeof p->forcing, "%s", fname);
+        if (!strcmp(fname, "sin")) sf_flow_init(&p->flow, SF_FLOW_KOLMOGOROV, 1.0, p->Ly), p->have_flow = 1;
+        else if (!strcmp(fname, "sin3")) sf_flow_init(&p->flow, SF_FLOW_SIN3, 1.0, p->Ly), p->have_flow = 1;
+        else if (strchr(fname, ':')) {
+            sf_flow_init(&p->flow, SF_FLOW_HARMONICS, 1.0, p->Ly);
+            if (sf_flow_set_harmonics(&p->flow, fname, "forcing") == SF_OK) p->have_flow = 1;
+        }
+        const char *drag = sf_table_meta(&p->t, "drag");
+        if (drag) {
+            const char *x = strchr(drag, '(');
+            double f;
+            if (x && sscanf(x + 1, "%lf", &f) == 1) p->drag_factor = f, p->drag_name = drag;
+        }
+    } else {
+        if ((e = flow_from_scene_lines(p))) goto fail;
+        const char *dr = sf_table_meta(&p->t, "drag_radius");
+        if (dr && !strcmp(dr, "own")) p->drag_factor = 1.2 / 1.872, p->drag_name = "bidisperse";
+        else if (dr && !strcmp(dr, "small")) p->drag_factor = 1.0 / 1.872, p->drag_name = "small-radius";
+    }
+    return SF_OK;
+fail:
+    sf_profile_free(p);
+    return e;
+}
+
+void sf_profile_free(struct sf_profile *p)
+{
+    sf_table_free(&p->t);
+    if (p->have_flow) sf_flow_free(&p->flow);
+    p->have_flow = 0;
+}
+
+int sf_flow_same_shape(const struct sf_flow *a, const struct sf_flow *b, double Ly)
+{
+    double fa[64], fb[64], ma = 0, mb = 0;
+    for (int i = 0; i < 64; i++) {
+        double y = Ly * (i + 0.25) / 64;
+        fa[i] = sf_flow_velocity(a, y);
+        fb[i] = sf_flow_velocity(b, y);
+        ma = fmax(ma, fabs(fa[i]));
+        mb = fmax(mb, fabs(fb[i]));
+    }
+    if (!(ma > 0) || !(mb > 0)) return 0;
+    for (int i = 0; i < 64; i++)
+        if (fabs(fa[i] / ma - fb[i] / mb) > 1e-9) return 0;
+    return 1;
+}
+
+void sf_compare_free(struct sf_compare_result *r)
+{
+    free(r->phi);
+    for (int q = 0; q < SF_COMPARE_NQ; q++) free(r->lo[q]);
+    memset(r, 0, sizeof *r);
+}
+
+static void block_mean(const double *v, int n_fine, int ratio, int j, double *out)
+{
+    double s = 0;
+    for (int i = 0; i < ratio; i++) s += v[(j * ratio + i) % n_fine];
+    *out = s / ratio;
+}
+
+enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_view *v, struct sf_compare_result *r)
+{
+    memset(r, 0, sizeof *r);
+    double ratio_d = p->width / v->dy;
+    int ratio = (int)floor(ratio_d + 0.5);
+    if (ratio < 1 || fabs(ratio_d - ratio) > 1e-9 * ratio_d || fabs(v->n * v->dy - p->Ly) > 1e-9 * p->Ly)
+        return sf_err_set(SF_ERR_USAGE, "--compare: %s has blocks of %g a over Ly = %g; the prediction's width %g "
+                                        "must divide it", p->path, p->width, p->Ly, v->dy);
+    const int nb = p->n;
+    r->n_blocks = nb;
+    r->phi = calloc(5 * (size_t)nb, sizeof *r->phi);
+    if (!r->phi) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    r->J = r->phi + nb;
+    r->mu = r->J + nb;
+    r->Theta = r->mu + nb;
+    r->u = r->Theta + nb;
+    int have_bands = v->phi_lo != NULL;
+    if (have_bands)
+        for (int q = 0; q < 4; q++) {
+            r->lo[q] = calloc(2 * (size_t)nb, sizeof *r->lo[q]);
+            if (!r->lo[q]) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+            r->hi[q] = r->lo[q] + nb;
+        }
+    double *tau = malloc((size_t)nb * sizeof *tau);
+    if (!tau) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    for (int j = 0; j < nb; j++) {
+        block_mean(v->phi, v->n, ratio, j, &r->phi[j]);
+        block_mean(v->tau, v->n, ratio, j, &tau[j]);
+        r->mu[j] = fabs(tau[j]);
+        block_mean(v->Theta, v->n, ratio, j, &r->Theta[j]);
+        block_mean(v->u, v->n, ratio, j, &r->u[j]);
+        if (have_bands) {
+            const double *lo[4] = {v->phi_lo, v->J_lo, v->mu_lo, v->Theta_lo}, *hi[4] = {v->phi_hi, v->J_hi, v->mu_hi, v->Theta_hi};
+            for (int q = 0; q < 4; q++) {
+                block_mean(lo[q], v->n, ratio, j, &r->lo[q][j]);
+                block_mean(hi[q], v->n, ratio, j, &r->hi[q][j]);
+            }
+        }
+    }
+    free(tau);
+    for (int j = 0; j < nb; j++)
+        r->J[j] = fabs(r->u[(j + 1) % nb] - r->u[(j + nb - 1) % nb]) / (2 * p->width);
+    for (int j = 0; j < nb; j++) r->u[j] /= v->Lambda; /* u/kappa with A = 1 */
+    /* the measured columns */
+    static const char *col[SF_COMPARE_NQ] = {"phi", "J", "mu", "Theta", "ux"};
+    const double *pred[SF_COMPARE_NQ] = {r->phi, r->J, r->mu, r->Theta, r->u};
+    for (int q = 0; q < SF_COMPARE_NQ; q++) {
+        r->inside[q] = r->overlap[q] = NAN;
+        int c = sf_table_column(&p->t, col[q]);
+        char ename[32];
+        snprintf(ename, sizeof ename, "%s_err", col[q]);
+        int ce = sf_table_column(&p->t, ename);
+        if (c < 0) continue;
+        double scale = q == SF_COMPARE_U ? p->amplitude : 1.0;
+        if (q == SF_COMPARE_U && !(isfinite(scale) && scale != 0)) continue;
+        double s2 = 0, mx = 0, rs2 = 0, rmx = 0;
+        long cnt = 0, rel = 0, in = 0, ov = 0, nband = 0;
+        for (int j = 0; j < nb; j++) {
+            double m = sf_table_get(&p->t, j, c) / scale, err = ce >= 0 ? sf_table_get(&p->t, j, ce) / fabs(scale) : 0;
+            if (!isfinite(m)) continue;
+            double d = m - pred[q][j];
+            s2 += d * d;
+            mx = fmax(mx, fabs(d));
+            cnt++;
+            if (q != SF_COMPARE_PHI && q != SF_COMPARE_U && pred[q][j] > 0) {
+                double rd = d / pred[q][j];
+                rs2 += rd * rd;
+                rmx = fmax(rmx, fabs(rd));
+                rel++;
+            }
+            if (q == SF_COMPARE_J && m > 0 && pred[q][j] > 0) {
+                double dl = log10(m) - log10(pred[q][j]);
+                r->logJ_rms += dl * dl;
+                r->logJ_max = fmax(r->logJ_max, fabs(dl));
+                r->n_logJ++;
+            }
+            if (have_bands && q < 4) {
+                double lo = fmin(r->lo[q][j], r->hi[q][j]), hi = fmax(r->lo[q][j], r->hi[q][j]);
+                nband++;
+                in += m >= lo && m <= hi;
+                if (!isfinite(err)) err = 0;
+                ov += m + err >= lo && m - err <= hi;
+            }
+        }
+        r->n[q] = cnt;
+        r->rms[q] = cnt ? sqrt(s2 / cnt) : NAN;
+        r->max[q] = cnt ? mx : NAN;
+        r->rel_rms[q] = rel ? sqrt(rs2 / rel) : NAN;
+        r->rel_max[q] = rel ? rmx : NAN;
+        if (nband) {
+            r->inside[q] = (double)in / nband;
+            r->overlap[q] = (double)ov / nband;
+        }
+    }
+    r->logJ_rms = r->n_logJ ? sqrt(r->logJ_rms / r->n_logJ) : NAN;
+    if (!r->n_logJ) r->logJ_max = NAN;
+    double eta = 1;
+    const char *vs = sf_table_meta(&p->t, "viscosity");
+    if (vs && sf_parse_double(vs, 1e-300, HUGE_VAL, "viscosity", &eta)) eta = 1;
+    r->P_pred = isfinite(p->amplitude) ? eta * fabs(p->amplitude) / v->Lambda : NAN; /* a = A = 1 */
+    r->P_meas = p->P_mean;
+    return SF_OK;
+}

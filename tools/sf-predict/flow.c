@@ -1,0 +1,282 @@
+/* sf-predict --formulation flow (the default): the well-posed problem of
+ * common/sf_predict.h, in which the momentum balance sets the stress and the
+ * flow decides where it vanishes. */
+#include "predict.h"
+#include "sf_err.h"
+#include "sf_predict.h"
+#include "sf_tool.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_SOLUTIONS 8
+
+/* the solution over the full period (a quarter solve expanded by symmetry) */
+static void expand(const struct sf_predict_problem *p, const struct sf_predict_solution *s, int n_full,
+                   double *phi, double *J, double *mu, double *Theta, double *u, double *tau, int *branch, int *flags)
+{
+    for (int k = 0; k < n_full; k++) {
+        double y = (k + 0.5) * p->dy;
+        if (!p->quarter) {
+            phi[k] = s->phi[k], J[k] = s->J[k], mu[k] = s->mu[k], Theta[k] = s->Theta[k], u[k] = s->u[k];
+            tau[k] = s->tau[k];
+            if (branch) branch[k] = s->branch[k], flags[k] = s->flags[k];
+            continue;
+        }
+        phi[k] = sf_predict_quarter_value(p, s->phi, y, 1);
+        J[k] = sf_predict_quarter_value(p, s->J, y, 1);
+        mu[k] = sf_predict_quarter_value(p, s->mu, y, 1);
+        Theta[k] = sf_predict_quarter_value(p, s->Theta, y, 1);
+        u[k] = sf_predict_quarter_value(p, s->u, y, 0);
+        tau[k] = sf_predict_quarter_value(p, s->tau, y, -1);
+        if (branch) {
+            /* the quarter block that maps to y (the mirrors of sf_predict_quarter_value) */
+            double yy = y;
+            if (yy > 0.5 * p->Ly) yy = p->Ly - yy;
+            if (yy > 0.25 * p->Ly) yy = 0.5 * p->Ly - yy;
+            int q = (int)floor(yy / p->dy);
+            if (q >= p->n) q = p->n - 1;
+            branch[k] = s->branch[q];
+            flags[k] = s->flags[q];
+        }
+    }
+}
+
+static enum sf_err flow_problem(const struct opts *o, const struct sf_closure *cl, const struct sf_flow *shape,
+                                struct sf_predict_law *pl, struct sf_predict_problem *p)
+{
+    enum sf_err e = sf_predict_law_init(pl, cl, o->have_phi_lo ? o->phi_lo : 0, o->have_phi_hi ? o->phi_hi : 0);
+    if (e) return e;
+    return sf_predict_problem_init(p, pl, shape, o->Ly, o->dy, o->drag, o->phibar, o->quarter);
+}
+
+/* --bands: every sample solved from the nominal solution */
+static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *shape,
+                              const struct sf_predict_options *po, const struct sf_predict_solution *nominal,
+                              struct pr_out *out, struct meta_list *meta)
+{
+    const int n = out->n, nq = 5;
+    struct law_sampler *ls;
+    enum sf_err e = law_sampler_create(&ls, law, o->seed);
+    if (e) return e;
+    double *samples = malloc(sizeof(double) * ((size_t)o->bands * (nq * n + 1)));
+    double *lo = malloc(sizeof(double) * (2 * ((size_t)nq * n + 1)));
+    double *tmp = malloc(sizeof(double) * 6 * (size_t)n);
+    if (!samples || !lo || !tmp) {
+        free(samples), free(lo), free(tmp), law_sampler_free(ls);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    }
+    double *hi = lo + nq * n + 1;
+    int n_ok = 0, n_fail = 0;
+    struct sf_predict_options bo = *po;
+    bo.starts = 1;
+    for (int s = 0; s < o->bands && !sf_tool_interrupted(); s++) {
+        struct sf_law sl;
+        law_sampler_next(ls, &sl);
+        struct sf_closure cl;
+        struct sf_predict_law pl;
+        struct sf_predict_problem p;
+        struct sf_predict_solution r;
+        int ok = 0;
+        if (sf_closure_init(&cl, &sl, o->closure) == SF_OK && flow_problem(o, &cl, shape, &pl, &p) == SF_OK) {
+            if (p.n == nominal->n && sf_predict_solution_alloc(&r, p.n) == SF_OK) {
+                if (sf_predict_solve_from(&p, &bo, nominal->x, &r) == SF_OK && !r.converged && bo.continuation) {
+                    struct sf_predict_solution all[1];
+                    int n_all = 0;
+                    char path[256];
+                    if (sf_predict_solution_alloc(&all[0], p.n) == SF_OK) {
+                        sf_predict_solve(&p, &bo, &r, all, 1, &n_all, path, sizeof path);
+                        sf_predict_solution_free(&all[0]);
+                    }
+                }
+                if (r.converged || (o->least_squares && isfinite(r.rnorm))) {
+                    ok = 1;
+                    double *row = samples + (size_t)n_ok * (nq * n + 1);
+                    expand(&p, &r, n, row, row + n, row + 2 * n, row + 3 * n, row + 4 * n, tmp, NULL, NULL);
+                    row[nq * n] = r.Lambda;
+                }
+                sf_predict_solution_free(&r);
+            }
+            sf_predict_problem_free(&p);
+        }
+        if (ok) n_ok++;
+        else n_fail++;
+        if (sf_tool_progress_due()) sf_tool_progress("bands: %d/%d samples (%d failed)", s + 1, o->bands, n_fail);
+    }
+    if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
+    band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
+    for (int q = 0; q < nq; q++)
+        for (int k = 0; k < n; k++) {
+            out->lo[q][k] = lo[q * n + k];
+            out->hi[q][k] = hi[q * n + k];
+        }
+    meta_num(meta, "bands", o->bands);
+    meta_num(meta, "bands_seed", (double)o->seed);
+    meta_num(meta, "bands_solved", n_ok);
+    meta_num(meta, "bands_failed", n_fail);
+    meta_add(meta, "bands_quantiles", "0.1587 0.8413 (one sigma)");
+    meta_num(meta, "Lambda_lo", lo[nq * n]);
+    meta_num(meta, "Lambda_hi", hi[nq * n]);
+    free(samples);
+    free(lo);
+    free(tmp);
+    law_sampler_free(ls);
+    return SF_OK;
+}
+
+static void write_all(const struct opts *o, const struct sf_predict_problem *p, struct sf_predict_solution *all,
+                      int n_all, int n_full);
+
+int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl, const struct sf_flow *shape,
+             struct pr_out *out, struct meta_list *meta)
+{
+    struct sf_predict_law pl;
+    struct sf_predict_problem p;
+    enum sf_err e;
+    if ((e = flow_problem(o, cl, shape, &pl, &p))) return sf_log_fail(e);
+    struct sf_predict_options po;
+    sf_predict_options_defaults(&po);
+    po.tol = o->tol;
+    po.max_iter = o->max_iter;
+    po.starts = o->starts;
+    po.continuation = o->continuation;
+    po.lm_fallback = o->least_squares;
+    struct sf_predict_solution s, all[MAX_SOLUTIONS];
+    int n_alloc = 0;
+    if ((e = sf_predict_solution_alloc(&s, p.n))) return sf_log_fail(e);
+    for (; n_alloc < MAX_SOLUTIONS; n_alloc++)
+        if ((e = sf_predict_solution_alloc(&all[n_alloc], p.n))) return sf_log_fail(e);
+    char path[1024];
+    int n_all = 0;
+    if ((e = sf_predict_solve(&p, &po, &s, all, MAX_SOLUTIONS, &n_all, path, sizeof path))) return sf_log_fail(e);
+    int n_full = p.quarter ? 4 * p.n : p.n;
+    int admissible = sf_predict_admissible(&p, &s);
+    sf_log_verbose("solve: %s; Lambda %.10g, ||R|| %.3g, %d core blocks, %d beyond mu_max", path, s.Lambda, s.rnorm,
+                   s.n_core, s.n_beyond);
+    if (!s.converged) {
+        char why[256];
+        if (s.n_beyond)
+            snprintf(why, sizeof why, "the forcing needs |sigma_xy|/P above the law's largest mu = %.4g (at phi_lo = "
+                                      "%.6g) in %d blocks", pl.mu_max, pl.phi_lo, s.n_beyond);
+        else
+            snprintf(why, sizeof why, "||R|| = %.3g (tolerance %g)", s.rnorm, o->tol);
+        if (!o->least_squares) {
+            sf_log_error("no admissible solution for %s at phi = %g, Ly = %g: %s; --least-squares writes the best "
+                         "fit, labelled", o->forcing, o->phibar, o->Ly, why);
+            return 1;
+        }
+        sf_log_warn("best fit only (no admissible solution): %s", why);
+    } else if (!admissible) {
+        sf_log_warn("the solution is not admissible: odd-even ratio %.3g, symmetry defect %.3g", s.odd_even,
+                    s.symmetry_defect);
+    }
+    if (n_all > 1)
+        sf_log_warn("%d distinct solutions (max |dphi| > 1e-6); the table holds the first (from the Newtonian "
+                    "start)%s", n_all, o->all_solutions ? "" : "; --all-solutions FILE writes every one");
+    if (o->all_solutions) write_all(o, &p, all, n_all < MAX_SOLUTIONS ? n_all : MAX_SOLUTIONS, n_full);
+    if (s.n_core) sf_log_info("%d blocks in the core (|sigma_xy|/P < mu_min = %.4g: relation (1) at phi_hi)", s.n_core,
+                              pl.mu_min);
+
+    if ((e = pr_out_alloc(out, n_full, o->bands > 0))) return sf_log_fail(e);
+    out->dy = p.dy;
+    out->Lambda = s.Lambda;
+    out->converged = s.converged;
+    out->status = s.converged ? (admissible ? "converged" : "converged (NOT admissible)")
+                              : "best-fit (least squares; NOT a solution)";
+    expand(&p, &s, n_full, out->phi, out->J, out->mu, out->Theta, out->u, out->tau, out->branch, out->flags);
+    struct sf_flow f = *shape;
+    for (int k = 0; k < n_full; k++) {
+        out->y[k] = (k + 0.5) * p.dy;
+        out->uinf[k] = s.Lambda * sf_flow_velocity(&f, out->y[k]);
+        out->sign[k] = out->tau[k] > 0 ? 1 : (out->tau[k] < 0 ? -1 : 0);
+    }
+    double smin = NAN, smax = NAN;
+    if (o->conditioning > 0 || (o->conditioning < 0 && sf_predict_unknowns(&p) <= 401)) {
+        if ((e = sf_predict_singular_values(&p, s.x, &smin, &smax))) return sf_log_fail(e);
+        sf_log_verbose("Jacobian singular values: smallest %.4g, largest %.4g", smin, smax);
+    }
+    meta_add(meta, "formulation", "flow (the momentum balance sets the stress; staggered: tau, phi in blocks, u on faces)");
+    meta_add(meta, "domain", "%s", p.quarter ? "quarter (y in [0, Ly/4], mirror conditions; written over the period)"
+                                             : "full (periodic)");
+    meta_add(meta, "solve_path", "%s", path);
+    meta_num(meta, "phi_lo", pl.phi_lo);
+    meta_num(meta, "phi_hi", pl.phi_hi);
+    meta_num(meta, "mu_min", pl.mu_min);
+    meta_num(meta, "mu_max", pl.mu_max);
+    meta_add(meta, "core", "|tau| < mu_min: phi = phi_hi, J = %.17g |tau| (relation 1 at phi_hi), Theta = Theta(phi_hi)",
+             pl.core_slope);
+    meta_num(meta, "tolerance", o->tol);
+    meta_num(meta, "max_iter", o->max_iter);
+    meta_num(meta, "starts", o->starts);
+    meta_add(meta, "continuation", "%s", o->continuation ? "on" : "off");
+    meta_add(meta, "least_squares", "%s", o->least_squares ? "on" : "off");
+    meta_add(meta, "velocity", "on the faces (k+1) width, offset by the global drag balance; u = mean of a block's faces");
+    meta_num(meta, "Lambda", s.Lambda);
+    meta_num(meta, "P_over_eta_kappa", 1.0 / s.Lambda);
+    meta_num(meta, "residual_norm", s.rnorm);
+    meta_num(meta, "residual_max", s.rmax);
+    meta_num(meta, "mass_error", s.mass_error);
+    meta_num(meta, "iterations", s.iterations);
+    meta_num(meta, "solutions", n_all);
+    meta_add(meta, "admissible", "%s", admissible ? "yes" : "no");
+    meta_num(meta, "periodicity_defect", s.periodicity_defect);
+    meta_num(meta, "symmetry_defect", s.symmetry_defect);
+    meta_num(meta, "odd_even_ratio", s.odd_even);
+    meta_num(meta, "smallest_singular_value", smin);
+    meta_num(meta, "largest_singular_value", smax);
+    char zeros[512] = "";
+    for (int i = 0; i < s.n_zero && i < 16; i++) {
+        size_t l = strlen(zeros);
+        snprintf(zeros + l, sizeof zeros - l, "%s%.6g", i ? " " : "", s.zero[i]);
+    }
+    meta_add(meta, "zero_stress_y", "%s", s.n_zero ? zeros : "-");
+    meta_num(meta, "n_core_blocks", s.n_core);
+    meta_num(meta, "n_beyond_blocks", s.n_beyond);
+    meta_add(meta, "flags", "1 = gap (J pinned), 2 = below the closure's mu maximum, 4 = clamped, 8 = core, 16 = beyond mu_max");
+    meta_add(meta, "branch_codes", "1, 2, 3 = gap: the closure's; 4 = core");
+    if (o->bands && (e = flow_bands(o, law, shape, &po, &s, out, meta))) return sf_log_fail(e);
+    sf_predict_solution_free(&s);
+    for (int i = 0; i < n_alloc; i++) sf_predict_solution_free(&all[i]);
+    sf_predict_problem_free(&p);
+    return 0;
+}
+
+#include "sf_io.h"
+#include "sf_table.h"
+
+/* --all-solutions: every distinct converged solution, one block per row */
+static void write_all(const struct opts *o, const struct sf_predict_problem *p, struct sf_predict_solution *all,
+                      int n_all, int n_full)
+{
+    struct sf_outfile out;
+    if (sf_outfile_open(&out, o->all_solutions)) {
+        sf_log_fail(sf_err_wrap(SF_ERR_IO, "--all-solutions"));
+        return;
+    }
+    double *buf = malloc(sizeof(double) * 6 * (size_t)n_full);
+    if (!buf) {
+        sf_outfile_abort(&out);
+        return;
+    }
+    sf_table_write_magic(out.fp);
+    sf_table_write_meta(out.fp, "tool", "sf-predict");
+    sf_table_write_meta(out.fp, "kind", "all solutions");
+    char *h = history_line();
+    if (h) sf_table_write_meta(out.fp, "history", h);
+    free(h);
+    static const char *names[] = {"solution", "y", "phi", "J", "mu", "Theta", "u", "Lambda", "admissible"};
+    static const char *units[] = {"-", "a", "-", "-", "-", "-", "aP/eta", "-", "-"};
+    sf_table_write_columns(out.fp, 9, names, units);
+    for (int i = 0; i < n_all; i++) {
+        double *phi = buf, *J = buf + n_full, *mu = J + n_full, *Th = mu + n_full, *u = Th + n_full, *tau = u + n_full;
+        expand(p, &all[i], n_full, phi, J, mu, Th, u, tau, NULL, NULL);
+        int adm = sf_predict_admissible(p, &all[i]);
+        for (int k = 0; k < n_full; k++) {
+            double row[9] = {i, (k + 0.5) * p->dy, phi[k], J[k], mu[k], Th[k], u[k], all[i].Lambda, adm};
+            sf_table_write_row(out.fp, 9, row);
+        }
+    }
+    free(buf);
+    if (sf_outfile_commit(&out)) sf_log_fail(sf_err_wrap(SF_ERR_IO, "--all-solutions"));
+}

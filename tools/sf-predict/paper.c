@@ -1,0 +1,234 @@
+/* sf-predict --formulation paper: the paper's discrete problem (SPEC §5.4),
+ * kept to reproduce the paper and to show its limits: face-averaged stress
+ * with tau = 0 pinned at the forcing's sign changes, velocity integrated from
+ * y = 0 (right only for forcings odd about 0). Solvers: finite volume (fv)
+ * or the periodic Lorentzian ansatz. */
+#include "predict.h"
+#include "sf_frame.h"
+#include "sf_io.h"
+#include "sf_err.h"
+#include "sf_table.h"
+#include "sf_tool.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static enum sf_err solve_one(struct pr_model *m, const struct opts *o, const struct pr_options *po,
+                             const struct pr_result *start, struct pr_result *r, char *path, size_t cap,
+                             int *n_peaks)
+{
+    if (o->solver == 1) return pr_solve_lorentzian(m, po, r, n_peaks);
+    return pr_solve_fv(m, po, start, r, path, cap);
+}
+
+/* --bands: solve for samples of the law's parameters */
+static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *flow,
+                               const struct pr_options *po, const struct pr_result *nominal, struct pr_out *out,
+                               struct meta_list *meta)
+{
+    const int n = out->n, nq = 5;
+    struct law_sampler *ls;
+    enum sf_err e = law_sampler_create(&ls, law, o->seed);
+    if (e) return e;
+    double *samples = malloc(sizeof(double) * ((size_t)o->bands * (nq * n + 1)));
+    double *lo = malloc(sizeof(double) * (2 * ((size_t)nq * n + 1)));
+    struct pr_result r;
+    if (!samples || !lo || pr_result_alloc(&r, n)) {
+        free(samples), free(lo), law_sampler_free(ls);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    }
+    double *hi = lo + nq * n + 1;
+    int n_ok = 0, n_fail = 0;
+    char path[256];
+    for (int s = 0; s < o->bands && !sf_tool_interrupted(); s++) {
+        struct sf_law sl;
+        law_sampler_next(ls, &sl);
+        struct sf_closure cl;
+        struct pr_model m;
+        int peaks = 0, ok = 0;
+        if (sf_closure_init(&cl, &sl, o->closure) == SF_OK &&
+            pr_model_init(&m, &cl, flow, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi) ==
+                SF_OK) {
+            if (solve_one(&m, o, po, nominal, &r, path, sizeof path, &peaks) == SF_OK &&
+                (r.converged || o->least_squares))
+                ok = 1;
+            pr_model_free(&m);
+        }
+        if (!ok) {
+            n_fail++;
+            continue;
+        }
+        double *row = samples + (size_t)n_ok * (nq * n + 1);
+        for (int k = 0; k < n; k++) {
+            row[k] = r.phi[k];
+            row[n + k] = r.J[k];
+            row[2 * n + k] = r.mu[k];
+            row[3 * n + k] = r.Theta[k];
+            row[4 * n + k] = r.u[k];
+        }
+        row[nq * n] = r.Lambda;
+        n_ok++;
+        if (sf_tool_progress_due()) sf_tool_progress("bands: %d/%d samples (%d failed)", s + 1, o->bands, n_fail);
+    }
+    if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
+    band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
+    for (int q = 0; q < nq; q++)
+        for (int k = 0; k < n; k++) {
+            out->lo[q][k] = lo[q * n + k];
+            out->hi[q][k] = hi[q * n + k];
+        }
+    meta_num(meta, "bands", o->bands);
+    meta_num(meta, "bands_seed", (double)o->seed);
+    meta_num(meta, "bands_solved", n_ok);
+    meta_num(meta, "bands_failed", n_fail);
+    meta_add(meta, "bands_quantiles", "0.1587 0.8413 (one sigma)");
+    meta_num(meta, "Lambda_lo", lo[nq * n]);
+    meta_num(meta, "Lambda_hi", hi[nq * n]);
+    free(samples);
+    free(lo);
+    pr_result_free(&r);
+    law_sampler_free(ls);
+    return SF_OK;
+}
+
+int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
+              const struct sf_flow *shape, struct pr_out *out, struct meta_list *meta)
+{
+    struct pr_model m;
+    enum sf_err e;
+    if ((e = pr_model_init(&m, cl, shape, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi)))
+        return sf_log_fail(e);
+    int n = m.n;
+    struct pr_options po = {.tol = o->tol, .mass_tol = o->mass_tol, .max_iter = o->max_iter,
+                            .continuation = o->continuation};
+    struct pr_result r;
+    if ((e = pr_result_alloc(&r, n))) return sf_log_fail(e);
+    char path[512];
+    int n_peaks = 0;
+    path[0] = '\0';
+    if ((e = solve_one(&m, o, &po, NULL, &r, path, sizeof path, &n_peaks))) return sf_log_fail(e);
+    int n_gap = 0, n_low = 0, n_clamped = 0, n_zero = 0;
+    for (int k = 0; k < n; k++) {
+        n_gap += (r.flags[k] & SF_CLOSURE_FLAG_GAP) != 0;
+        n_low += (r.flags[k] & SF_CLOSURE_FLAG_LOW) != 0;
+        n_clamped += (r.flags[k] & SF_CLOSURE_FLAG_CLAMPED) != 0;
+        n_zero += m.s[k] == 0;
+    }
+    sf_log_verbose("solver: %s; Lambda %.10g, ||R|| %.3g, max |R_k| %.3g, mass error %.3g, %d iterations",
+                   path[0] ? path : (o->solver ? "lorentzian" : "fv"), r.Lambda, r.rnorm, r.rmax, r.mass_error,
+                   r.iterations);
+    if (!r.converged && !o->least_squares) {
+        sf_log_error("no solution within tolerance for %s at phi = %g, Ly = %g: ||R|| = %.3g (tolerance %g), "
+                     "mass error %.3g, mean phi %.6g; --least-squares gives the best fit",
+                     o->forcing, o->phibar, o->Ly, r.rnorm, o->tol, r.mass_error, o->phibar + r.mass_error);
+        return 1;
+    }
+    if (!r.converged)
+        sf_log_warn("best fit only (no solution within tolerance): ||R|| = %.3g, mass error %.3g", r.rnorm,
+                    r.mass_error);
+    if (n_gap) sf_log_info("%d blocks in the branch gap (J pinned at J_switch)", n_gap);
+    if (n_low) sf_log_info("%d blocks below the mu maximum (phi < %.6g): non-monotone side", n_low, cl->phi_mu_max);
+    if (n_clamped) sf_log_warn("%d blocks outside the admissible set (clamped)", n_clamped);
+    if ((e = pr_out_alloc(out, n, o->bands > 0))) return sf_log_fail(e);
+    out->dy = m.dy;
+    out->Lambda = r.Lambda;
+    out->converged = r.converged;
+    out->status = r.converged ? "converged" : "best-fit (least squares; NOT a solution)";
+    for (int k = 0; k < n; k++) {
+        out->y[k] = m.y[k];
+        out->phi[k] = r.phi[k];
+        out->J[k] = r.J[k];
+        out->mu[k] = r.mu[k];
+        out->Theta[k] = r.Theta[k];
+        out->u[k] = r.u[k];
+        out->uinf[k] = r.uinf[k];
+        out->sign[k] = m.s[k];
+        out->tau[k] = m.s[k] * r.mu[k];
+        out->branch[k] = r.branch[k];
+        out->flags[k] = r.flags[k];
+    }
+    meta_add(meta, "formulation", "paper (SPEC 5.4: face-averaged stress, tau = 0 at the forcing's sign changes, "
+                                  "u from y = 0)");
+    meta_add(meta, "solver", "%s", o->solver ? "lorentzian (periodic Lorentzian ansatz)"
+                                              : "fv (finite volume, Levenberg-Marquardt, logistic bounds)");
+    if (o->solver) meta_num(meta, "lorentzian_peaks", n_peaks);
+    else meta_add(meta, "solve_path", "%s", path);
+    meta_add(meta, "centring", "%s", o->centring == PR_CENTRE_HALF ? "half ((k+1/2) width)" : "integer (k width)");
+    meta_add(meta, "velocity", "midpoint cumulative from y = 0");
+    meta_num(meta, "phi_lo", o->phi_lo);
+    meta_num(meta, "phi_hi", o->phi_hi);
+    meta_num(meta, "tolerance", o->tol);
+    meta_num(meta, "mass_tolerance", o->mass_tol);
+    meta_num(meta, "max_iter", o->max_iter);
+    meta_add(meta, "continuation", "%s", o->continuation ? "on" : "off");
+    meta_add(meta, "least_squares", "%s", o->least_squares ? "on" : "off");
+    meta_num(meta, "Lambda", r.Lambda);
+    meta_num(meta, "residual_norm", r.rnorm);
+    meta_num(meta, "residual_max", r.rmax);
+    meta_num(meta, "mass_error", r.mass_error);
+    meta_num(meta, "iterations", r.iterations);
+    meta_num(meta, "n_gap_blocks", n_gap);
+    meta_num(meta, "n_low_blocks", n_low);
+    meta_num(meta, "n_clamped_blocks", n_clamped);
+    meta_num(meta, "n_zero_sign_blocks", n_zero);
+    meta_add(meta, "flags", "1 = gap (J pinned), 2 = below the mu maximum, 4 = clamped");
+    if (o->bands && (e = paper_bands(o, law, shape, &po, &r, out, meta))) return sf_log_fail(e);
+    pr_result_free(&r);
+    pr_model_free(&m);
+    return 0;
+}
+
+/* --derive-forcing (paper formulation): the forcing y u (Lambda = 1) that
+ * balances the phi(y) of a table, for manufactured solutions */
+int derive_forcing(const struct opts *o, const struct sf_closure *cl, const struct sf_flow *flow)
+{
+    struct sf_table t;
+    memset(&t, 0, sizeof t);
+    enum sf_err e = sf_table_read(o->derive, &t);
+    if (e) return sf_log_fail(sf_err_wrap(e, "--derive-forcing"));
+    int cy = sf_table_column(&t, "y"), cp = sf_table_column(&t, "phi");
+    struct pr_model m;
+    if (cy < 0 || cp < 0) {
+        sf_table_free(&t);
+        return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: needs columns y and phi", o->derive));
+    }
+    if ((e = pr_model_init(&m, cl, flow, o->Ly, o->dy, o->centring, o->drag, 0.5, o->phi_lo, o->phi_hi))) {
+        sf_table_free(&t);
+        return sf_log_fail(e);
+    }
+    if (t.n_rows != (size_t)m.n) {
+        sf_table_free(&t);
+        pr_model_free(&m);
+        return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: %zu rows, expected one per block (%d)", o->derive,
+                                      t.n_rows, m.n));
+    }
+    double *phi = malloc(m.n * sizeof *phi), *Lf = malloc(m.n * sizeof *Lf);
+    int bad = !phi || !Lf;
+    for (int k = 0; !bad && k < m.n; k++) {
+        phi[k] = sf_table_get(&t, k, cp);
+        if (!(fabs(sf_table_get(&t, k, cy) - m.y[k]) < 1e-9 * m.Ly) || !(phi[k] > 0 && phi[k] < 1)) bad = 1;
+    }
+    if (bad) {
+        free(phi);
+        free(Lf);
+        sf_table_free(&t);
+        pr_model_free(&m);
+        return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: rows must be the block centres in order with 0 < phi < 1",
+                                      o->derive));
+    }
+    pr_balancing_forcing(&m, phi, Lf);
+    struct sf_outfile out;
+    if ((e = sf_outfile_open(&out, o->output))) return sf_log_fail(e);
+    char *h = history_line();
+    fprintf(out.fp, "# forcing that balances the phi(y) of %s (Lambda = 1)\n", o->derive);
+    if (h) fprintf(out.fp, "# history %s\n", h);
+    free(h);
+    for (int k = 0; k < m.n; k++) fprintf(out.fp, "%.17g\t%.17g\n", m.y[k], Lf[k]);
+    free(phi);
+    free(Lf);
+    sf_table_free(&t);
+    pr_model_free(&m);
+    if ((e = sf_outfile_commit(&out))) return sf_log_fail(e);
+    return 0;
+}
