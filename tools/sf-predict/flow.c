@@ -221,7 +221,7 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
     meta_num(meta, "solutions", n_all);
     meta_add(meta, "admissible", "%s", admissible ? "yes" : "no");
     meta_num(meta, "periodicity_defect", s.periodicity_defect);
-    meta_num(meta, "symmetry_defect", s.symmetry_defect);
+    meta_num(meta, "symmetry_defect", s.symmetry_defect < 0 ? NAN : s.symmetry_defect); /* - : no symmetry to test */
     meta_num(meta, "odd_even_ratio", s.odd_even);
     meta_num(meta, "smallest_singular_value", smin);
     meta_num(meta, "largest_singular_value", smax);

@@ -417,10 +417,26 @@ static enum sf_err read_forcing_table(const char *path, double Ly, struct sf_flo
             sf_err_wrap(e, "%s:%ld", path, lineno);
             break;
         }
+        if (!(y[n] >= 0 && y[n] <= Ly)) {
+            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: y = %g is outside the period [0, Ly = %g]", path, lineno, y[n], Ly);
+            break;
+        }
+        if (n && !(y[n] > y[n - 1])) {
+            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: y = %g does not increase (after %g)", path, lineno, y[n], y[n - 1]);
+            break;
+        }
         n++;
     }
     free(line);
     fclose(fp);
+    /* rows at both ends of the period are one point: they must agree */
+    if (!e && n >= 2 && y[0] == 0 && y[n - 1] == Ly) {
+        if (u[n - 1] != u[0])
+            e = sf_err_set(SF_ERR_FORMAT, "%s: the ends are not periodic: u(0) = %g but u(Ly = %g) = %g", path, u[0], Ly,
+                           u[n - 1]);
+        n--;
+    }
+    if (!e && n < 2) e = sf_err_set(SF_ERR_FORMAT, "%s: a forcing table needs at least 2 rows in [0, Ly)", path);
     if (!e) {
         sf_flow_init(flow, SF_FLOW_TABLE, 1.0, Ly);
         e = sf_flow_set_table(flow, n, y, u, path);
