@@ -48,6 +48,90 @@ int sf_tool_common_option(int opt, int *finished)
     return 0;
 }
 
+/* optimal string alignment distance (Levenshtein with adjacent transpositions) */
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t n = strlen(a), m = strlen(b);
+    if (n > 63 || m > 63) return 64;
+    size_t d[64][64];
+    for (size_t i = 0; i <= n; i++) d[i][0] = i;
+    for (size_t j = 0; j <= m; j++) d[0][j] = j;
+    for (size_t i = 1; i <= n; i++)
+        for (size_t j = 1; j <= m; j++) {
+            size_t cost = a[i - 1] != b[j - 1], v = d[i - 1][j - 1] + cost;
+            if (d[i - 1][j] + 1 < v) v = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < v) v = d[i][j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] && d[i - 2][j - 2] + 1 < v)
+                v = d[i - 2][j - 2] + 1;
+            d[i][j] = v;
+        }
+    return d[n][m];
+}
+
+static void append_choice(char *buf, size_t size, const char *name, size_t k, size_t n)
+{
+    size_t l = strlen(buf);
+    snprintf(buf + l, size - l, "%s--%s%s", k == 0 ? " did you mean " : k + 1 == n ? " or " : ", ", name,
+             k + 1 == n ? "?" : "");
+}
+
+void sf_tool_suggest_option(const char *typed, const struct option *longopts, char *buf, size_t size)
+{
+    char name[64];
+    size_t len = strcspn(typed, "=");
+    if (len >= sizeof name) len = sizeof name - 1;
+    memcpy(name, typed, len);
+    name[len] = '\0';
+    buf[0] = '\0';
+    if (!len) return;
+    size_t best = (size_t)-1, n_best = 0, n_prefix = 0;
+    size_t near = len <= 3 ? 1 : len / 3 + 1; /* how far a typo may be */
+    for (const struct option *o = longopts; o->name; o++) {
+        size_t d = edit_distance(name, o->name);
+        if (d < best) { best = d; n_best = 0; }
+        if (d == best) n_best++;
+        n_prefix += !strncmp(o->name, name, len);
+    }
+    int by_distance = best <= near;
+    size_t n = by_distance ? n_best : n_prefix;
+    if (!n || n > 4) return;
+    size_t k = 0;
+    for (const struct option *o = longopts; o->name; o++)
+        if (by_distance ? edit_distance(name, o->name) == best : !strncmp(o->name, name, len))
+            append_choice(buf, size, o->name, k++, n);
+}
+
+void sf_tool_option_error(int c, char **argv, const struct option *longopts)
+{
+    const char *arg = optind > 0 ? argv[optind - 1] : "";
+    if (!arg || strncmp(arg, "--", 2) || !arg[2]) { /* a short option: its long form tells if it takes a value */
+        int takes_value = 0;
+        for (const struct option *o = longopts; o->name; o++)
+            if (o->val == optopt && o->has_arg == required_argument) takes_value = 1;
+        if (c == ':' || takes_value) sf_log_error("-%c: missing value", optopt);
+        else sf_log_error("-%c: unknown option", optopt ? optopt : '?');
+        return;
+    }
+    size_t len = strcspn(arg + 2, "=");
+    int exact = 0, prefix = 0;
+    for (const struct option *o = longopts; o->name; o++) {
+        if (strlen(o->name) == len && !strncmp(o->name, arg + 2, len)) exact = 1;
+        else if (!strncmp(o->name, arg + 2, len)) prefix++;
+    }
+    if (c == ':' || (exact && !arg[2 + len])) {
+        sf_log_error("%.*s: missing value", (int)len + 2, arg);
+        return;
+    }
+    if (exact) { /* --flag=value for an option that takes none */
+        sf_log_error("%.*s: takes no value, got '%s'", (int)len + 2, arg, arg + 3 + len);
+        return;
+    }
+    char hint[512];
+    sf_tool_suggest_option(arg + 2, longopts, hint, sizeof hint);
+    sf_log_error("%.*s: %s option;%s", (int)len + 2, arg, prefix > 1 ? "ambiguous" : "unknown",
+                 hint[0] ? hint : " see --help");
+}
+
 static void on_signal(int sig)
 {
     (void)sig;

@@ -4,6 +4,7 @@
 #ifndef SF_TOOL_H
 #define SF_TOOL_H
 
+#include <getopt.h>
 #include <signal.h>
 #include <stdio.h>
 #include "sf_err.h"
@@ -37,6 +38,17 @@ enum { SF_OPT_HELP = 'h', SF_OPT_VERSION = 0x1001, SF_OPT_QUIET = 'q', SF_OPT_VE
  * usage and exits 0; for --version this prints and the tool exits 0: both
  * are signalled by *finished = 1. */
 int sf_tool_common_option(int opt, int *finished);
+
+/* Report an option getopt_long (with opterr = 0) did not accept, as one
+ * error line: "--ph: ambiguous option; did you mean --phi?", "--ouptut:
+ * unknown option; did you mean --output?", "-X: unknown option", "--phi:
+ * missing value". `c` is what getopt_long returned ('?' or ':'), `longopts`
+ * the tool's table. The suggestion is the long option nearest in edit
+ * distance (transpositions count one), or every option the text abbreviates
+ * when it is ambiguous and none is near. */
+void sf_tool_option_error(int c, char **argv, const struct option *longopts);
+/* The suggestion alone: writes " did you mean --x?" (or "") into buf. */
+void sf_tool_suggest_option(const char *typed, const struct option *longopts, char *buf, size_t size);
 
 /* SIGINT/SIGTERM set a flag instead of killing the process; long loops poll
  * sf_tool_interrupted() at step boundaries and then finish cleanly (exit 130). */

@@ -204,7 +204,7 @@ int main(int argc, char **argv)
             if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
             break;
         default:
-            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longopts);
             bad = 1;
             break;
         }

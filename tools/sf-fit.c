@@ -273,10 +273,8 @@ static int parse(int argc, char **argv, struct options *o)
             else if (!strcmp(optarg, "bootstrap")) o->sigma_bootstrap = 1;
             else { sf_log_error("--sigma: expected jacobian or bootstrap, got '%s'", optarg); n_errors++; }
             break;
-        case ':': sf_log_error("%s: missing value", argv[optind - 1]); n_errors++; break;
         default:
-            if (optopt && optopt < 0x1000) sf_log_error("-%c: unknown option", optopt);
-            else sf_log_error("%s: unknown option", argv[optind - 1]);
+            sf_tool_option_error(opt, argv, longs);
             n_errors++;
             break;
         }

@@ -68,7 +68,7 @@ int main(int argc, char **argv)
         case 'o': output = optarg; break;
         case 'z': flags |= SF_SINK_GZIP; break;
         default:
-            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longopts);
             bad = 1;
             break;
         }

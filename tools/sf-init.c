@@ -179,15 +179,8 @@ static int parse(int argc, char **argv, struct options *o)
             break;
         case 'o': o->output = optarg; break;
         case 'z': o->gzip = 1; break;
-        case ':':
-            sf_log_error("%s: missing value", argv[optind - 1]);
-            n_errors++;
-            break;
         default:
-            if (optopt && optopt < 0x1000)
-                sf_log_error("-%c: unknown option", optopt);
-            else
-                sf_log_error("%s: unknown option", argv[optind - 1]);
+            sf_tool_option_error(opt, argv, longs);
             n_errors++;
             break;
         }

@@ -71,6 +71,7 @@ int main(int argc, char **argv)
     int force = 0, initial = 0, bad = 0, n_len = 0, n_every = 0;
     const char *input = NULL, *output = NULL;
     int opt;
+    opterr = 0;
     while ((opt = getopt_long(argc, argv, "n:e:i:o:j:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
         if (sf_tool_common_option(opt, &finished)) {
@@ -95,7 +96,7 @@ int main(int argc, char **argv)
         case OPT_FORCE: force = 1; break;
         case 'j': e = sf_parse_long(optarg, 1, 4096, "--threads", &threads); break;
         case OPT_LIST: list_effects(); return sf_io_close_stdout() ? 1 : 0;
-        default: bad = 1; break;
+        default: sf_tool_option_error(opt, argv, longopts); bad = 1; break;
         }
         if (e) { sf_log_error("%s", sf_err_message()); bad = 1; }
     }

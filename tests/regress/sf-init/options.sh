@@ -45,3 +45,7 @@ grep -q 'GSL [0-9]' version.txt && grep -q 'HDF5 [0-9]' version.txt && grep -q '
 # a jammed target is a runtime failure (exit 1) naming the cause, and leaves no file
 if sf-init --box 10,10,10 --phi 0.71 --phi-start 0.70 --max-steps 300 -o jam.sf 2> err.txt; then exit 1; else st=$?; fi
 [ "$st" -eq 1 ] && grep -q 'jammed' err.txt && [ ! -e jam.sf ] && [ -z "$(ls -A | grep '^\.jam')" ]
+# a typo or an ambiguous abbreviation names the option meant
+expect2 '^sf-init: error: --ph: ambiguous option; did you mean --phi?$' --ph 0.56
+expect2 '^sf-init: error: --ouptut: unknown option; did you mean --output?$' --ouptut x.sf
+expect2 '^sf-init: error: --gzip: takes no value' --gzip=3
