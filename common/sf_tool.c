@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <stdarg.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <zlib.h>
 
@@ -130,6 +131,13 @@ void sf_tool_option_error(int c, char **argv, const struct option *longopts)
     sf_tool_suggest_option(arg + 2, longopts, hint, sizeof hint);
     sf_log_error("%.*s: %s option;%s", (int)len + 2, arg, prefix > 1 ? "ambiguous" : "unknown",
                  hint[0] ? hint : " see --help");
+}
+
+enum sf_err sf_tool_check_choice_file(const char *option, const char *value, const char *expected)
+{
+    struct stat st;
+    if (!strcmp(value, "-") || stat(value, &st) == 0) return SF_OK;
+    return sf_err_set(SF_ERR_USAGE, "%s: expected %s, got '%s' (no such name or file)", option, expected, value);
 }
 
 static void on_signal(int sig)

@@ -50,6 +50,11 @@ void sf_tool_option_error(int c, char **argv, const struct option *longopts);
 /* The suggestion alone: writes " did you mean --x?" (or "") into buf. */
 void sf_tool_suggest_option(const char *typed, const struct option *longopts, char *buf, size_t size);
 
+/* For an option whose value is one of some names or else a file: SF_OK when
+ * `value` is "-" or names something that exists, else SF_ERR_USAGE with
+ * "OPTION: expected EXPECTED, got 'VALUE' (no such name or file)". */
+enum sf_err sf_tool_check_choice_file(const char *option, const char *value, const char *expected);
+
 /* SIGINT/SIGTERM set a flag instead of killing the process; long loops poll
  * sf_tool_interrupted() at step boundaries and then finish cleanly (exit 130). */
 void sf_tool_catch_signals(void);

@@ -204,7 +204,10 @@ static int parse(int argc, char **argv, struct options *o)
         case 'c': o->collapse = optarg; break;
         case OPT_LAW:
             if (!strcmp(optarg, "paper")) o->law_paper = 1;
-            else o->law_file = optarg;
+            else {
+                o->law_file = optarg;
+                note(sf_tool_check_choice_file("--law", optarg, "paper or a law file (man sf-law.5)"), &n_errors);
+            }
             break;
         case 'f':
             if (default_fit) { memset(o->fit, 0, sizeof o->fit); default_fit = 0; }
