@@ -176,8 +176,16 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
             continue;
         }
         switch (c) {
-        case 'l': o->law = optarg; break;
-        case 'f': o->forcing = optarg; break;
+        case 'l':
+            o->law = optarg;
+            if (strcmp(optarg, "paper"))
+                NUM(sf_tool_check_choice_file("--law", optarg, "paper or a law file (man sf-law.5)"));
+            break;
+        case 'f':
+            o->forcing = optarg;
+            if (strcmp(optarg, "sin") && strcmp(optarg, "sin3"))
+                NUM(sf_tool_check_choice_file("--forcing", optarg, "sin, sin3 or a file of two columns y u"));
+            break;
         case 'L': NUM(sf_parse_positive(optarg, "--Ly", &o->Ly)); break;
         case 'p': NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi", &o->phibar)); break;
         case 'w': NUM(sf_parse_positive(optarg, "--block-width", &o->dy)); break;
@@ -216,10 +224,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         case O_DERIVE: o->derive = optarg; break;
         case 'o': o->output = optarg; break;
         default:
-            if (optopt)
-                fprintf(stderr, PROG ": error: -%c: unknown option or missing argument\n", optopt);
-            else
-                fprintf(stderr, PROG ": error: %s: unknown option or missing argument\n", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longs);
             bad = 1;
             break;
         }
