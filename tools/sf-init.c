@@ -27,8 +27,9 @@ static void usage(FILE *fp)
             "write it as one frame to stdout (sf stream) or FILE (.h5: H5MD).\n"
             "  -b, --box LX,LY,LZ       box edges [a] (default 20,50,20)\n"
             "  -p, --phi PHI            target volume fraction in (0, 0.74) (default 0.60)\n"
-            "  -n, --count N            number of particles; with --phi the box is scaled\n"
-            "                           (aspect kept) so that N particles give PHI\n"
+            "  -n, --count N            number of particles; the box is scaled (aspect kept)\n"
+            "                           so that N particles give PHI (also the default PHI);\n"
+            "                           with --box and no --phi the box stays and phi follows\n"
             "  -r, --ratio R            large/small radius ratio >= 1 (default 1.4)\n"
             "  -f, --large-fraction F   number fraction of large spheres (default 0.5)\n"
             "  -s, --seed S             random seed, unsigned integer (default 1)\n"
@@ -57,6 +58,7 @@ enum {
 struct options {
     struct sf_pack_params pack;
     int have_phi;
+    int have_box;
     long count;               /* 0: from phi */
     const char *flow_name;    /* NULL: rest or shear */
     double shear_rate;        /* [1/time] */
@@ -137,7 +139,7 @@ static int parse(int argc, char **argv, struct options *o)
             continue;
         }
         switch (opt) {
-        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); break;
+        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); o->have_box = 1; break;
         case 'p': {
             enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi", &x);
             if (!e && !(x > 0 && x < PHI_LIMIT))
@@ -213,12 +215,13 @@ static int parse(int argc, char **argv, struct options *o)
         fprintf(stderr, "%s: %d problem%s; try 'sf-init --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
         return 2;
     }
-    /* geometry: with both -n and --phi scale the box; with -n alone check phi */
+    /* geometry: -n scales the box (aspect kept) to give phi, the default phi
+     * too; only -n with --box and no --phi keeps the box, and phi follows */
     struct sf_pack_params *p = &o->pack;
     if (o->count > 0) {
         size_t n = (size_t)o->count, n_large = sf_pack_n_large(n, p->large_fraction);
         double V = p->box[0] * p->box[1] * p->box[2];
-        if (o->have_phi) {
+        if (o->have_phi || !o->have_box) {
             double c = cbrt(sf_pack_phi(n, n_large, p->ratio, V) / p->phi);
             for (int d = 0; d < 3; d++) p->box[d] *= c;
             V = p->box[0] * p->box[1] * p->box[2];

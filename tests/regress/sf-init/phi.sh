@@ -27,3 +27,13 @@ for line in open('scaled.sf', 'rb'):
         lx, ly, lz = map(float, line.split()[1:])
         sys.exit(0 if abs(ly / lx - 2) < 1e-12 and lx == lz else 1)
 sys.exit(1)"
+# a count alone honours the default phi 0.60 in the default box's aspect (20:50:20)
+sf-init -q -n 100 > n100.sf
+$check n100.sf key=n:100 phi=0.60,1e-12 overlap=0.01
+/usr/bin/python3 -c "
+import sys
+for line in open('n100.sf', 'rb'):
+    if line.startswith(b'box '):
+        lx, ly, lz = map(float, line.split()[1:])
+        sys.exit(0 if abs(ly / lx - 2.5) < 1e-12 and lx == lz else 1)
+sys.exit(1)"
