@@ -2,6 +2,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -314,6 +315,12 @@ char *sf_io_temp_name(const char *path)
     return t;
 }
 
+int sf_io_is_special(const char *path)
+{
+    struct stat st;
+    return path && stat(path, &st) == 0 && !S_ISREG(st.st_mode);
+}
+
 static int has_suffix(const char *s, const char *suf)
 {
     size_t a = strlen(s), b = strlen(suf);
@@ -328,7 +335,7 @@ enum sf_err sf_sink_open(struct sf_sink **out, const char *path, int flags)
     int to_stdout = !path || !strcmp(path, "-");
     if (!to_stdout) {
         s->path = strdup(path);
-        s->tmp = sf_io_temp_name(path);
+        s->tmp = sf_io_is_special(path) ? strdup(path) : sf_io_temp_name(path); /* /dev/null: no rename */
         if (!s->path || !s->tmp) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto fail; }
         s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
     }
@@ -402,7 +409,7 @@ enum sf_err sf_sink_close(struct sf_sink *s)
     } else {
         if (ferror(s->fp) | fclose(s->fp)) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", s->tmp, strerror(errno));
     }
-    if (s->path) {
+    if (s->path && strcmp(s->tmp, s->path)) {
         if (!e && rename(s->tmp, s->path) != 0)
             e = sf_err_set(SF_ERR_IO, "%s: cannot rename into place: %s", s->path, strerror(errno));
         if (e) unlink(s->tmp);
@@ -420,7 +427,7 @@ void sf_sink_abort(struct sf_sink *s)
     else if (s->gz) gzclose(s->gz);
     else if (s->fp == stdout) fflush(stdout);
     else fclose(s->fp);
-    if (s->tmp) unlink(s->tmp);
+    if (s->tmp && s->path && strcmp(s->tmp, s->path)) unlink(s->tmp);
     free(s->path);
     free(s->tmp);
     free(s);
@@ -432,6 +439,10 @@ enum sf_err sf_outfile_open(struct sf_outfile *o, const char *path)
 {
     memset(o, 0, sizeof *o);
     if (!path || !strcmp(path, "-")) { o->fp = stdout; return SF_OK; }
+    if (sf_io_is_special(path)) { /* a device or FIFO (/dev/null): written in place, never renamed over */
+        o->fp = fopen(path, "w");
+        return o->fp ? SF_OK : sf_err_set(SF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    }
     o->path = strdup(path);
     o->tmp = sf_io_temp_name(path);
     if (!o->path || !o->tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
@@ -451,6 +462,8 @@ enum sf_err sf_outfile_commit(struct sf_outfile *o)
     if (!o->fp) return SF_OK;
     if (o->fp == stdout) {
         if (fflush(stdout) != 0 || ferror(stdout)) e = sf_err_set(SF_ERR_IO, "<stdout>: write failed: %s", strerror(errno));
+    } else if (!o->path) {
+        if (ferror(o->fp) | fclose(o->fp)) e = sf_err_set(SF_ERR_IO, "write failed: %s", strerror(errno));
     } else {
         if (ferror(o->fp) | fclose(o->fp)) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", o->path, strerror(errno));
         else if (rename(o->tmp, o->path) != 0) e = sf_err_set(SF_ERR_IO, "%s: cannot rename into place: %s", o->path, strerror(errno));
@@ -465,7 +478,7 @@ enum sf_err sf_outfile_commit(struct sf_outfile *o)
 void sf_outfile_abort(struct sf_outfile *o)
 {
     if (!o->fp) return;
-    if (o->fp != stdout) { fclose(o->fp); unlink(o->tmp); }
+    if (o->fp != stdout) { fclose(o->fp); if (o->tmp) unlink(o->tmp); }
     free(o->path);
     free(o->tmp);
     memset(o, 0, sizeof *o);

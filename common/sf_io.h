@@ -70,6 +70,9 @@ enum sf_err sf_outfile_open(struct sf_outfile *o, const char *path);
 enum sf_err sf_outfile_commit(struct sf_outfile *o);
 void sf_outfile_abort(struct sf_outfile *o);
 
+/* 1 when path exists and is not a regular file (a device such as /dev/null,
+ * a FIFO): outputs are then written in place, never renamed over it. */
+int sf_io_is_special(const char *path);
 /* Make a temporary sibling name "dir/.name.tmp.PID" (malloc'd). */
 char *sf_io_temp_name(const char *path);
 /* Checked close of stdout before exit 0 (sbase style). */
