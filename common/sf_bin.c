@@ -547,7 +547,7 @@ static enum sf_err meta_num(struct sf_table *t, const char *key, double v)
 {
     char buf[64];
     if (isfinite(v)) snprintf(buf, sizeof buf, "%.17g", v);
-    else snprintf(buf, sizeof buf, "-");
+    else snprintf(buf, sizeof buf, "nan");
     return sf_bin_table_meta(t, key, buf);
 }
 

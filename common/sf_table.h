@@ -1,13 +1,17 @@
 /* sf_table: the tab-separated tables sf tools exchange (profiles, collapse
- * data, predictions).
+ * data, predictions), man sf.7 "TABLES".
  *
- *   # sf-table 1
+ *   y<TAB>N<TAB>...            column names: the first line, no '#'
+ *   # sf-table 2
  *   # KEY VALUE                metadata, one per line (history repeats "history")
- *   # columns<TAB>y<TAB>N ...  column names
- *   # units<TAB>a<TAB>- ...    units ("-" = dimensionless)
- *   0.5<TAB>31<TAB>...         rows; "-" marks an undefined value (never NaN)
+ *   # units<TAB>a<TAB>- ...    units in column order ("-" = dimensionless)
+ *   0.5<TAB>31<TAB>...         rows; "nan" marks an undefined value
  *
- * Numbers are written with %.17g so a table round-trips exactly. */
+ * so that pandas.read_csv(f, sep="\t", comment="#") and
+ * numpy.genfromtxt(f, delimiter="\t", names=True) load a table as it is.
+ * Numbers are written with %.17g so a table round-trips exactly. The reader
+ * also takes version 1 ("# columns<TAB>y<TAB>..." among the '#' lines, '-'
+ * for undefined) and HDF5 tables (sf_table_h5.c), detected by content. */
 #ifndef SF_TABLE_H
 #define SF_TABLE_H
 
@@ -32,10 +36,31 @@ int sf_table_column(const struct sf_table *t, const char *name); /* index, or -1
 double sf_table_get(const struct sf_table *t, size_t row, int column); /* NAN if column < 0 */
 const char *sf_table_meta(const struct sf_table *t, const char *key); /* first match or NULL */
 
-/* Writing: the header, then rows. */
+/* Parse a table held in memory (the same rules as sf_table_read). */
+enum sf_err sf_table_parse(const char *text, size_t len, const char *name, struct sf_table *t);
+/* Write t as a version-2 text table. */
+void sf_table_print(FILE *fp, const struct sf_table *t);
+/* Write t to path atomically: .h5/.hdf5 as HDF5 under /GROUP, anything else
+ * (NULL or "-": stdout) as text. */
+enum sf_err sf_table_save(const char *path, const char *group, const struct sf_table *t);
+int sf_table_path_is_h5(const char *path);
+
+/* HDF5 tables (sf_table_h5.c): /GROUP/<column> f64 datasets with a unit
+ * attribute, the column order and metadata as attributes of /GROUP. */
+enum sf_err sf_table_write_h5(const char *path, const char *group, const struct sf_table *t);
+enum sf_err sf_table_read_h5(const char *path, struct sf_table *t);
+
+/* Writing piece by piece, in any order: open an sf_table_out, write the
+ * magic, metadata, columns and rows to its fp with the functions below; the
+ * commit parses what was written and saves it as sf_table_save does (so the
+ * names line comes first, and -o x.h5 gives HDF5). */
+struct sf_table_out { FILE *fp; char *buf; size_t len; char *path; char *group; };
+enum sf_err sf_table_out_open(struct sf_table_out *o, const char *path, const char *group);
+enum sf_err sf_table_out_commit(struct sf_table_out *o);
+void sf_table_out_abort(struct sf_table_out *o);
 void sf_table_write_magic(FILE *fp);
 void sf_table_write_meta(FILE *fp, const char *key, const char *value); /* value may hold newlines: one line each */
 void sf_table_write_columns(FILE *fp, size_t n, const char *const *names, const char *const *units);
-void sf_table_write_row(FILE *fp, size_t n, const double *values); /* NAN/Inf written as "-" */
+void sf_table_write_row(FILE *fp, size_t n, const double *values); /* NAN/Inf written as "nan" */
 
 #endif

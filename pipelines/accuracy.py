@@ -17,6 +17,8 @@ REF = {"dt": "min", "st": "min", "k": "max", "hc": "min", "box": "max", "od": "m
 
 
 def read_table(path):
+    """an sf table (names on the first line, or a '# columns' line in version 1);
+    undefined values ('nan', or '-' in version 1) become None"""
     head, cols, rows = {}, None, []
     with open(path) as f:
         for line in f:
@@ -27,11 +29,14 @@ def read_table(path):
                 parts = line[1:].split(None, 1)
                 if parts and parts[0] not in head:
                     head[parts[0]] = parts[1] if len(parts) > 1 else ""
-            elif line and cols:
+            elif line and cols is None:
+                cols = line.split("\t")
+            elif line:
                 vals = []
                 for v in line.split("\t"):
                     try:
-                        vals.append(float(v))
+                        x = float(v)
+                        vals.append(None if math.isnan(x) else x)
                     except ValueError:
                         vals.append(None)
                 rows.append(dict(zip(cols, vals)))
@@ -68,7 +73,7 @@ def relnoise(v, e, r, er):
 
 def fmt(x):
     if x is None:
-        return "-"
+        return "nan"
     if isinstance(x, float):
         return "%.4g" % x
     return str(x)
@@ -227,14 +232,14 @@ def main():
     units = ["-", "-", "-", "-", "s", "s", "-", "-", "-", "rel", "rel", "rel", "rel", "rel", "rel",
              "eta*kappa/a", "rel", "rel", "abs", "abs", "rel", "-", "-"]
     with open(a.output, "w") as f:
-        f.write("# sf-table 1\n# kind accuracy\n")
+        f.write("\t".join(cols) + "\n# sf-table 2\n# kind accuracy\n")
         f.write("# shear phi %s; kolmogorov sin phi_mean %s Ly %s\n" % (a.phi, a.kphi, a.ly))
         f.write("# base %s\n" % a.base)
         f.write("# err_*: |x/x_ref - 1| (err_phi: rms |phi - phi_ref| on the coarser grid), the reference being the knob's most accurate value (ref = yes)\n")
         f.write("# noise_*: the two standard errors combined (relative); resolved = yes when err_max > 2 x the largest noise\n")
         f.write("# err_max: shear max(err_mu, err_J, err_Theta); kol max(err_phi/phi_mean, err_P)\n")
         f.write("# wall, cpu: seconds summed over the runs (post-processing knobs: the base cost scaled)\n")
-        f.write("# columns\t" + "\t".join(cols) + "\n# units\t" + "\t".join(units) + "\n")
+        f.write("# units\t" + "\t".join(units) + "\n")
         for r in rows:
             f.write("\t".join(fmt(r.get(c)) for c in cols) + "\n")
 

@@ -1,6 +1,5 @@
 /* sf-bin: frames -> coarse-grained profile table with standard errors (SPEC §4). */
 #include <getopt.h>
-#include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,8 +25,8 @@ static void usage(FILE *fp)
 "  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
-            "  -o, --output FILE      write the table to FILE instead of stdout\n"
-            "      --h5 FILE          also write the profile as HDF5 datasets in FILE\n"
+            "  -o, --output FILE      write the table to FILE instead of stdout (.h5: HDF5)\n"
+            "      --h5 FILE          also write the profile as HDF5 in FILE\n"
             "      --scene FILE       scene to use instead of the one the frames carry\n"
             "      --viscosity ETA    eta for J and Theta (default: the scene's, else 1)\n"
             "      --drag-radius R    own|small: radius in the drag sum (default: the scene's)\n"
@@ -79,74 +78,6 @@ static void fmt_num(char *buf, size_t n, double v)
 {
     if (isfinite(v)) snprintf(buf, n, "%.4g", v);
     else snprintf(buf, n, "-");
-}
-
-static int h5_string_attr(hid_t obj, const char *name, const char *value)
-{
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, strlen(value) + 1);
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-    int ok = a >= 0 && H5Awrite(a, type, value) >= 0;
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-    return ok;
-}
-
-/* /profile/<column> (f64, NaN = undefined, attribute unit) and /profile
- * attributes for the metadata (repeated keys joined with newlines). */
-static enum sf_err write_h5(const char *path, const struct sf_table *t)
-{
-    char *tmp = sf_io_temp_name(path);
-    if (!tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (file < 0) { free(tmp); return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path); }
-    int ok = 1;
-    hid_t g = H5Gcreate2(file, "/profile", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    ok = g >= 0;
-    double *col = malloc((t->n_rows ? t->n_rows : 1) * sizeof *col);
-    if (!col) ok = 0;
-    hsize_t dims[1] = {t->n_rows};
-    for (size_t c = 0; ok && c < t->n_columns; c++) {
-        for (size_t r = 0; r < t->n_rows; r++) col[r] = t->data[r * t->n_columns + c];
-        hid_t space = H5Screate_simple(1, dims, NULL);
-        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-        ok = d >= 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col) >= 0 &&
-             h5_string_attr(d, "unit", t->units[c]);
-        if (d >= 0) H5Dclose(d);
-        H5Sclose(space);
-    }
-    free(col);
-    for (size_t i = 0; ok && i < t->n_meta; i++) {
-        const char *key = t->meta[i].key;
-        int seen = 0;
-        for (size_t j = 0; j < i; j++) seen |= !strcmp(t->meta[j].key, key);
-        if (seen) continue;
-        size_t len = 1;
-        for (size_t j = i; j < t->n_meta; j++)
-            if (!strcmp(t->meta[j].key, key)) len += strlen(t->meta[j].value) + 1;
-        char *v = calloc(len, 1);
-        if (!v) { ok = 0; break; }
-        for (size_t j = i; j < t->n_meta; j++)
-            if (!strcmp(t->meta[j].key, key)) {
-                if (*v) strcat(v, "\n");
-                strcat(v, t->meta[j].value);
-            }
-        ok = h5_string_attr(g, key, v);
-        free(v);
-    }
-    if (ok) ok = h5_string_attr(g, "undefined", "NaN marks an undefined value ('-' in the table)");
-    if (g >= 0) H5Gclose(g);
-    if (H5Fclose(file) < 0) ok = 0;
-    if (!ok || rename(tmp, path) != 0) {
-        remove(tmp);
-        free(tmp);
-        return sf_err_set(SF_ERR_IO, "%s: cannot write the HDF5 profile", path);
-    }
-    free(tmp);
-    return SF_OK;
 }
 
 int main(int argc, char **argv)
@@ -312,16 +243,8 @@ int main(int argc, char **argv)
     free(scene_text);
     if (e) { sf_table_free(&t); return sf_log_fail(e); }
 
-    struct sf_outfile out;
-    e = sf_outfile_open(&out, output);
-    if (e) { sf_table_free(&t); return sf_log_fail(e); }
-    sf_table_write_magic(out.fp);
-    /* a history made of several lines: one metadata line each */
-    for (size_t i = 0; i < t.n_meta; i++) sf_table_write_meta(out.fp, t.meta[i].key, t.meta[i].value);
-    sf_table_write_columns(out.fp, t.n_columns, (const char *const *)t.names, (const char *const *)t.units);
-    for (size_t r = 0; r < t.n_rows; r++) sf_table_write_row(out.fp, t.n_columns, t.data + r * t.n_columns);
-    e = sf_outfile_commit(&out);
-    if (!e && h5) e = write_h5(h5, &t);
+    e = sf_table_save(output, "profile", &t);
+    if (!e && h5) e = sf_table_write_h5(h5, "profile", &t);
     sf_table_free(&t);
     if (e) return sf_log_fail(e);
     char pm[32], pcv[32], mb[32], cl[32];

@@ -28,7 +28,8 @@ static void usage(FILE *fp)
             "sf-bin profile tables (stdin when none or '-'); each table is one group.\n"
             "Writes a law file (man sf-law.5) to stdout or -o FILE.\n"
             "  -o, --output FILE        law file (default stdout)\n"
-            "  -c, --collapse FILE      also write the collapse table (both sides of each relation per block)\n"
+            "  -c, --collapse FILE      also write the collapse table (both sides of each relation per\n"
+            "                           block; .h5: HDF5)\n"
             "      --law paper|FILE     write the paper's published constants (or the law read from\n"
             "                           FILE, validated) and exit\n"
             "  -f, --fit LIST           what to fit, comma-separated: 1, 2, 3, mu_power, mu_J, phi_power,\n"
@@ -647,8 +648,8 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
 static enum sf_err write_collapse(const struct options *o, struct group *gs, int ng, const struct blocks *all,
                                   const struct sf_law *law, int unit)
 {
-    struct sf_outfile of;
-    enum sf_err e = sf_outfile_open(&of, o->collapse);
+    struct sf_table_out of;
+    enum sf_err e = sf_table_out_open(&of, o->collapse, "collapse");
     if (e) return e;
     FILE *fp = of.fp;
     sf_table_write_magic(fp);
@@ -701,8 +702,7 @@ static enum sf_err write_collapse(const struct options *o, struct group *gs, int
         row[13] = law->continuous ? (r1 >= r2 ? 1 : 2) : (b->J > Js ? 1 : 2);
         sf_table_write_row(fp, NC, row);
     }
-    if (ferror(fp)) { sf_outfile_abort(&of); return sf_err_set(SF_ERR_IO, "%s: write failed", o->collapse); }
-    return sf_outfile_commit(&of);
+    return sf_table_out_commit(&of);
 }
 
 static void report(const struct fitted *f, enum sf_fit_relation rel)

@@ -1,10 +1,11 @@
 # pipelines/plots/common.gp — helpers shared by the figure scripts: read sf
-# tables (tab-separated, '#' headers, '-' = undefined) by column name.
+# tables (tab-separated, column names on the first line, '#' headers, 'nan' =
+# undefined; version-1 tables: a '# columns' line and '-') by column name.
 set datafile separator "\t"
 set datafile missing "-"
 set datafile commentschars "#"
-# col(FILE, NAME): 1-based index of column NAME in the '# columns' line (0 if absent)
-col(f, name) = int(system(sprintf("awk -F'\t' '/^# columns/{for(i=2;i<=NF;i++) if($i==\"%s\"){print i-1; k=1; exit}} END{if(!k) print 0}' '%s'", name, f)))
+# col(FILE, NAME): 1-based index of column NAME (0 if absent)
+col(f, name) = int(system(sprintf("awk -F'\t' 'NR==1 && !/^#/{for(i=1;i<=NF;i++) if($i==\"%s\"){print i; k=1; exit}} /^# columns/{for(i=2;i<=NF;i++) if($i==\"%s\"){print i-1; k=1; exit}} END{if(!k) print 0}' '%s'", name, name, f)))
 # hdr(FILE, KEY): the value of the header line '# KEY VALUE'
 hdr(f, key) = system(sprintf("awk '$1==\"#\" && $2==\"%s\" {print $3; exit}' '%s'", key, f))
 # lawv(FILE, NAME): a parameter of an sf-law file ('NAME = VALUE +- SIGMA')

@@ -119,7 +119,7 @@ int main(void)
         CHECK_CLOSE(atof(sf_table_meta(&t, "shear_rate")), 0.5, 0, 0);
         CHECK_CLOSE(atof(sf_table_meta(&t, "phi_mean")), 16 * 4.0 / 3.0 * M_PI * (3 + 3 * 1.4 * 1.4 * 1.4) / 96, 1e-14, 0);
         CHECK(!strcmp(sf_table_meta(&t, "realizations"), "1") && !strcmp(sf_table_meta(&t, "frames"), "1"));
-        CHECK(!strcmp(sf_table_meta(&t, "centreline"), "-")); /* shear: no centreline */
+        CHECK(!strcmp(sf_table_meta(&t, "centreline"), "nan")); /* shear: no centreline */
         /* the particles move with the fluid: zero drag everywhere */
         for (size_t k = 0; k < 6; k++) CHECK_CLOSE(col(&t, k, "drag"), 0, 0, 1e-14);
         sf_table_free(&t);
@@ -249,13 +249,13 @@ int main(void)
         for (size_t r = 0; r < t.n_rows; r++) sf_table_write_row(fp, t.n_columns, t.data + r * t.n_columns);
         rewind(fp);
         char line[8192];
-        int has_nan = 0, has_dash = 0;
+        int has_other = 0, has_nan = 0; /* undefined is written "nan", never "-", "NaN" or "inf" */
         while (fgets(line, sizeof line, fp)) {
-            if (strstr(line, "nan") || strstr(line, "NaN") || strstr(line, "inf")) has_nan = 1;
-            if (strstr(line, "\t-\t")) has_dash = 1;
+            if (strstr(line, "NaN") || strstr(line, "inf") || strstr(line, "\t-\t")) has_other = 1;
+            if (strstr(line, "\tnan\t")) has_nan = 1;
         }
         fclose(fp);
-        CHECK(!has_nan && has_dash);
+        CHECK(!has_other && has_nan);
         sf_table_free(&t);
         sf_bin_free(b);
         sf_frame_free(&f);

@@ -50,7 +50,7 @@ static void usage(FILE *fp)
             "      --compare TABLE      RMS and max error against an sf-bin profile (y phi J mu Theta)\n"
             "      --derive-forcing TABLE  write the forcing y u that balances the profile phi(y)\n"
             "                           of TABLE (manufactured solutions), then exit\n"
-            "  -o, --output FILE        output table (default stdout)\n" SF_TOOL_COMMON_HELP);
+            "  -o, --output FILE        output table (default stdout; .h5: HDF5)\n" SF_TOOL_COMMON_HELP);
 }
 
 struct opts {
@@ -373,7 +373,7 @@ static void meta_num(FILE *fp, const char *key, double v)
     if (isfinite(v))
         snprintf(buf, sizeof buf, "%.17g", v);
     else
-        snprintf(buf, sizeof buf, "-");
+        snprintf(buf, sizeof buf, "nan");
     sf_table_write_meta(fp, key, buf);
 }
 
@@ -427,7 +427,9 @@ static int derive_forcing(const struct opts *o, const struct sf_closure *cl, con
     }
     pr_balancing_forcing(&m, phi, Lf);
     struct sf_outfile out;
-    if ((e = sf_outfile_open(&out, o->output)))
+    if (sf_table_path_is_h5(o->output))
+        e = sf_err_set(SF_ERR_USAGE, "--derive-forcing: writes a two-column text file (y u), not HDF5: '%s'", o->output);
+    if (e || (e = sf_outfile_open(&out, o->output)))
         return sf_log_fail(e);
     char *h = history_line();
     fprintf(out.fp, "# forcing that balances the phi(y) of %s (Lambda = 1)\n", o->derive);
@@ -587,8 +589,8 @@ int main(int argc, char **argv)
             !isfinite(r.u[k]) || !isfinite(r.Lambda))
             return sf_log_fail(sf_err_set(SF_ERR_NUMERIC, "non-finite value in the prediction at y = %g", m.y[k]));
 
-    struct sf_outfile out;
-    if ((e = sf_outfile_open(&out, o.output)))
+    struct sf_table_out out;
+    if ((e = sf_table_out_open(&out, o.output, "prediction")))
         return sf_log_fail(e);
     FILE *fp = out.fp;
     char buf[1024];
@@ -692,7 +694,7 @@ int main(int argc, char **argv)
             }
         sf_table_write_row(fp, (size_t)nc, row);
     }
-    if ((e = sf_outfile_commit(&out)))
+    if ((e = sf_table_out_commit(&out)))
         return sf_log_fail(e);
     free(bd.lo);
     free(bd.hi);

@@ -11,5 +11,5 @@ sh -e short.sh 2> stderr.txt || { cat stderr.txt; exit 1; }
 for f in init.sf profile.tsv law.txt predicted.tsv fig1.png; do
     [ -s "$f" ] || { echo "README pipeline made no $f"; cat stderr.txt; exit 1; }
 done
-grep -q '^# columns' profile.tsv && grep -q '^# columns' predicted.tsv
+head -n 1 profile.tsv | grep -q '^y	N	' && head -n 1 predicted.tsv | grep -q '^y	phi	'
 echo ok

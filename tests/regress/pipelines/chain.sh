@@ -13,7 +13,7 @@ sf-init -q --phi 0.55 --box 7,14,7 --seed 3 --flow kolmogorov --amplitude 0.2 \
 sf-fit -q --law paper -o law.txt
 sf-predict -q --law law.txt --forcing sin --Ly 14 --phi 0.55 --least-squares --compare pipe.tsv -o pred.tsv
 grep -q '^# compare_phi rms' pred.tsv
-[ "$(grep -vc '^#' pipe.tsv)" -eq 14 ]
+[ "$(tail -n +2 pipe.tsv | grep -vc '^#')" -eq 14 ]
 # 2. the make chain
 make --no-print-directory -C "$SF_TOP" -f pipelines/demo.mk SIZE=tiny OUT="$PWD/o" QUIET=-q > log1.txt 2>&1 || { cat log1.txt; exit 1; }
 for f in hom/phi0.58.tsv kol/L14-phi0.55.tsv val/L14-phi0.55.tsv fit/law.txt fit/collapse.tsv \

@@ -16,7 +16,7 @@ for c in ortho tri; do
     cmp a b || { diff a b | head; exit 1; }
     grep -q '^# fluct_epsilon 0.5$' a
     # delta_u is defined in every non-empty block
-    awk -F'\t' '/^# columns/ {for (i = 2; i <= NF; i++) c[$i] = i - 1} !/^#/ && $c["N"] > 0 && $c["delta_u"] == "-" {exit 1}' a
+    awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; next} !/^#/ && $c["N"] > 0 && $c["delta_u"] == "nan" {exit 1}' a
     grep -q "^# frames 4$" a
 done
 grep -q '^# boundary lees_edwards$' a

@@ -16,7 +16,7 @@ grep -q '^# history .*sf-init' prof.tsv
 grep -q '^# history .*sf-bin -w 2' prof.tsv
 grep -q '^# input s.sfs$' prof.tsv
 ! grep -qi nan prof.tsv
-awk -F'\t' '/^# columns/ {for (i = 2; i <= NF; i++) c[$i] = i - 1; nc = NF - 1}
+awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; nc = NF; next}
     !/^#/ { n++; if (NF != nc) bad = 1; g += $c["gamma_dot"]; if ($c["gamma_dot_err"] != 0) bad = 1 }
     END { d = g / n - 0.25; if (d < 0) d = -d; if (bad || n != 6 || d > 1e-12) exit 1 }' prof.tsv
 [ -f prof.h5 ] && ! ls .*.tmp.* 2>/dev/null

@@ -22,8 +22,8 @@ grep -qx 'fit.3.free = epsilon,phi_m,zeta,lambda' law.txt
 grep -q '^collapse.1.group.2 = ' law.txt
 grep -q '^correlation.3.epsilon.phi_m = ' law.txt
 # collapse: one row per used block, both sides equal
-test "$(grep -vc '^#' collapse.tsv)" -eq 49
-awk -F'\t' '/^# columns/ { for (i = 2; i <= NF; i++) c[$i] = i - 1; next } /^#/ { next }
+test "$(tail -n +2 collapse.tsv | grep -vc '^#')" -eq 49
+awk -F'\t' 'FNR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next } /^#/ { next }
     { for (r = 1; r <= 3; r++) { l = $c["lhs" r]; h = $c["rhs" r]; d = (l - h) / h; if (d < 0) d = -d;
           if (d > 1e-9) { print "row " NR " relation " r ": " l " vs " h; bad = 1 } } }
     END { exit bad }' collapse.tsv

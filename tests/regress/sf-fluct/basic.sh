@@ -9,8 +9,8 @@ sf-bin -q f.sfs > p.tsv
 grep -q '^# frames 3$' p.tsv
 grep -q '^# fluct_epsilon 0.29999999999999999$' p.tsv
 grep -q '^# fluct_self included$' p.tsv
-awk -F'\t' '/^# columns/ {for (i = 2; i <= NF; i++) c[$i] = i - 1}
-    !/^#/ && $c["N"] > 0 { d = $c["delta_u"]; if (d == "-" || d < 0 || d > 0.5 * 0.3) bad = 1; n++ }
+awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; next}
+    !/^#/ && $c["N"] > 0 { d = $c["delta_u"]; if (d == "nan" || d < 0 || d > 0.5 * 0.3) bad = 1; n++ }
     END { if (bad || n < 5) exit 1 }' p.tsv
 sf-fluct -q --exclude-self -c 3 s.sfs | sf-bin -q > x.tsv
 grep -q '^# fluct_self excluded$' x.tsv

@@ -8,11 +8,11 @@ sf-predict --law law.txt --phi 0.55 --bands 6 --seed 7 -o b1.tsv
 sf-predict --law law.txt --phi 0.55 --bands 6 --seed 7 -o b2.tsv
 grep -v "^# history" b1.tsv > x1; grep -v "^# history" b2.tsv > x2; cmp x1 x2
 grep -q '^# bands_seed 7$' b1.tsv
-grep -q '^# columns.*phi_lo	phi_hi	J_lo	J_hi' b1.tsv
-awk -F'\t' '!/^#/{if (!($11 <= $2 + 1e-12 || $12 >= $2 - 1e-12)) exit 1; if ($11 > $12) exit 1}' b1.tsv
+head -n 1 b1.tsv | grep -q 'phi_lo	phi_hi	J_lo	J_hi'
+awk -F'\t' 'FNR > 1 && !/^#/{if (!($11 <= $2 + 1e-12 || $12 >= $2 - 1e-12)) exit 1; if ($11 > $12) exit 1}' b1.tsv
 sf-predict --phi 0.55 --compare p.tsv -o c.tsv 2>err
 grep -q '^# compare_phi rms 0 max 0 n 100$' c.tsv
-awk -F'\t' -v OFS='\t' -v OFMT='%.17g' -v CONVFMT='%.17g' '/^#/{print; next} {$2 = $2 + 0.001; print}' p.tsv > shifted.tsv
+awk -F'\t' -v OFS='\t' -v OFMT='%.17g' -v CONVFMT='%.17g' 'FNR == 1 || /^#/{print; next} {$2 = $2 + 0.001; print}' p.tsv > shifted.tsv
 sf-predict --phi 0.55 --compare shifted.tsv -o c2.tsv 2>err
 awk '/^# compare_phi/{d = $4 - 0.001; if (d*d > 1e-24) exit 1; n = 1} END {if (!n) exit 1}' c2.tsv
 grep -q 'compare phi: rms' err

@@ -5,14 +5,14 @@ finite() { if grep -v '^#' "$1" | grep -Eqi '(^|	)[-+]?(nan|inf)'; then echo "$1
 sf-predict --Ly 50 --phi 0.58 --least-squares --no-continuation -o l50.tsv 2>/dev/null
 finite l50.tsv
 grep -q '^# n_zero_sign_blocks 2$' l50.tsv
-awk -F'\t' '!/^#/ && ($1 == 12.5 || $1 == 37.5) {if ($8 != 0) exit 1; n++} END {if (n != 2) exit 1}' l50.tsv
+awk -F'\t' 'FNR > 1 && !/^#/ && ($1 == 12.5 || $1 == 37.5) {if ($8 != 0) exit 1; n++} END {if (n != 2) exit 1}' l50.tsv
 # sin3 at Ly = 50a solves (phi = 0.57)
 sf-predict --Ly 50 --forcing sin3 --phi 0.57 -o s3.tsv
 grep -q '^# status converged$' s3.tsv
 # the branch gap: allow phi above 0.6104; gap blocks are flagged
 sf-predict --phi 0.60 --phi-hi 0.625 --least-squares --no-continuation -o gap.tsv 2>/dev/null
 finite gap.tsv
-awk -F'\t' '!/^#/ && $9 == 3 {if ($3 != 0.001 || $10 % 2 != 1) exit 1}' gap.tsv
+awk -F'\t' 'FNR > 1 && !/^#/ && $9 == 3 {if ($3 != 0.001 || $10 % 2 != 1) exit 1}' gap.tsv
 # phi -> phi_J: the bound at phi_J - 1e-4
 sf-predict --phi 0.64 --phi-hi 0.6554 --least-squares --no-continuation -o jam.tsv 2>/dev/null
 finite jam.tsv

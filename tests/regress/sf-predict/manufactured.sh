@@ -8,7 +8,7 @@ test "$(grep -vc '^#' forcing.txt)" = 100
 sf-predict --forcing forcing.txt --phi 0.565 -o back.tsv
 grep -q '^# status converged$' back.tsv
 awk '/^# Lambda /{d = $3 - 1; if (d*d > 1e-18) {print "Lambda", $3; exit 1}}' back.tsv
-awk -F'\t' '/^#/{next} NR == FNR {want[++n] = $2; next} {d = $2 - want[++m]; if (d*d > 1e-18) {print "phi", $1, $2; exit 1}}
+awk -F'\t' 'FNR == 1 || /^#/{next} NR == FNR {want[++n] = $2; next} {d = $2 - want[++m]; if (d*d > 1e-18) {print "phi", $1, $2; exit 1}}
   END {if (m != 100) {print "rows", m; exit 1}}' phi.tsv back.tsv
 # sin3 with the bidisperse drag factor
 awk 'BEGIN {printf "# sf-table 1\n# columns\ty\tphi\n# units\ta\t-\n";
@@ -17,5 +17,5 @@ sf-predict --derive-forcing phi3.tsv --forcing sin3 --drag bidisperse -o f3.txt
 sf-predict --forcing f3.txt --phi 0.575 --drag bidisperse -o back3.tsv
 grep -q '^# status converged$' back3.tsv
 awk '/^# Lambda /{d = $3 - 1; if (d*d > 1e-18) {print "Lambda", $3; exit 1}}' back3.tsv
-awk -F'\t' '/^#/{next} NR == FNR {want[++n] = $2; next} {d = $2 - want[++m]; if (d*d > 1e-18) {print "phi", $1, $2; exit 1}}
+awk -F'\t' 'FNR == 1 || /^#/{next} NR == FNR {want[++n] = $2; next} {d = $2 - want[++m]; if (d*d > 1e-18) {print "phi", $1, $2; exit 1}}
   END {if (m != 100) {print "rows", m; exit 1}}' phi3.tsv back3.tsv

@@ -7,7 +7,7 @@ awk '/^# residual_norm/{if (!($3 < 1e-9)) {print "residual", $3; exit 1}}
      /^# mass_error/{m = $3 < 0 ? -$3 : $3; if (!(m < 1e-10)) {print "mass", $3; exit 1}}
      /^# n_gap_blocks/{if ($3 != 0) exit 1}' p.tsv
 if grep -v '^#' p.tsv | grep -Eqi '(^|	)[-+]?(nan|inf)'; then exit 1; fi
-awk -F'\t' '!/^#/{n++; y[n]=$1; phi[n]=$2; J[n]=$3; mu[n]=$4; u[n]=$6; s[n]=$8; sum+=$2}
+awk -F'\t' 'FNR > 1 && !/^#/{n++; y[n]=$1; phi[n]=$2; J[n]=$3; mu[n]=$4; u[n]=$6; s[n]=$8; sum+=$2}
   END {
     if (n != 100) {print "rows", n; exit 1}
     if ((sum/n - 0.55)^2 > 1e-20) {print "mean", sum/n; exit 1}
