@@ -5,11 +5,12 @@
 #   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
 #   make validate   slow physics checks (tests/validate/)
 #   make fuzz       coverage-guided fuzzing of the parsers for FUZZ_SECONDS each
-#   make install    PREFIX=/usr/local DESTDIR=
+#   make install    PREFIX=/usr/local DESTDIR= : tools, man pages, and under
+#                   PREFIX/share/sf scenes/, pipelines/ (make files, plots/), python/sfio.py
 include config.mk
 
 VERSION := 0.1.0
-CPPFLAGS += -DSF_VERSION='"$(VERSION)"'
+CPPFLAGS += -DSF_VERSION='"$(VERSION)"' -DSF_DATADIR='"$(PREFIX)/share/sf"'
 
 LIB_SRC   := $(sort $(wildcard common/*.c common/effects/*.c))
 LIB_OBJ   := $(LIB_SRC:%.c=build/%.o)
@@ -99,12 +100,19 @@ FUZZ_SECONDS ?= 60
 fuzz: all
 	@sh tests/fuzz/run $(FUZZ_SECONDS)
 
+SHARE := $(DESTDIR)$(PREFIX)/share/sf
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man5 $(DESTDIR)$(PREFIX)/share/man/man7
 	install -m 755 $(TOOLS) $(DESTDIR)$(PREFIX)/bin
 	for m in man/*.1; do [ -f "$$m" ] && install -m 644 "$$m" $(DESTDIR)$(PREFIX)/share/man/man1; done; true
 	for m in man/*.5; do [ -f "$$m" ] && install -m 644 "$$m" $(DESTDIR)$(PREFIX)/share/man/man5; done; true
 	for m in man/*.7; do [ -f "$$m" ] && install -m 644 "$$m" $(DESTDIR)$(PREFIX)/share/man/man7; done; true
+	install -d $(SHARE)/scenes $(SHARE)/pipelines/plots $(SHARE)/python
+	install -m 644 pipelines/scenes/*.scene $(SHARE)/scenes
+	install -m 644 pipelines/*.mk pipelines/*.md $(SHARE)/pipelines
+	install -m 755 $(wildcard pipelines/*.py pipelines/*.sh) $(SHARE)/pipelines
+	install -m 644 pipelines/plots/*.gp $(SHARE)/pipelines/plots
+	install -m 644 python/sfio.py $(SHARE)/python
 
 clean:
 	rm -rf build bin

@@ -8,6 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "sf_parse.h"
 
@@ -248,15 +250,70 @@ enum sf_err sf_scene_parse(const char *text, const char *source, struct sf_scene
     return SF_OK;
 }
 
-enum sf_err sf_scene_parse_file(const char *path, struct sf_scene *s)
+#ifndef SF_DATADIR
+#define SF_DATADIR "/usr/local/share/sf"
+#endif
+
+static char *try_scene(const char *dir, size_t dir_len, const char *name)
+{
+    static const char *const suffixes[] = {"", ".scene"};
+    for (int k = 0; k < 2; k++) {
+        size_t n = dir_len + strlen(name) + 16;
+        char *p = malloc(n);
+        if (!p) return NULL;
+        snprintf(p, n, "%.*s/%s%s", (int)dir_len, dir, name, suffixes[k]);
+        struct stat st;
+        if (stat(p, &st) == 0 && S_ISREG(st.st_mode)) return p;
+        free(p);
+    }
+    return NULL;
+}
+
+char *sf_scene_find(const char *name)
+{
+    struct stat st;
+    if (stat(name, &st) == 0 || strchr(name, '/')) return strdup(name);
+    char *found = NULL;
+    const char *env = getenv("SF_PATH");
+    for (const char *p = env; p && *p && !found;) {
+        size_t l = strcspn(p, ":");
+        if (l) found = try_scene(p, l, name);
+        p += l + (p[l] == ':');
+    }
+    char exe[4096], dir[4096];
+    ssize_t k = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    const char *bindir_rel[] = {"/../share/sf/scenes", "/../pipelines/scenes"};
+    if (k > 0) {
+        exe[k] = '\0';
+        char *slash = strrchr(exe, '/');
+        if (slash) *slash = '\0';
+        for (int i = 0; i < 2 && !found; i++) {
+            snprintf(dir, sizeof dir, "%s%s", exe, bindir_rel[i]);
+            found = try_scene(dir, strlen(dir), name);
+        }
+    }
+    if (!found) found = try_scene(SF_DATADIR "/scenes", strlen(SF_DATADIR "/scenes"), name);
+    if (!found)
+        sf_err_set(SF_ERR_USAGE, "%s: no such scene file (looked in the working directory, SF_PATH=%s, the installed "
+                   "scenes beside the executable and " SF_DATADIR "/scenes)", name, env ? env : "");
+    return found;
+}
+
+enum sf_err sf_scene_parse_file(const char *name, struct sf_scene *s)
 {
     memset(s, 0, sizeof *s);
+    char *path = sf_scene_find(name);
+    if (!path) return SF_ERR_USAGE;
     FILE *fp = fopen(path, "r");
-    if (!fp) return sf_err_set(SF_ERR_USAGE, "%s: cannot open scene: %s", path, strerror(errno));
+    if (!fp) {
+        enum sf_err e = sf_err_set(SF_ERR_USAGE, "%s: cannot open scene: %s", path, strerror(errno));
+        free(path);
+        return e;
+    }
     size_t cap = 4096, len = 0;
     char *buf = malloc(cap);
     for (;;) {
-        if (!buf) { fclose(fp); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
+        if (!buf) { fclose(fp); free(path); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
         size_t k = fread(buf + len, 1, cap - len - 1, fp);
         len += k;
         if (k == 0) break;
@@ -264,11 +321,12 @@ enum sf_err sf_scene_parse_file(const char *path, struct sf_scene *s)
     }
     int bad = ferror(fp);
     fclose(fp);
-    if (bad) { free(buf); return sf_err_set(SF_ERR_IO, "%s: read failed", path); }
-    buf[len] = '\0';
-    if (memchr(buf, '\0', len)) { free(buf); return sf_err_set(SF_ERR_USAGE, "%s: not a text file", path); }
-    enum sf_err e = sf_scene_parse(buf, path, s);
+    enum sf_err e = SF_OK;
+    if (bad) e = sf_err_set(SF_ERR_IO, "%s: read failed", path);
+    else if (buf[len] = '\0', memchr(buf, '\0', len)) e = sf_err_set(SF_ERR_USAGE, "%s: not a text file", path);
+    else e = sf_scene_parse(buf, path, s);
     free(buf);
+    free(path);
     return e;
 }
 

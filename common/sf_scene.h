@@ -70,7 +70,15 @@ struct sf_scene {
  * filled (all of them) and the sf_err message "SOURCE: N problems". The
  * scene must be freed with sf_scene_free in every case. */
 enum sf_err sf_scene_parse(const char *text, const char *source, struct sf_scene *scene);
+/* Reads the scene file found by sf_scene_find. */
 enum sf_err sf_scene_parse_file(const char *path, struct sf_scene *scene);
+/* Where a scene named on the command line is: the path itself when it
+ * exists; else, for a bare name (no '/'), NAME or NAME.scene in each
+ * directory of $SF_PATH (colon-separated), then in the installed scenes
+ * (BINDIR/../share/sf/scenes beside the running executable, else
+ * SF_DATADIR/scenes) and a source tree's pipelines/scenes. Returns a malloc'd
+ * path, or NULL with a message naming where it looked. */
+char *sf_scene_find(const char *name);
 void sf_scene_free(struct sf_scene *scene);
 /* Canonical text with every parameter (malloc'd). */
 char *sf_scene_format(const struct sf_scene *scene);

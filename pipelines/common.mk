@@ -17,8 +17,9 @@ SHELL       := /bin/bash
 
 SF_TOP ?= $(abspath $(dir $(lastword $(MAKEFILE_LIST)))..)
 PIPE   := $(SF_TOP)/pipelines
-# Tools: BIN= (empty) takes them from PATH.
-BIN    ?= $(SF_TOP)/bin/
+# Tools: the source tree's bin/, or for an installed tree (SF_TOP =
+# PREFIX/share/sf) PREFIX/bin; BIN= (empty) takes them from PATH.
+BIN    ?= $(firstword $(foreach d,$(SF_TOP)/bin $(SF_TOP)/../../bin,$(if $(wildcard $(d)/sf-run),$(abspath $(d))/)))
 SF_INIT    = $(BIN)sf-init
 SF_RUN     = $(BIN)sf-run
 SF_FLUCT   = $(BIN)sf-fluct

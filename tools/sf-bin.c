@@ -148,7 +148,10 @@ int main(int argc, char **argv)
     cfg.max_batches = (int)batches;
     char *scene_text = NULL;
     if (scene_path) {
-        scene_text = slurp(scene_path);
+        char *found = sf_scene_find(scene_path);
+        if (!found) return sf_log_fail(SF_ERR_USAGE);
+        scene_text = slurp(found);
+        free(found);
         if (!scene_text) {
             sf_log_error("%s: cannot read the scene file", scene_path);
             return 2;

@@ -16,13 +16,13 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "lib"))
-import sfstream  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+import sfio  # noqa: E402  (the shipped reader, python/sfio.py)
 
 
 
 def frames(path):
-    for h in sfstream.frames(path, raw=True):  # trailers checked there
+    for h in sfio.frames(path, raw=True):  # trailers checked there
         yield h, h["fields"]
 
 

@@ -21,9 +21,9 @@ warnings.simplefilter("ignore")
 sys.path.insert(0, sys.argv[1])
 import numpy as np
 import h5py
-import sfstream
+import sfio
 for name in ("three", "tri"):
-    ref = list(sfstream.frames(name + "-ref.sf"))
+    ref = list(sfio.frames(name + "-ref.sf"))
     with h5py.File(name + ".h5", "r") as f:
         assert list(f["h5md"].attrs["version"]) == [1, 1]
         assert f["h5md/creator"].attrs["name"] in (b"sf", "sf")
@@ -45,7 +45,7 @@ except ImportError as e:
     print("SKIP MDAnalysis: module absent (%s)" % e)
     sys.exit(0)
 for name in ("three", "tri"):
-    ref = list(sfstream.frames(name + "-ref.sf"))
+    ref = list(sfio.frames(name + "-ref.sf"))
     rd = H5MDReader(name + ".h5", convert_units=False)
     assert rd.n_frames == len(ref)
     for k, ts in enumerate(rd):
@@ -57,4 +57,4 @@ for name in ("three", "tri"):
     rd.close()
     print("MDAnalysis ok:", name)
 PY
-/usr/bin/python3 check.py "$SF_TOP/tests/lib"
+/usr/bin/python3 check.py "$SF_TOP/python"

@@ -18,13 +18,13 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "lib"))
-import sfstream  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "python"))
+import sfio  # noqa: E402  (the shipped reader, python/sfio.py)
 
 
 
 def read_frame(path):
-    all_frames = list(sfstream.frames(path, raw=True))  # trailers checked there
+    all_frames = list(sfio.frames(path, raw=True))  # trailers checked there
     if len(all_frames) != 1:
         fail("%d frames, expected one" % len(all_frames))
     header = all_frames[0]
