@@ -36,7 +36,7 @@ run make --no-print-directory -f "$P/share/sf/pipelines/kolmogorov.mk" SIZE=tiny
     KOL_SKIP_STRAIN=0 QUIET=-q OUT=o > make.log 2>&1 || { cat make.log; exit 1; }
 [ -s o/kol/L14-phi0.55.tsv ] && head -n 1 o/kol/L14-phi0.55.tsv | grep -q '^y	N	'
 # sfio from its installed place
-run /usr/bin/python3 -c "import sys; sys.path.insert(0, '$P/share/sf/python'); import sfio
+run "$SF_PYTHON" -c "import sys; sys.path.insert(0, '$P/share/sf/python'); import sfio
 t = sfio.read_table('o/kol/L14-phi0.55.tsv'); assert t.columns[0] == 'y' and len(t) == 14
 assert len(sfio.read_frames('a.sf')) == 1"
 echo ok

@@ -19,11 +19,11 @@ expect_fail cut.sf "cut.sf: frame 1: truncated"
 head -c $((one / 2)) a.sf > cut0.sf
 expect_fail cut0.sf "cut0.sf: frame 0: truncated"
 # flip one byte in the second frame's data
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 import sys; b = bytearray(open('a.sf','rb').read()); b[$one + ($size - $one) // 2] ^= 4
 open('flip.sf','wb').write(b)"
 expect_fail flip.sf "flip.sf: frame 1: CRC-32 mismatch"
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 b = bytearray(open('a.sf','rb').read()); b[$one] = ord('X'); open('magic.sf','wb').write(b)"
 expect_fail magic.sf "magic.sf: frame 1: wrong magic"
 printf 'SFFRAMX 1\n' > magic0.sf

@@ -2,7 +2,7 @@
 # regular file over /dev/null (as root that replaced the device, and every
 # later '> /dev/null' on the machine wrote into a file).
 set -e
-[ -c /dev/null ] || { echo "/dev/null is not a character device before the test"; exit 1; }
+[ -c /dev/null ] || { echo "/dev/null was already a regular file before this test (an older sf as root?)"; exit 77; }
 sf-init -q -b 8,8,8 -p 0.3 -o /dev/null
 sf-init -q -b 8,8,8 -p 0.3 -o i.sf
 sf-bin -q -o /dev/null i.sf

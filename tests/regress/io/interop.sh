@@ -57,4 +57,4 @@ for name in ("three", "tri"):
     rd.close()
     print("MDAnalysis ok:", name)
 PY
-/usr/bin/python3 check.py "$SF_TOP/python"
+"$SF_PYTHON" check.py "$SF_TOP/python"

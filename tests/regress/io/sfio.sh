@@ -18,7 +18,7 @@ sf-bin -q -o p.h5 ref.sf
 awk -F'\t' 'NR == 1 {names = $0; next} /^# sf-table/ {print "# sf-table 1"; print "# columns\t" names; next}
     /^#/ {print; next} {gsub(/nan/, "-"); print}' p.tsv > p1.tsv
 head -c 3000 ref.sf > cut.sf
-/usr/bin/python3 - "$SF_TOP/python" <<'PY'
+"$SF_PYTHON" - "$SF_TOP/python" <<'PY'
 import subprocess, sys
 sys.path.insert(0, sys.argv[1])
 import numpy as np
@@ -69,14 +69,17 @@ assert t2.units["ux"] == th.units["ux"] == "a/time"
 assert t2.meta("phi_mean") == th.meta("phi_mean") and t2.meta("kind") == "inhomogeneous"
 assert any(np.isnan(t2[c]).any() for c in t2.columns)  # undefined values came through
 assert t2.meta_all("history")[:-1] == th.meta_all("history")[:-1] and len(th.meta_all("history")) == 5
-df = t2.to_pandas()
-assert list(df.columns) == t2.columns and len(df) == len(t2)
+try:
+    df = t2.to_pandas()
+    assert list(df.columns) == t2.columns and len(df) == len(t2)
+except ImportError as e:
+    print("SKIP to_pandas: pandas absent (%s)" % e)
 print("sfio ok")
 PY
 # the MDAnalysis recipe, as README.md writes it
 awk '/^### MDAnalysis/{p=1} p&&/^```python/{c=1;next} c&&/^```/{exit} c' "$SF_TOP/README.md" > mda.py
 grep -q 'convert_units=False' mda.py
-/usr/bin/python3 - "$SF_TOP/python" <<'PY'
+"$SF_PYTHON" - "$SF_TOP/python" <<'PY'
 import sys, warnings
 warnings.simplefilter("ignore")
 sys.path.insert(0, sys.argv[1])

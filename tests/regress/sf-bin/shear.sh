@@ -20,7 +20,7 @@ awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; nc = NF; next}
     !/^#/ { n++; if (NF != nc) bad = 1; g += $c["gamma_dot"]; if ($c["gamma_dot_err"] != 0) bad = 1 }
     END { d = g / n - 0.25; if (d < 0) d = -d; if (bad || n != 6 || d > 1e-12) exit 1 }' prof.tsv
 [ -f prof.h5 ] && ! ls .*.tmp.* 2>/dev/null
-/usr/bin/python3 - <<'PY'
+"$SF_PYTHON" - <<'PY'
 import h5py
 f = h5py.File("prof.h5", "r")
 g = f["profile"]

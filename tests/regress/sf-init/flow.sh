@@ -1,7 +1,7 @@
 # Initial velocities: affine shear with a Lees-Edwards boundary, Kolmogorov
 # sin and sin^3 profiles; and the option combinations that make no sense.
 set -e
-check="/usr/bin/python3 $SF_TOP/tests/regress/sf-init/sfcheck.py"
+check="$SF_PYTHON $SF_TOP/tests/regress/sf-init/sfcheck.py"
 sf-init -q --box 12,12,12 --phi 0.4 --shear-rate 0.5 > shear.sf
 $check shear.sf shear=0.5 key=sf.init.flow:shear key=sf.init.shear_rate:0.5
 sf-init -q --box 12,12,12 --phi 0.4 --flow shear --shear-rate -2 > shear2.sf

@@ -4,7 +4,7 @@ set -e
 sf-init -q --box 12,14,12 --phi 0.5 --seed 4 --shear-rate 0.2 -o run.h5
 sf-init -q --box 12,14,12 --phi 0.5 --seed 4 --shear-rate 0.2 > run.sf
 [ -z "$(ls -A | grep '^\.run')" ] || { echo "temporary left behind" >&2; exit 1; }
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 import sys, h5py, numpy as np
 sys.path.insert(0, '$SF_TOP/tests/regress/sf-init')
 from sfcheck import read_frame

@@ -3,7 +3,7 @@
 # paper's default geometry (SPEC E5: N = 1530 at phi 0.60 in 20 x 50 x 20;
 # sf-init picks 1531 with 765 large, which is closer to 0.60).
 set -e
-check="/usr/bin/python3 $SF_TOP/tests/regress/sf-init/sfcheck.py"
+check="$SF_PYTHON $SF_TOP/tests/regress/sf-init/sfcheck.py"
 for phi in 0.30 0.40 0.50 0.55 0.60 0.62 0.64; do
     sf-init -q --box 29,29,29 --phi $phi --seed 7 > p$phi.sf
     $check p$phi.sf phi=$phi,0.001 overlap=0.01 wrapped species rest key=seed:7
@@ -20,7 +20,7 @@ $check n400.sf key=n:400 key=box:"20 20 20" overlap=0.05 key=sf.init.max_overlap
 # count and phi together: the box keeps its aspect ratio and is scaled to fit
 sf-init -q --box 10,20,10 -n 600 --phi 0.5 > scaled.sf
 $check scaled.sf key=n:600 phi=0.5,1e-12 overlap=0.01
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 import sys
 for line in open('scaled.sf', 'rb'):
     if line.startswith(b'box '):
@@ -30,7 +30,7 @@ sys.exit(1)"
 # a count alone honours the default phi 0.60 in the default box's aspect (20:50:20)
 sf-init -q -n 100 > n100.sf
 $check n100.sf key=n:100 phi=0.60,1e-12 overlap=0.01
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 import sys
 for line in open('n100.sf', 'rb'):
     if line.startswith(b'box '):

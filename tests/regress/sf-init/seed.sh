@@ -8,10 +8,10 @@ cmp a.sf b.sf
 sf-init -q --box 16,16,16 --phi 0.6 --seed 12 > c.sf
 if cmp -s a.sf c.sf; then echo "different seeds gave identical frames" >&2; exit 1; fi
 sf-init -q --box 16,16,16 --phi 0.6 --seed 11 -o d.sf
-/usr/bin/python3 "$SF_TOP/tests/regress/sf-init/sfcheck.py" a.sf same=d.sf
+"$SF_PYTHON" "$SF_TOP/tests/regress/sf-init/sfcheck.py" a.sf same=d.sf
 sf-init -q --box 16,16,16 --phi 0.6 --seed 11 -z > e.sf.gz
 gzip -dc e.sf.gz > e.sf
-/usr/bin/python3 "$SF_TOP/tests/regress/sf-init/sfcheck.py" a.sf same=e.sf
+"$SF_PYTHON" "$SF_TOP/tests/regress/sf-init/sfcheck.py" a.sf same=e.sf
 # 4285 particles (threaded above 4096)
 OMP_NUM_THREADS=1 sf-init -q --box 40,42,40 --phi 0.5 > t1.sf
 OMP_NUM_THREADS=2 sf-init -q --box 40,42,40 --phi 0.5 > t2.sf

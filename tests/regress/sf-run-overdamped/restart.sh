@@ -4,7 +4,7 @@
 # sheared box with every effect; the solver metadata is there.
 set -e
 export OMP_NUM_THREADS=1
-check="/usr/bin/python3 $SF_TOP/tests/regress/sf-init/sfcheck.py"
+check="$SF_PYTHON $SF_TOP/tests/regress/sf-init/sfcheck.py"
 sf-init -q -n 100 -p 0.55 -s 3 --shear-rate 0.01 -o init.sf
 for method in heun euler; do
     cat > od.scene <<EOS

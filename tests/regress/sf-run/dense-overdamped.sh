@@ -25,7 +25,7 @@ for sc in d s; do
     awk -v o="$ov" 'BEGIN { exit !(o < 0.06) }' || { echo "$sc: max overlap $ov"; exit 1; }
 done
 grep -aq '^sf.run.dt_by dt_max' d.sf || { echo "the default step is not dt_max-bound"; grep -a '^sf.run.dt_by' d.sf | tail -1; exit 1; }
-python3=/usr/bin/python3; [ -x $python3 ] || python3=python3
+python3=$SF_PYTHON
 set -- $($python3 "$SF_TOP/tests/bench/overdamped_rheo.py" d.sf 0)
 dmu=$3 dp=$5
 set -- $($python3 "$SF_TOP/tests/bench/overdamped_rheo.py" s.sf 0)

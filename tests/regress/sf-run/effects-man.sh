@@ -3,7 +3,7 @@
 set -e
 sf-run --list-effects > list.txt
 page="$SF_TOP/man/sf-effects.7"
-python3=/usr/bin/python3; [ -x $python3 ] || python3=python3
+python3=$SF_PYTHON
 $python3 "$(dirname "$0")/effects-man.py" < list.txt > body.txt 2>/dev/null \
     || $python3 "$SF_TOP/tests/regress/sf-run/effects-man.py" < list.txt > body.txt
 # the generated body must appear verbatim in the page

@@ -15,7 +15,7 @@ bad=$(sed -n 's/.*error: step \([0-9]*\): particle [0-9]*: [a-z_]* component [0-
 grep -q "wrote the last good frame (step $((bad - 1)))" err.txt || { cat err.txt; exit 1; }
 [ "$(grep -ac '^step ' out.sf)" -eq 1 ] && grep -aq "^step $((bad - 1))\$" out.sf || { grep -a '^step' out.sf; exit 1; }
 sf-run -q -n $((bad - 1)) --dt 22 --force s.scene < init.sf > good.sf
-/usr/bin/python3 - out.sf good.sf <<'PY'
+"$SF_PYTHON" - out.sf good.sf <<'PY'
 import re, sys
 def norm(p):
     d = open(p, 'rb').read()
