@@ -1,4 +1,5 @@
 #include "sf_io.h"
+#include "sf_dump.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -298,6 +299,7 @@ void sf_source_close(struct sf_source *s)
 
 struct sf_sink {
     int h5md;
+    enum sf_dump_kind text; /* LAMMPS dump or extended XYZ (sf_dump.c) */
     struct sf_h5md_writer *h5;
     FILE *fp;       /* stream output (plain) */
     gzFile gz;      /* stream output (gzip) */
@@ -338,6 +340,8 @@ enum sf_err sf_sink_open(struct sf_sink **out, const char *path, int flags)
         s->tmp = sf_io_is_special(path) ? strdup(path) : sf_io_temp_name(path); /* /dev/null: no rename */
         if (!s->path || !s->tmp) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto fail; }
         s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
+        int gz;
+        if ((s->text = sf_dump_kind_of(path, &gz)) && gz) flags |= SF_SINK_GZIP;
     }
     if (s->h5md) {
         if ((e = sf_h5md_create(&s->h5, s->tmp))) goto fail;
@@ -378,7 +382,7 @@ enum sf_err sf_sink_write(struct sf_sink *s, const struct sf_frame *f)
     if (s->h5md) return sf_h5md_write(s->h5, f);
     unsigned char *buf;
     size_t len;
-    enum sf_err e = sf_stream_encode(f, &buf, &len);
+    enum sf_err e = s->text ? sf_dump_encode(s->text, f, &buf, &len) : sf_stream_encode(f, &buf, &len);
     if (e) return e;
     int ok;
     if (s->gz) ok = gzwrite(s->gz, buf, (unsigned)len) == (int)len;

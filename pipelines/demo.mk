@@ -13,5 +13,6 @@ include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
 .PHONY: demo
 demo:
 	@echo "sf demo: SIZE=$(SIZE), output in $(abspath $(OUT)) ($(DEMO_JOBS) jobs)"
-	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) paper
+	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) paper slice
 	@echo "prediction vs simulation: $(abspath $(OUT))/val/comparison.tsv"
+	@echo "the last configuration: $(abspath $(OUT))/figures/slice.png, $(abspath $(OUT))/figures/last.lammpstrj (OVITO)"

@@ -35,7 +35,21 @@ $(FIG_DIR)/fig3.png: $(VAL_TABLES) $(VAL_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common
 	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(VAL_TABLES))'; pred='$(abspath $(VAL_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
 	@mv $@.tmp $@
 
-.PHONY: figures figures-list
+# slice: a picture of the last configuration of that run (spheres cut by the
+# plane z = Lz/2, coloured by SLICE_COLOR: vx, phi, delta_u or type) and the
+# configuration itself as a LAMMPS dump, to open in OVITO, VMD or ParaView.
+# Needs the trajectory (not only the tables).
+SLICE_COLOR ?= vx
+SLICE_RUN   ?= $(KOL_DIR)/L$(FIG1_LY)-phi$(FIG1_PHI)/r$(SEED0).sf
+$(FIG_DIR)/slice.png: $(SLICE_RUN) $(PLOTS)/slice.gp $(PLOTS)/common.gp
+	@mkdir -p $(@D)
+	@echo "figure  $@  (and $(@D)/last.lammpstrj)"
+	@$(SF_RUN) -q -n 0 --initial -i $< -o $(@D)/last.lammpstrj
+	@cd $(PLOTS) && $(GNUPLOT) -e "file='$(abspath $(@D))/last.lammpstrj'; out='$(abspath $@).tmp'; color='$(SLICE_COLOR)'" slice.gp
+	@mv $@.tmp $@
+
+.PHONY: figures figures-list slice
+slice: $(FIG_DIR)/slice.png
 ifndef SF_PAPER_MK
 figures: figures-list
 endif

@@ -22,7 +22,8 @@ static void usage(FILE *fp)
             "  -x, --exclude-self   leave particle i out of its own window\n"
             "      --include-self   count particle i in its own window (default, paper-literal)\n"
             "  -c, --components N   1: delta_u is f64 x1 (x); 3: f64 x3 (x, y, z) (default 1)\n"
-            "  -o, --output FILE    write FILE instead of stdout (.h5/.h5md: H5MD)\n"
+            "  -o, --output FILE    write FILE instead of stdout (.h5/.h5md: H5MD; .lammpstrj,\n"
+            "                       .xyz: LAMMPS dump, extended XYZ)\n"
             "  -z, --gzip           gzip the output stream\n"
             SF_TOOL_COMMON_HELP);
 }

@@ -41,7 +41,8 @@ static void usage(FILE *fp)
             "                           (default rest, or shear when --shear-rate is given)\n"
             "      --shear-rate G       u_x = G (y - Ly/2); Lees-Edwards boundary, offset 0\n"
             "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3\n"
-            "  -o, --output FILE        output file (default stdout)\n"
+            "  -o, --output FILE        output file (default stdout; .h5: H5MD; .lammpstrj, .xyz:\n"
+            "                           LAMMPS dump, extended XYZ)\n"
             "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP);
 }
 

@@ -17,7 +17,8 @@ grep -q '^# compare_phi rms' pred.tsv
 # 2. the make chain
 make --no-print-directory -C "$SF_TOP" -f pipelines/demo.mk SIZE=tiny OUT="$PWD/o" QUIET=-q > log1.txt 2>&1 || { cat log1.txt; exit 1; }
 for f in hom/phi0.58.tsv kol/L14-phi0.55.tsv val/L14-phi0.55.tsv fit/law.txt fit/collapse.tsv \
-         val/pred-L14-phi0.55.tsv val/comparison.tsv figures/fig1.png figures/fig2.png figures/fig3.png; do
+         val/pred-L14-phi0.55.tsv val/comparison.tsv figures/fig1.png figures/fig2.png figures/fig3.png \
+         figures/slice.png figures/last.lammpstrj; do
     [ -s "o/$f" ] || { echo "missing o/$f"; cat log1.txt; exit 1; }
 done
 [ "$(grep -c '^run ' log1.txt)" -eq 6 ]            # 3 cases x 2 realizations
