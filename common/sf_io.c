@@ -223,6 +223,7 @@ const char *sf_format_name(enum sf_format f)
     case SF_FORMAT_STREAM: return "sf stream";
     case SF_FORMAT_H5MD: return "H5MD";
     case SF_FORMAT_LAMMPS: return "LAMMPS dump";
+    case SF_FORMAT_LAMMPS_DATA: return "LAMMPS data file";
     }
     return "?";
 }
@@ -256,8 +257,10 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
         if ((e = sf_h5md_open_read(&s->h5, path))) goto fail;
     } else if (n == 0) {
         s->format = SF_FORMAT_STREAM; /* empty input: zero frames */
+    } else if ((n = sf_reader_peek(s->reader, &p, 8192)) > 0 && sf_lammps_data_detect(p, n)) {
+        s->format = SF_FORMAT_LAMMPS_DATA;
     } else {
-        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file or LAMMPS dump (unrecognised first bytes)",
+        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file, LAMMPS dump or data file (unrecognised first bytes)",
                        s->name);
         goto fail;
     }
@@ -275,6 +278,7 @@ enum sf_err sf_source_next(struct sf_source *s, struct sf_frame *f)
     switch (s->format) {
     case SF_FORMAT_STREAM: e = sf_stream_read(s->reader, f, s->frames); break;
     case SF_FORMAT_LAMMPS: e = sf_lammps_read(s->reader, f, s->frames); break;
+    case SF_FORMAT_LAMMPS_DATA: e = sf_lammps_data_read(s->reader, f, s->frames); break;
     case SF_FORMAT_H5MD: e = sf_h5md_read_next(s->h5, f); break;
     default: e = sf_err_set(SF_ERR_FORMAT, "unknown format");
     }

@@ -5,6 +5,7 @@
  *   "SFFRAME"            sf binary stream (man sf-frame.5), possibly gzip'd
  *   "\x89HDF\r\n\x1a\n"  HDF5 file in H5MD layout (a named file only)
  *   "ITEM:"              LAMMPS text dump, possibly gzip'd
+ *   "N atoms" in the header after a title line: LAMMPS data file (atom_style sphere)
  * Output: a path ending in .h5/.hdf5/.h5md is written as H5MD; anything else
  * (including stdout) as the stream. File outputs go to a temporary name and
  * are renamed into place by sf_sink_close / sf_outfile_commit. */
@@ -38,7 +39,7 @@ int sf_reader_is_stdin(const struct sf_reader *r);
 void sf_reader_close(struct sf_reader *r);
 
 /* ---- frame sources ---- */
-enum sf_format { SF_FORMAT_STREAM = 0, SF_FORMAT_H5MD, SF_FORMAT_LAMMPS };
+enum sf_format { SF_FORMAT_STREAM = 0, SF_FORMAT_H5MD, SF_FORMAT_LAMMPS, SF_FORMAT_LAMMPS_DATA };
 const char *sf_format_name(enum sf_format f);
 
 struct sf_source;
@@ -90,6 +91,10 @@ enum sf_err sf_lammps_read(struct sf_reader *r, struct sf_frame *f, size_t index
 /* Timestep used for time = step x dt when a dump has no "ITEM: TIME"
  * (default 1; recorded in the frame as meta key sf.lammps_dt). */
 void sf_lammps_set_timestep(double dt);
+
+/* ---- LAMMPS data file, atom_style sphere (sf_lammps_data.c) ---- */
+int sf_lammps_data_detect(const unsigned char *p, size_t n); /* the first bytes look like one */
+enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t index); /* one frame, then SF_EOF */
 
 /* ---- H5MD (sf_h5md.c) ---- */
 struct sf_h5md_reader;

@@ -28,6 +28,8 @@ static void usage(FILE *fp)
             "  -o, --output FILE      write the table to FILE instead of stdout (.h5: HDF5)\n"
             "      --h5 FILE          also write the profile as HDF5 in FILE\n"
             "      --scene FILE       scene to use instead of the one the frames carry\n"
+            "      --dt DT            LAMMPS dumps without ITEM: TIME: time = step x DT (needed\n"
+            "                         with --skip-strain)\n"
             "      --viscosity ETA    eta for J and Theta (default: the scene's, else 1)\n"
             "      --drag-radius R    own|small: radius in the drag sum (default: the scene's)\n"
             "      --centreline Y     where sigma_xy_drag = 0 [a] (default: first sign\n"
@@ -83,7 +85,7 @@ static void fmt_num(char *buf, size_t n, double v)
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-bin", argc, argv);
-    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES };
+    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_DT };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
         {"blocks", required_argument, 0, 'n'},
@@ -96,13 +98,14 @@ int main(int argc, char **argv)
         {"drag-radius", required_argument, 0, O_DRAG},
         {"centreline", required_argument, 0, O_CENTRE},
         {"batches", required_argument, 0, O_BATCHES},
+        {"dt", required_argument, 0, O_DT},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_bin_config cfg;
     sf_bin_config_defaults(&cfg);
     const char *output = NULL, *h5 = NULL, *scene_path = NULL;
     long skip = 0, batches = 32;
-    double skip_strain = 0;
+    double skip_strain = 0, lammps_dt = 0;
     int bad = 0, c;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
@@ -123,6 +126,7 @@ int main(int argc, char **argv)
         case 'o': output = optarg; break;
         case O_H5: h5 = optarg; break;
         case O_SCENE: scene_path = optarg; break;
+        case O_DT: pe = sf_parse_positive(optarg, "--dt", &lammps_dt); if (!pe) sf_lammps_set_timestep(lammps_dt); break;
         case O_VISC: pe = sf_parse_positive(optarg, "--viscosity", &cfg.viscosity); break;
         case O_DRAG:
             if (!strcmp(optarg, "own")) cfg.drag_small = 0;
@@ -197,6 +201,11 @@ int main(int argc, char **argv)
             index++;
             if ((long)index <= skip) continue;
             if (skip_strain > 0) {
+                if (!(lammps_dt > 0) && sf_frame_meta_get(&f, "sf.lammps_dt")) {
+                    e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: a LAMMPS dump without ITEM: TIME; give --dt (the "
+                                   "LAMMPS timestep) so that time = step x dt", what);
+                    break;
+                }
                 if (!isfinite(rate)) rate = strain_rate(&f, scene_text);
                 if (!isfinite(rate)) {
                     e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: no shear rate or scene to measure strain", what);

@@ -25,6 +25,7 @@ static void usage(FILE *fp)
             "  -o, --output FILE    write FILE instead of stdout (.h5/.h5md: H5MD; .lammpstrj,\n"
             "                       .xyz: LAMMPS dump, extended XYZ)\n"
             "  -z, --gzip           gzip the output stream\n"
+            "      --dt DT          LAMMPS dumps without ITEM: TIME: time = step x DT\n"
             SF_TOOL_COMMON_HELP);
 }
 
@@ -38,6 +39,7 @@ int main(int argc, char **argv)
         {"components", required_argument, 0, 'c'},
         {"output", required_argument, 0, 'o'},
         {"gzip", no_argument, 0, 'z'},
+        {"dt", required_argument, 0, 'T'},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_fluct_options opt = {0.1, 1, 1};
@@ -68,6 +70,12 @@ int main(int argc, char **argv)
             break;
         case 'o': output = optarg; break;
         case 'z': flags |= SF_SINK_GZIP; break;
+        case 'T': {
+            double dt;
+            if (sf_parse_positive(optarg, "--dt", &dt)) { sf_log_fail(SF_ERR_USAGE); bad = 1; }
+            else sf_lammps_set_timestep(dt);
+            break;
+        }
         default:
             sf_tool_option_error(c, argv, longopts);
             bad = 1;
