@@ -6,6 +6,7 @@
 static _Thread_local char message[1024];
 static const char *program = "sf";
 static enum sf_log_level level = SF_LOG_DEFAULT;
+static void (*hook)(void);
 
 int sf_err_exit_status(enum sf_err err)
 {
@@ -47,12 +48,14 @@ void sf_log_init(const char *program_name)
 }
 const char *sf_log_program(void) { return program; }
 void sf_log_set_level(enum sf_log_level l) { level = l; }
+void sf_log_set_hook(void (*before_message)(void)) { hook = before_message; }
 enum sf_log_level sf_log_get_level(void) { return level; }
 
 static void vlog(const char *severity, const char *fmt, va_list ap)
 {
     char line[2048];
     vsnprintf(line, sizeof line, fmt, ap);
+    if (hook) hook();
     if (severity)
         fprintf(stderr, "%s: %s: %s\n", program, severity, line);
     else

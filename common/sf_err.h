@@ -35,6 +35,8 @@ enum sf_log_level { SF_LOG_QUIET = 0, SF_LOG_DEFAULT = 1, SF_LOG_VERBOSE = 2, SF
 void sf_log_init(const char *program_name);
 const char *sf_log_program(void);
 void sf_log_set_level(enum sf_log_level level);
+/* Called before every message (the tool's progress line clears itself). */
+void sf_log_set_hook(void (*before_message)(void));
 enum sf_log_level sf_log_get_level(void);
 void sf_log_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 void sf_log_warn(const char *fmt, ...) __attribute__((format(printf, 1, 2)));

@@ -2,8 +2,12 @@
 
 #include <gsl/gsl_version.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdarg.h>
+#include <stdlib.h>
+#include <unistd.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <zlib.h>
@@ -16,10 +20,65 @@ static int saved_argc;
 static char **saved_argv;
 static volatile sig_atomic_t interrupted;
 static double last_progress = -1e30;
+static int progress_mode = -1;     /* -1 unknown, 0 off, 1 terminal, 2 log */
+static double progress_every = 1;  /* [s] */
+static int progress_pending;       /* a terminal line without its newline */
+
+static void progress_clear(void)
+{
+    if (progress_pending) {
+        fputs("\r\033[K", stderr);
+        progress_pending = 0;
+    }
+}
+
+static void progress_end(void)
+{
+    if (progress_pending) {
+        fputc('\n', stderr);
+        progress_pending = 0;
+    }
+}
+
+static void progress_setup(void)
+{
+    if (progress_mode >= 0) return;
+    const char *env = getenv("SF_PROGRESS");
+    double every = 60;
+    if (env && *env) {
+        char *end;
+        double v = strtod(env, &end);
+        if (end != env && !*end && v >= 0 && isfinite(v)) every = v;
+    }
+    if (isatty(2)) { /* presentation only: redrawing needs a terminal */
+        progress_mode = 1;
+        progress_every = env && *env && every < 1 ? every : 1;
+        if (!(progress_every > 0)) progress_mode = 0;
+    }
+    else if (every > 0) { progress_mode = 2; progress_every = every; }
+    else progress_mode = 0;
+    if (progress_mode == 1) atexit(progress_end);
+}
+
+void sf_tool_progress_upstream(const char *input)
+{
+    struct stat st;
+    if ((!input || !strcmp(input, "-")) && fstat(0, &st) == 0 && S_ISFIFO(st.st_mode)) progress_mode = 0;
+}
+
+const char *sf_tool_eta(double s, char buf[32])
+{
+    if (!isfinite(s) || s < 0) snprintf(buf, 32, "ETA ?");
+    else if (s < 100) snprintf(buf, 32, "ETA %.0f s", s);
+    else if (s < 6000) snprintf(buf, 32, "ETA %.0f min", s / 60);
+    else snprintf(buf, 32, "ETA %.0f h %.0f min", floor(s / 3600), fmod(s, 3600) / 60);
+    return buf;
+}
 
 void sf_tool_init(const char *program, int argc, char **argv)
 {
     sf_log_init(program);
+    sf_log_set_hook(progress_clear);
     saved_argc = argc;
     saved_argv = argv;
 }
@@ -167,17 +226,30 @@ double sf_tool_now(void)
 
 int sf_tool_progress_due(void)
 {
-    return sf_log_get_level() >= SF_LOG_DEFAULT && sf_tool_now() - last_progress >= 1.0;
+    progress_setup();
+    if (last_progress < -1e29) last_progress = sf_tool_now(); /* the first line after one interval */
+    return progress_mode > 0 && sf_log_get_level() >= SF_LOG_DEFAULT && sf_tool_now() - last_progress >= progress_every;
 }
 
 void sf_tool_progress(const char *fmt, ...)
 {
-    if (sf_log_get_level() < SF_LOG_DEFAULT) return;
+    progress_setup();
+    if (sf_log_get_level() < SF_LOG_DEFAULT || progress_mode <= 0) return;
     last_progress = sf_tool_now();
     char line[1024];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(line, sizeof line, fmt, ap);
     va_end(ap);
-    fprintf(stderr, "%s: %s\n", sf_log_program(), line);
+    if (progress_mode == 1) { /* cut to the terminal's width: a wrapped line cannot be redrawn */
+        struct winsize ws;
+        size_t room = ioctl(2, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 ? ws.ws_col : 80;
+        size_t used = strlen(sf_log_program()) + 2;
+        if (room > used + 1 && strlen(line) > room - used - 1) line[room - used - 1] = '\0';
+        fprintf(stderr, "\r%s: %s\033[K", sf_log_program(), line);
+        progress_pending = 1;
+    } else {
+        fprintf(stderr, "%s: %s\n", sf_log_program(), line);
+    }
+    fflush(stderr);
 }

@@ -60,10 +60,19 @@ enum sf_err sf_tool_check_choice_file(const char *option, const char *value, con
 void sf_tool_catch_signals(void);
 int sf_tool_interrupted(void);
 
-/* Progress on stderr at most once a second (and only at default level or
- * above, and only when... always: stderr is for talk). `force` prints now. */
+/* Progress on stderr, at the default level or above. On a terminal it is one
+ * line redrawn in place at most once a second (other messages clear it
+ * first; it is ended with a newline at exit). Into a file or pipe it is one
+ * line every SF_PROGRESS seconds (default 60; 0: none; below 1 also the
+ * terminal's interval). A tool whose frames
+ * come from a pipe prints none (sf_tool_progress_upstream): the tool upstream
+ * shows the pace. */
 int sf_tool_progress_due(void);
 void sf_tool_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* Turn progress off when `input` (NULL or "-" = stdin) is a pipe. */
+void sf_tool_progress_upstream(const char *input);
+/* "ETA 1 h 2 min", "ETA 42 s" for a number of seconds (buf of 32 bytes). */
+const char *sf_tool_eta(double seconds, char buf[32]);
 
 /* Monotonic wall clock in seconds. */
 double sf_tool_now(void);

@@ -142,7 +142,11 @@ THREADS      ?= 1
 RUN_FLAGS    ?=
 # sampling and coarse-graining
 BLOCK_WIDTH  ?= 1
-FLUCT_EPS    ?= 0.1
+# delta_u window half-width [a]; empty: the paper's 0.1 a, widened in boxes
+# narrower than its 20 a x 20 a so that the window holds as many particles
+# (0.1 x 400 / (Lx Lz), about 6 at phi 0.6; sf-fluct warns below 3)
+FLUCT_EPS    ?=
+fluct_eps     = $(if $(FLUCT_EPS),$(FLUCT_EPS),$(shell awk -v b='$(1)' 'BEGIN{split(b, L, ","); e = 0.1*400/(L[1]*L[3]); printf "%.4g", e < 0.1 ? 0.1 : e}'))
 FLUCT_FLAGS  ?=
 BIN_FLAGS    ?=
 # homogeneous runs are averaged over the whole box (one block), as the paper's
@@ -203,7 +207,7 @@ $(1)/r$(6).sf: $(OUT)/scenes/$(2)-$(3).scene
 	  $(if $(filter shear,$(2)),--shear-rate $(3),--flow $(2) --amplitude $(3)) -o $(1)/r$(6).init.sf
 	@$(NICE) $(TIME) -f '%e %U %S' -o $$@.time.tmp $(SF_RUN) $(QUIET) -j $(THREADS) $(RUN_FLAGS) \
 	  --strain $(7) --every-strain $(SAMPLE_STRAIN) -i $(1)/r$(6).init.sf $$< \
-	  | $(NICE) $(SF_FLUCT) $(QUIET) -e $(FLUCT_EPS) $(FLUCT_FLAGS) $(GZIP) > $$@.tmp
+	  | $(NICE) $(SF_FLUCT) $(QUIET) -e $(call fluct_eps,$(4)) $(FLUCT_FLAGS) $(GZIP) > $$@.tmp
 	@mv $$@.time.tmp $$@.time && mv $$@.tmp $$@
 endef
 

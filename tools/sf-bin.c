@@ -173,6 +173,7 @@ int main(int argc, char **argv)
     sf_tool_catch_signals();
 
     int n_inputs = argc - optind;
+    sf_tool_progress_upstream(n_inputs ? argv[optind] : NULL);
     const char *stdin_name = "-";
     const char **inputs = n_inputs ? (const char **)(argv + optind) : &stdin_name;
     if (!n_inputs) n_inputs = 1;
@@ -219,7 +220,9 @@ int main(int argc, char **argv)
             if (e) break;
             used++;
             total++;
-            if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", total);
+            if (sf_tool_progress_due())
+                sf_tool_progress("%zu frames, %.3g frames/s, input %d/%d", total,
+                                 (double)total / (sf_tool_now() - t_start + 1e-9), in + 1, n_inputs);
         }
         if (!e && !used && !interrupted)
             sf_log_warn("%s: no frames left after --skip/--skip-strain", sf_source_name(src));

@@ -89,6 +89,7 @@ int main(int argc, char **argv)
     }
     const char *input = optind < argc ? argv[optind] : NULL;
     sf_tool_catch_signals();
+    sf_tool_progress_upstream(input);
 
     struct sf_source *src = NULL;
     struct sf_sink *sink = NULL;
@@ -110,18 +111,14 @@ int main(int argc, char **argv)
         double mean_n;
         e = sf_bin_fluct(&f, &opt, &mean_n);
         if (e) { e = sf_err_wrap(e, "%s: frame %zu", sf_source_name(src), frames); break; }
-        if (mean_n < 3) {
-            if (!low)
-                sf_log_warn("%s: frame %zu: mean window count %.3g < 3: delta_u is biased (raise --epsilon)",
-                            sf_source_name(src), frames, mean_n);
-            low++;
-        }
+        if (mean_n < 3) low++;
         sum_n += mean_n;
         e = sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
         if (!e) e = sf_sink_write(sink, &f);
         if (e) break;
         frames++;
-        if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", frames);
+        if (sf_tool_progress_due())
+            sf_tool_progress("%zu frames, %.3g frames/s", frames, (double)frames / (sf_tool_now() - t_start + 1e-9));
     }
     sf_frame_free(&f);
     sf_source_close(src);
@@ -136,7 +133,15 @@ int main(int argc, char **argv)
     }
     e = sf_sink_close(sink);
     if (e) return sf_log_fail(e);
-    if (low > 1) sf_log_warn("%zu of %zu frames had a mean window count below 3", low, frames);
+    if (low) { /* one line for the whole input, saying what to change */
+        double n_mean = sum_n / (double)frames, k = opt.include_self ? n_mean - 1 : n_mean;
+        char hint[192] = "raise --epsilon (no window held another particle)";
+        if (k > 0)
+            snprintf(hint, sizeof hint, "--epsilon %.2g would hold about 6, as the paper's 0.1 a does in a 20 a x 20 a "
+                     "cross-section", opt.epsilon * (opt.include_self ? 5 : 6) / k);
+        sf_log_warn("%zu of %zu frames had a mean delta_u window count below 3 (mean %.3g with epsilon %g a): "
+                    "delta_u is biased low by about 1/n; %s", low, frames, n_mean, opt.epsilon, hint);
+    }
     sf_log_verbose("%zu frames, epsilon %g, self %s, mean window count %.4g", frames, opt.epsilon,
                    opt.include_self ? "included" : "excluded", frames ? sum_n / (double)frames : 0.0);
     if (interrupted) return 130;

@@ -251,7 +251,8 @@ static int on_progress(void *ctx, const struct sf_pack_status *s)
     if (s->step == 0)
         sf_log_verbose("stage %d/%d: phi %.6f, largest overlap %.3g a after %ld steps so far", s->stage, s->n_stages,
                        s->phi, s->max_overlap, s->total_steps);
-    if (sf_tool_now() - pc->start >= 1.0 && sf_tool_progress_due())
+    (void)pc;
+    if (sf_tool_progress_due())
         sf_tool_progress("stage %d/%d, phi %.4f, step %ld, largest overlap %.3g a", s->stage, s->n_stages, s->phi, s->step,
                          s->max_overlap);
     return 0;

@@ -242,14 +242,15 @@ int main(int argc, char **argv)
             double now = sf_tool_now(), el = now - t0, rate = (double)s / (el > 0 ? el : 1e-9);
             double run = eng->time - time0; /* engine time: right for adaptive dt too */
             double eta = t_end < HUGE_VAL ? (run > 0 ? (t_end - eng->time) / run * el : 0.0) : (double)(total - s) / rate;
-            char of[48] = "";
+            double done_frac = t_end < HUGE_VAL ? run / (t_end - time0) : (double)s / (double)total;
+            char of[48] = "", etab[32];
             /* the frame's step counter runs on from the input; the count is this run's */
             if (t_end == HUGE_VAL) snprintf(of, sizeof of, " (%lld/%lld)", s, total);
-            sf_tool_progress("step %lld%s strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
+            sf_tool_progress("%.0f%%, strain %.4g, %s, %.3g steps/s (%.3g particle-steps/s), step %lld%s, max "
                              "overlap %.3g a%s%s",
-                             (long long)eng->step, of, gmax * run, rate, rate * (double)eng->n, eta,
-                             eng->max_overlap / eng->a_small, eng->integrator_status[0] ? ", " : "",
-                             eng->integrator_status);
+                             100 * done_frac, gmax * run, sf_tool_eta(eta, etab), rate, rate * (double)eng->n,
+                             (long long)eng->step, of, eng->max_overlap / eng->a_small,
+                             eng->integrator_status[0] ? ", " : "", eng->integrator_status);
         }
         if ((s & 63) == 0) {
             double now = sf_tool_now();

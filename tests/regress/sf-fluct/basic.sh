@@ -14,8 +14,10 @@ awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; next}
     END { if (bad || n < 5) exit 1 }' p.tsv
 sf-fluct -q --exclude-self -c 3 s.sfs | sf-bin -q > x.tsv
 grep -q '^# fluct_self excluded$' x.tsv
-sf-fluct -e 0.001 s.sfs > /dev/null 2> err.txt
-grep -q 'warning: .*mean window count' err.txt
+sf-fluct -e 0.05 s.sfs > /dev/null 2> err.txt
+# one line for the whole input, saying what to change
+[ "$(grep -c warning err.txt)" -eq 1 ]
+grep -q 'warning: [0-9]* of [0-9]* frames had a mean delta_u window count below 3 (mean .* with epsilon 0.05 a): .*--epsilon [0-9.e+-]* would hold about 6' err.txt
 # the history line is appended
 sf-fluct -q -e 0.3 -o g.sfs s.sfs
 sf-bin -q g.sfs | grep -q '^# history .*sf-fluct -q -e 0.3'
