@@ -301,6 +301,7 @@ static enum sf_err run_bands(const struct opts *o, const struct sf_law *law, con
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
     char path[256];
+    double t_bands = sf_tool_now();
     for (int s = 0; s < N && !sf_tool_interrupted(); s++) {
         double xi[SF_LAW_N_PARAMS];
         for (int a = 0; a < np; a++)
@@ -340,8 +341,12 @@ static enum sf_err run_bands(const struct opts *o, const struct sf_law *law, con
         }
         row[nq * n] = r.Lambda;
         b->n_ok++;
-        if (sf_tool_progress_due())
-            sf_tool_progress("bands: %d/%d samples (%d failed)", s + 1, N, b->n_fail);
+        if (sf_tool_progress_due()) {
+            char eta[32];
+            double el = sf_tool_now() - t_bands;
+            sf_tool_progress("bands: %d/%d samples (%d failed), %s", s + 1, N, b->n_fail,
+                             sf_tool_eta(el / (s + 1) * (N - s - 1), eta));
+        }
     }
     if (b->n_ok >= 2) {
         double *col = malloc((size_t)b->n_ok * sizeof *col);
