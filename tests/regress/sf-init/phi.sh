@@ -17,23 +17,21 @@ grep -q 'largest overlap 0.0' default.err
 # a looser tolerance is honoured, a count fixes N and scales nothing without --phi
 sf-init -q --box 20,20,20 -n 400 --max-overlap 0.05 > n400.sf
 $check n400.sf key=n:400 key=box:"20 20 20" overlap=0.05 key=sf.init.max_overlap_limit:0.050000000000000003
+# aspect FILE RATIO: the box of FILE has Ly/Lx = RATIO and Lx = Lz
+aspect() {
+    "$SF_PYTHON" -c "
+import sys
+for line in open('$1', 'rb'):
+    if line.startswith(b'box '):
+        lx, ly, lz = map(float, line.split()[1:])
+        sys.exit(0 if abs(ly / lx - $2) < 1e-12 and lx == lz else 1)
+sys.exit(1)"
+}
 # count and phi together: the box keeps its aspect ratio and is scaled to fit
 sf-init -q --box 10,20,10 -n 600 --phi 0.5 > scaled.sf
 $check scaled.sf key=n:600 phi=0.5,1e-12 overlap=0.01
-"$SF_PYTHON" -c "
-import sys
-for line in open('scaled.sf', 'rb'):
-    if line.startswith(b'box '):
-        lx, ly, lz = map(float, line.split()[1:])
-        sys.exit(0 if abs(ly / lx - 2) < 1e-12 and lx == lz else 1)
-sys.exit(1)"
+aspect scaled.sf 2
 # a count alone honours the default phi 0.60 in the default box's aspect (20:50:20)
 sf-init -q -n 100 > n100.sf
 $check n100.sf key=n:100 phi=0.60,1e-12 overlap=0.01
-"$SF_PYTHON" -c "
-import sys
-for line in open('n100.sf', 'rb'):
-    if line.startswith(b'box '):
-        lx, ly, lz = map(float, line.split()[1:])
-        sys.exit(0 if abs(ly / lx - 2.5) < 1e-12 and lx == lz else 1)
-sys.exit(1)"
+aspect n100.sf 2.5
