@@ -1,9 +1,10 @@
 /* Tables as HDF5 (sf_table.h): one group per table, named by the writer
  * ("profile", "prediction", "collapse"):
  *
- *   /GROUP                 attributes: sf_table = "2", columns = the column
- *                          names in order (string array), one string
- *                          attribute per metadata key (repeated keys joined
+ *   /GROUP                 attributes (in creation order): sf_table = "2",
+ *                          columns = the column names in order (string
+ *                          array), one string attribute per metadata key in
+ *                          the order keys first appear (repeated keys joined
  *                          with newlines), undefined = how NaN is meant
  *   /GROUP/NAME            f64 [n_rows] per column, NaN = undefined,
  *                          attribute unit
@@ -113,7 +114,10 @@ enum sf_err sf_table_write_h5(const char *path, const char *group, const struct 
         free(tmp);
         return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path);
     }
-    hid_t g = H5Gcreate2(file, group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE); /* attributes in creation order: the header's order */
+    H5Pset_attr_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    hid_t g = H5Gcreate2(file, group, H5P_DEFAULT, gcpl, H5P_DEFAULT);
+    H5Pclose(gcpl);
     int ok = g >= 0 && put_string(g, "sf_table", "2") && put_strings(g, "columns", t->n_columns, t->names);
     double *col = malloc((t->n_rows ? t->n_rows : 1) * sizeof *col);
     ok = ok && col;
@@ -282,7 +286,10 @@ enum sf_err sf_table_read_h5(const char *path, struct sf_table *t)
     }
     struct meta_ctx mc = {t, SF_OK};
     hsize_t idx = 0;
-    H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, read_meta, &mc);
+    if (H5Aiterate2(g, H5_INDEX_CRT_ORDER, H5_ITER_INC, &idx, read_meta, &mc) < 0 && !mc.e) {
+        idx = 0; /* a group that does not track the order: by name */
+        H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, read_meta, &mc);
+    }
     e = mc.e;
 done:
     free(col);

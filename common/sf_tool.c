@@ -50,7 +50,8 @@ static void progress_setup(void)
         double v = strtod(env, &end);
         if (end != env && !*end && v >= 0 && isfinite(v)) every = v;
     }
-    if (isatty(2)) { /* presentation only: redrawing needs a terminal */
+    const char *tty = getenv("SF_PROGRESS_TERMINAL"); /* 0: log lines even on a terminal (several tools share it) */
+    if (isatty(2) && !(tty && !strcmp(tty, "0"))) { /* presentation only: redrawing needs a terminal */
         progress_mode = 1;
         progress_every = env && *env && every < 1 ? every : 1;
         if (!(progress_every > 0)) progress_mode = 0;

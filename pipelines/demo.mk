@@ -8,6 +8,10 @@ QUIET     ?=
 DEMO_JOBS ?= 2
 OUT       ?= out/demo
 include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
+# DEMO_JOBS runs share the terminal: a progress line every 10 s each, not one
+# line redrawn in place (man sf.7, ENVIRONMENT)
+export SF_PROGRESS_TERMINAL := 0
+export SF_PROGRESS ?= 10
 
 .DEFAULT_GOAL := demo
 .PHONY: demo

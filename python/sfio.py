@@ -279,7 +279,7 @@ def _read_table_h5(path):
         data = {c: np.asarray(group[c][:], dtype=float) for c in columns}
         units = {c: _h5_text(group[c].attrs.get("unit", "-")) for c in columns}
         header = []
-        for key in sorted(group.attrs):
+        for key in group.attrs:  # creation order: the header order of the text form
             if key in ("columns", "sf_table", "undefined"):
                 continue
             for line in _h5_text(group.attrs[key]).split("\n"):
