@@ -22,9 +22,8 @@ head -n 1 profile.tsv | grep -q '^y	N	' && head -n 1 predicted.tsv | grep -q '^y
 grep -q "^# history .*sf-run .*kolmogorov-overdamped" profile.tsv
 # the sfio block of README.md, with the installed module
 awk '/^### Frames in Python/{p=1} p&&/^```python/{c=1;next} c&&/^```/{exit} c' "$SF_TOP/README.md" > sfio.py
-grep -q 'sys.path.insert(0, "/usr/local/share/sf/python")' sfio.py
-sed "s|/usr/local/share/sf/python|$home/.local/share/sf/python|" sfio.py > sfio-here.py
+grep -q 'sys.path.insert(0, os.path.expanduser("~/.local/share/sf/python"))' sfio.py
 cp init.sf run.sf
-env -i HOME="$home" PATH=/usr/bin:/bin "$SF_PYTHON" sfio-here.py > sfio.out || { cat sfio.out; exit 1; }
+env -i HOME="$home" PATH=/usr/bin:/bin "$SF_PYTHON" sfio.py > sfio.out || { cat sfio.out; exit 1; }
 grep -q '^0 0.0 ' sfio.out
 echo ok
