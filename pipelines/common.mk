@@ -34,7 +34,8 @@ NICE      ?= nice
 TIME      ?= /usr/bin/time
 OUT       ?= out
 SIZE      ?= small
-# -q quiet tools; QUIET= shows each tool's progress (once a second).
+# -q quiet tools; QUIET= shows each tool's progress (on a terminal one line
+# redrawn in place; into a log a line every SF_PROGRESS seconds, man sf.7).
 QUIET     ?= -q
 
 # Where the simulations run: LAUNCH=local (default: here, in parallel with
