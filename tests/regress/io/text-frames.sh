@@ -31,8 +31,20 @@ warnings.simplefilter("ignore")
 sys.path.insert(0, sys.argv[1])
 import numpy as np
 import sfio
-for name in ("kol", "le"):
-    ref, back = sfio.read_frames(name + "-ref.sf"), sfio.read_frames(name + "-back.sf")
+refs = {name: sfio.read_frames(name + "-ref.sf") for name in ("kol", "le")}
+
+
+def pairs(frames_of):
+    """(name, frame the reader saw, sf's frame) for both trajectories, same frame count"""
+    for name, ref in refs.items():
+        got = list(frames_of(name))
+        assert len(got) == len(ref), (name, len(got), len(ref))
+        for g, r in zip(got, ref):
+            yield name, g, r
+
+
+for name, ref in refs.items():
+    back = sfio.read_frames(name + "-back.sf")
     assert len(ref) == len(back) >= 2, name
     for a, b in zip(ref, back):
         # a tilted box goes through LAMMPS's bounding box (lo + min(0, xy), hi + max(0, xy)): the last bit may go
@@ -51,34 +63,24 @@ try:
 except ImportError as e:
     print("SKIP MDAnalysis: module absent (%s)" % e)
 else:
-    for name in ("kol", "le"):
-        ref = sfio.read_frames(name + "-ref.sf")
-        u = mda.Universe(name + ".lammpstrj", format="LAMMPSDUMP")
-        assert u.trajectory.n_frames == len(ref)
-        for ts, r in zip(u.trajectory, ref):
-            assert np.allclose(ts.positions, r["position"], atol=1e-5), name  # float32
-            assert np.allclose(ts.velocities, r["velocity"], atol=1e-6), name
-            assert np.allclose(ts.dimensions[:3], r.box) and ts.data["step"] == r.step, name
-        x = mda.Universe(name + ".xyz", format="XYZ")
-        assert x.trajectory.n_frames == len(ref)
-        for ts, r in zip(x.trajectory, ref):
-            assert np.allclose(ts.positions, r["position"], atol=1e-5), name
+    for name, ts, r in pairs(lambda n: [ts.copy() for ts in mda.Universe(n + ".lammpstrj", format="LAMMPSDUMP").trajectory]):
+        assert np.allclose(ts.positions, r["position"], atol=1e-5), name  # float32
+        assert np.allclose(ts.velocities, r["velocity"], atol=1e-6), name
+        assert np.allclose(ts.dimensions[:3], r.box) and ts.data["step"] == r.step, name
+    for name, ts, r in pairs(lambda n: [ts.copy() for ts in mda.Universe(n + ".xyz", format="XYZ").trajectory]):
+        assert np.allclose(ts.positions, r["position"], atol=1e-5), name
     print("MDAnalysis ok")
 try:
     import ase.io
 except ImportError as e:
     print("SKIP ASE: module absent (%s)" % e)
 else:
-    for name in ("kol", "le"):
-        ref = sfio.read_frames(name + "-ref.sf")
-        frames = ase.io.read(name + ".xyz", index=":", format="extxyz")
-        assert len(frames) == len(ref)
-        for at, r in zip(frames, ref):
-            assert np.array_equal(at.positions, r["position"]), name
-            assert np.array_equal(at.cell.lengths(), r.box) and at.info["Time"] == r.time, name
-            assert np.array_equal(at.arrays["radius"], r["radius"]) and np.array_equal(at.arrays["velocity"], r["velocity"])
-            assert np.array_equal(at.arrays["stress"], r["stress"]) and np.array_equal(at.arrays["sf_species"], r["species"])
-            assert at.info["boundary"] == r.boundary
+    for name, at, r in pairs(lambda n: ase.io.read(n + ".xyz", index=":", format="extxyz")):
+        assert np.array_equal(at.positions, r["position"]), name
+        assert np.array_equal(at.cell.lengths(), r.box) and at.info["Time"] == r.time, name
+        assert np.array_equal(at.arrays["radius"], r["radius"]) and np.array_equal(at.arrays["velocity"], r["velocity"])
+        assert np.array_equal(at.arrays["stress"], r["stress"]) and np.array_equal(at.arrays["sf_species"], r["species"])
+        assert at.info["boundary"] == r.boundary
     print("ASE ok")
 PY
 # LAMMPS's own reader: a data file of the first Kolmogorov frame, read_dump of the
