@@ -120,8 +120,8 @@ enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t 
 #define BAD(...) do { e = sf_err_set(SF_ERR_FORMAT, __VA_ARGS__); goto done; } while (0)
     if ((len = sf_reader_getline(r, &line, &cap)) < 0) BAD("%s: empty LAMMPS data file", name);
     {
-        const char *ts = strstr(line, "timestep = ");
-        if (ts) integer(strtok((char *)ts + 11, " ,\t"), &step);
+        char *ts = strstr(line, "timestep = "), *tok = ts ? strtok(ts + 11, " ,\t") : NULL;
+        if (tok && !integer(tok, &step)) step = 0;
     }
     /* header */
     enum { NONE, ATOMS, VELOCITIES, SKIP } section = NONE;
