@@ -1,7 +1,9 @@
 #include "sf_io.h"
+#include "sf_dump.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -221,6 +223,7 @@ const char *sf_format_name(enum sf_format f)
     case SF_FORMAT_STREAM: return "sf stream";
     case SF_FORMAT_H5MD: return "H5MD";
     case SF_FORMAT_LAMMPS: return "LAMMPS dump";
+    case SF_FORMAT_LAMMPS_DATA: return "LAMMPS data file";
     }
     return "?";
 }
@@ -254,8 +257,10 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
         if ((e = sf_h5md_open_read(&s->h5, path))) goto fail;
     } else if (n == 0) {
         s->format = SF_FORMAT_STREAM; /* empty input: zero frames */
+    } else if ((n = sf_reader_peek(s->reader, &p, 8192)) > 0 && sf_lammps_data_detect(p, n)) {
+        s->format = SF_FORMAT_LAMMPS_DATA;
     } else {
-        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file or LAMMPS dump (unrecognised first bytes)",
+        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file, LAMMPS dump or data file (unrecognised first bytes)",
                        s->name);
         goto fail;
     }
@@ -273,6 +278,7 @@ enum sf_err sf_source_next(struct sf_source *s, struct sf_frame *f)
     switch (s->format) {
     case SF_FORMAT_STREAM: e = sf_stream_read(s->reader, f, s->frames); break;
     case SF_FORMAT_LAMMPS: e = sf_lammps_read(s->reader, f, s->frames); break;
+    case SF_FORMAT_LAMMPS_DATA: e = sf_lammps_data_read(s->reader, f, s->frames); break;
     case SF_FORMAT_H5MD: e = sf_h5md_read_next(s->h5, f); break;
     default: e = sf_err_set(SF_ERR_FORMAT, "unknown format");
     }
@@ -297,6 +303,7 @@ void sf_source_close(struct sf_source *s)
 
 struct sf_sink {
     int h5md;
+    enum sf_dump_kind text; /* LAMMPS dump or extended XYZ (sf_dump.c) */
     struct sf_h5md_writer *h5;
     FILE *fp;       /* stream output (plain) */
     gzFile gz;      /* stream output (gzip) */
@@ -314,6 +321,12 @@ char *sf_io_temp_name(const char *path)
     return t;
 }
 
+int sf_io_is_special(const char *path)
+{
+    struct stat st;
+    return path && stat(path, &st) == 0 && !S_ISREG(st.st_mode);
+}
+
 static int has_suffix(const char *s, const char *suf)
 {
     size_t a = strlen(s), b = strlen(suf);
@@ -328,9 +341,11 @@ enum sf_err sf_sink_open(struct sf_sink **out, const char *path, int flags)
     int to_stdout = !path || !strcmp(path, "-");
     if (!to_stdout) {
         s->path = strdup(path);
-        s->tmp = sf_io_temp_name(path);
+        s->tmp = sf_io_is_special(path) ? strdup(path) : sf_io_temp_name(path); /* /dev/null: no rename */
         if (!s->path || !s->tmp) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto fail; }
         s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
+        int gz;
+        if ((s->text = sf_dump_kind_of(path, &gz)) && gz) flags |= SF_SINK_GZIP;
     }
     if (s->h5md) {
         if ((e = sf_h5md_create(&s->h5, s->tmp))) goto fail;
@@ -371,7 +386,7 @@ enum sf_err sf_sink_write(struct sf_sink *s, const struct sf_frame *f)
     if (s->h5md) return sf_h5md_write(s->h5, f);
     unsigned char *buf;
     size_t len;
-    enum sf_err e = sf_stream_encode(f, &buf, &len);
+    enum sf_err e = s->text ? sf_dump_encode(s->text, f, &buf, &len) : sf_stream_encode(f, &buf, &len);
     if (e) return e;
     int ok;
     if (s->gz) ok = gzwrite(s->gz, buf, (unsigned)len) == (int)len;
@@ -402,7 +417,7 @@ enum sf_err sf_sink_close(struct sf_sink *s)
     } else {
         if (ferror(s->fp) | fclose(s->fp)) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", s->tmp, strerror(errno));
     }
-    if (s->path) {
+    if (s->path && strcmp(s->tmp, s->path)) {
         if (!e && rename(s->tmp, s->path) != 0)
             e = sf_err_set(SF_ERR_IO, "%s: cannot rename into place: %s", s->path, strerror(errno));
         if (e) unlink(s->tmp);
@@ -420,7 +435,7 @@ void sf_sink_abort(struct sf_sink *s)
     else if (s->gz) gzclose(s->gz);
     else if (s->fp == stdout) fflush(stdout);
     else fclose(s->fp);
-    if (s->tmp) unlink(s->tmp);
+    if (s->tmp && s->path && strcmp(s->tmp, s->path)) unlink(s->tmp);
     free(s->path);
     free(s->tmp);
     free(s);
@@ -432,6 +447,10 @@ enum sf_err sf_outfile_open(struct sf_outfile *o, const char *path)
 {
     memset(o, 0, sizeof *o);
     if (!path || !strcmp(path, "-")) { o->fp = stdout; return SF_OK; }
+    if (sf_io_is_special(path)) { /* a device or FIFO (/dev/null): written in place, never renamed over */
+        o->fp = fopen(path, "w");
+        return o->fp ? SF_OK : sf_err_set(SF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    }
     o->path = strdup(path);
     o->tmp = sf_io_temp_name(path);
     if (!o->path || !o->tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
@@ -451,6 +470,8 @@ enum sf_err sf_outfile_commit(struct sf_outfile *o)
     if (!o->fp) return SF_OK;
     if (o->fp == stdout) {
         if (fflush(stdout) != 0 || ferror(stdout)) e = sf_err_set(SF_ERR_IO, "<stdout>: write failed: %s", strerror(errno));
+    } else if (!o->path) {
+        if (ferror(o->fp) | fclose(o->fp)) e = sf_err_set(SF_ERR_IO, "write failed: %s", strerror(errno));
     } else {
         if (ferror(o->fp) | fclose(o->fp)) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", o->path, strerror(errno));
         else if (rename(o->tmp, o->path) != 0) e = sf_err_set(SF_ERR_IO, "%s: cannot rename into place: %s", o->path, strerror(errno));
@@ -465,7 +486,7 @@ enum sf_err sf_outfile_commit(struct sf_outfile *o)
 void sf_outfile_abort(struct sf_outfile *o)
 {
     if (!o->fp) return;
-    if (o->fp != stdout) { fclose(o->fp); unlink(o->tmp); }
+    if (o->fp != stdout) { fclose(o->fp); if (o->tmp) unlink(o->tmp); }
     free(o->path);
     free(o->tmp);
     memset(o, 0, sizeof *o);

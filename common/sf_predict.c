@@ -886,7 +886,7 @@ done:
 static enum sf_err shape_continuation(const struct sf_predict_problem *p, const struct sf_predict_options *o,
                                       struct sf_predict_solution *s, char *path, size_t cap)
 {
-    const int n = p->n, m = 2 * n + 1;
+    const int n = p->n;
     struct sf_predict_problem q = *p;
     double *ff = malloc(2 * (size_t)n * sizeof *ff);
     struct sf_predict_solution cur;

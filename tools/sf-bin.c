@@ -1,6 +1,5 @@
 /* sf-bin: frames -> coarse-grained profile table with standard errors (SPEC §4). */
 #include <getopt.h>
-#include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,9 +25,11 @@ static void usage(FILE *fp)
 "  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
-            "  -o, --output FILE      write the table to FILE instead of stdout\n"
-            "      --h5 FILE          also write the profile as HDF5 datasets in FILE\n"
+            "  -o, --output FILE      write the table to FILE instead of stdout (.h5: HDF5)\n"
+            "      --h5 FILE          also write the profile as HDF5 in FILE\n"
             "      --scene FILE       scene to use instead of the one the frames carry\n"
+            "      --dt DT            LAMMPS dumps without ITEM: TIME: time = step x DT (needed\n"
+            "                         with --skip-strain)\n"
             "      --viscosity ETA    eta for J and Theta (default: the scene's, else 1)\n"
             "      --drag-radius R    own|small: radius in the drag sum (default: the scene's)\n"
             "      --centreline Y     where sigma_xy_drag = 0 [a] (default: first sign\n"
@@ -81,78 +82,10 @@ static void fmt_num(char *buf, size_t n, double v)
     else snprintf(buf, n, "-");
 }
 
-static int h5_string_attr(hid_t obj, const char *name, const char *value)
-{
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, strlen(value) + 1);
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-    int ok = a >= 0 && H5Awrite(a, type, value) >= 0;
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-    return ok;
-}
-
-/* /profile/<column> (f64, NaN = undefined, attribute unit) and /profile
- * attributes for the metadata (repeated keys joined with newlines). */
-static enum sf_err write_h5(const char *path, const struct sf_table *t)
-{
-    char *tmp = sf_io_temp_name(path);
-    if (!tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (file < 0) { free(tmp); return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path); }
-    int ok = 1;
-    hid_t g = H5Gcreate2(file, "/profile", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    ok = g >= 0;
-    double *col = malloc((t->n_rows ? t->n_rows : 1) * sizeof *col);
-    if (!col) ok = 0;
-    hsize_t dims[1] = {t->n_rows};
-    for (size_t c = 0; ok && c < t->n_columns; c++) {
-        for (size_t r = 0; r < t->n_rows; r++) col[r] = t->data[r * t->n_columns + c];
-        hid_t space = H5Screate_simple(1, dims, NULL);
-        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-        ok = d >= 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col) >= 0 &&
-             h5_string_attr(d, "unit", t->units[c]);
-        if (d >= 0) H5Dclose(d);
-        H5Sclose(space);
-    }
-    free(col);
-    for (size_t i = 0; ok && i < t->n_meta; i++) {
-        const char *key = t->meta[i].key;
-        int seen = 0;
-        for (size_t j = 0; j < i; j++) seen |= !strcmp(t->meta[j].key, key);
-        if (seen) continue;
-        size_t len = 1;
-        for (size_t j = i; j < t->n_meta; j++)
-            if (!strcmp(t->meta[j].key, key)) len += strlen(t->meta[j].value) + 1;
-        char *v = calloc(len, 1);
-        if (!v) { ok = 0; break; }
-        for (size_t j = i; j < t->n_meta; j++)
-            if (!strcmp(t->meta[j].key, key)) {
-                if (*v) strcat(v, "\n");
-                strcat(v, t->meta[j].value);
-            }
-        ok = h5_string_attr(g, key, v);
-        free(v);
-    }
-    if (ok) ok = h5_string_attr(g, "undefined", "NaN marks an undefined value ('-' in the table)");
-    if (g >= 0) H5Gclose(g);
-    if (H5Fclose(file) < 0) ok = 0;
-    if (!ok || rename(tmp, path) != 0) {
-        remove(tmp);
-        free(tmp);
-        return sf_err_set(SF_ERR_IO, "%s: cannot write the HDF5 profile", path);
-    }
-    free(tmp);
-    return SF_OK;
-}
-
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-bin", argc, argv);
-    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES };
+    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_DT };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
         {"blocks", required_argument, 0, 'n'},
@@ -165,13 +98,14 @@ int main(int argc, char **argv)
         {"drag-radius", required_argument, 0, O_DRAG},
         {"centreline", required_argument, 0, O_CENTRE},
         {"batches", required_argument, 0, O_BATCHES},
+        {"dt", required_argument, 0, O_DT},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_bin_config cfg;
     sf_bin_config_defaults(&cfg);
     const char *output = NULL, *h5 = NULL, *scene_path = NULL;
     long skip = 0, batches = 32;
-    double skip_strain = 0;
+    double skip_strain = 0, lammps_dt = 0;
     int bad = 0, c;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
@@ -192,6 +126,7 @@ int main(int argc, char **argv)
         case 'o': output = optarg; break;
         case O_H5: h5 = optarg; break;
         case O_SCENE: scene_path = optarg; break;
+        case O_DT: pe = sf_parse_positive(optarg, "--dt", &lammps_dt); if (!pe) sf_lammps_set_timestep(lammps_dt); break;
         case O_VISC: pe = sf_parse_positive(optarg, "--viscosity", &cfg.viscosity); break;
         case O_DRAG:
             if (!strcmp(optarg, "own")) cfg.drag_small = 0;
@@ -204,7 +139,7 @@ int main(int argc, char **argv)
             if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
             break;
         default:
-            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longopts);
             bad = 1;
             break;
         }
@@ -217,7 +152,10 @@ int main(int argc, char **argv)
     cfg.max_batches = (int)batches;
     char *scene_text = NULL;
     if (scene_path) {
-        scene_text = slurp(scene_path);
+        char *found = sf_scene_find(scene_path);
+        if (!found) return sf_log_fail(SF_ERR_USAGE);
+        scene_text = slurp(found);
+        free(found);
         if (!scene_text) {
             sf_log_error("%s: cannot read the scene file", scene_path);
             return 2;
@@ -235,6 +173,7 @@ int main(int argc, char **argv)
     sf_tool_catch_signals();
 
     int n_inputs = argc - optind;
+    sf_tool_progress_upstream(n_inputs ? argv[optind] : NULL);
     const char *stdin_name = "-";
     const char **inputs = n_inputs ? (const char **)(argv + optind) : &stdin_name;
     if (!n_inputs) n_inputs = 1;
@@ -263,6 +202,11 @@ int main(int argc, char **argv)
             index++;
             if ((long)index <= skip) continue;
             if (skip_strain > 0) {
+                if (!(lammps_dt > 0) && sf_frame_meta_get(&f, "sf.lammps_dt")) {
+                    e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: a LAMMPS dump without ITEM: TIME; give --dt (the "
+                                   "LAMMPS timestep) so that time = step x dt", what);
+                    break;
+                }
                 if (!isfinite(rate)) rate = strain_rate(&f, scene_text);
                 if (!isfinite(rate)) {
                     e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: no shear rate or scene to measure strain", what);
@@ -276,7 +220,9 @@ int main(int argc, char **argv)
             if (e) break;
             used++;
             total++;
-            if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", total);
+            if (sf_tool_progress_due())
+                sf_tool_progress("%zu frames, %.3g frames/s, input %d/%d", total,
+                                 (double)total / (sf_tool_now() - t_start + 1e-9), in + 1, n_inputs);
         }
         if (!e && !used && !interrupted)
             sf_log_warn("%s: no frames left after --skip/--skip-strain", sf_source_name(src));
@@ -312,16 +258,8 @@ int main(int argc, char **argv)
     free(scene_text);
     if (e) { sf_table_free(&t); return sf_log_fail(e); }
 
-    struct sf_outfile out;
-    e = sf_outfile_open(&out, output);
-    if (e) { sf_table_free(&t); return sf_log_fail(e); }
-    sf_table_write_magic(out.fp);
-    /* a history made of several lines: one metadata line each */
-    for (size_t i = 0; i < t.n_meta; i++) sf_table_write_meta(out.fp, t.meta[i].key, t.meta[i].value);
-    sf_table_write_columns(out.fp, t.n_columns, (const char *const *)t.names, (const char *const *)t.units);
-    for (size_t r = 0; r < t.n_rows; r++) sf_table_write_row(out.fp, t.n_columns, t.data + r * t.n_columns);
-    e = sf_outfile_commit(&out);
-    if (!e && h5) e = write_h5(h5, &t);
+    e = sf_table_save(output, "profile", &t);
+    if (!e && h5) e = sf_table_write_h5(h5, "profile", &t);
     sf_table_free(&t);
     if (e) return sf_log_fail(e);
     char pm[32], pcv[32], mb[32], cl[32];

@@ -28,7 +28,8 @@ static void usage(FILE *fp)
             "sf-bin profile tables (stdin when none or '-'); each table is one group.\n"
             "Writes a law file (man sf-law.5) to stdout or -o FILE.\n"
             "  -o, --output FILE        law file (default stdout)\n"
-            "  -c, --collapse FILE      also write the collapse table (both sides of each relation per block)\n"
+            "  -c, --collapse FILE      also write the collapse table (both sides of each relation per\n"
+            "                           block; .h5: HDF5)\n"
             "      --law paper|FILE     write the paper's published constants (or the law read from\n"
             "                           FILE, validated) and exit\n"
             "  -f, --fit LIST           what to fit, comma-separated: 1, 2, 3, mu_power, mu_J, phi_power,\n"
@@ -204,7 +205,10 @@ static int parse(int argc, char **argv, struct options *o)
         case 'c': o->collapse = optarg; break;
         case OPT_LAW:
             if (!strcmp(optarg, "paper")) o->law_paper = 1;
-            else o->law_file = optarg;
+            else {
+                o->law_file = optarg;
+                note(sf_tool_check_choice_file("--law", optarg, "paper or a law file (man sf-law.5)"), &n_errors);
+            }
             break;
         case 'f':
             if (default_fit) { memset(o->fit, 0, sizeof o->fit); default_fit = 0; }
@@ -273,10 +277,8 @@ static int parse(int argc, char **argv, struct options *o)
             else if (!strcmp(optarg, "bootstrap")) o->sigma_bootstrap = 1;
             else { sf_log_error("--sigma: expected jacobian or bootstrap, got '%s'", optarg); n_errors++; }
             break;
-        case ':': sf_log_error("%s: missing value", argv[optind - 1]); n_errors++; break;
         default:
-            if (optopt && optopt < 0x1000) sf_log_error("-%c: unknown option", optopt);
-            else sf_log_error("%s: unknown option", argv[optind - 1]);
+            sf_tool_option_error(opt, argv, longs);
             n_errors++;
             break;
         }
@@ -646,8 +648,8 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
 static enum sf_err write_collapse(const struct options *o, struct group *gs, int ng, const struct blocks *all,
                                   const struct sf_law *law, int unit)
 {
-    struct sf_outfile of;
-    enum sf_err e = sf_outfile_open(&of, o->collapse);
+    struct sf_table_out of;
+    enum sf_err e = sf_table_out_open(&of, o->collapse, "collapse");
     if (e) return e;
     FILE *fp = of.fp;
     sf_table_write_magic(fp);
@@ -700,8 +702,7 @@ static enum sf_err write_collapse(const struct options *o, struct group *gs, int
         row[13] = law->continuous ? (r1 >= r2 ? 1 : 2) : (b->J > Js ? 1 : 2);
         sf_table_write_row(fp, NC, row);
     }
-    if (ferror(fp)) { sf_outfile_abort(&of); return sf_err_set(SF_ERR_IO, "%s: write failed", o->collapse); }
-    return sf_outfile_commit(&of);
+    return sf_table_out_commit(&of);
 }
 
 static void report(const struct fitted *f, enum sf_fit_relation rel)

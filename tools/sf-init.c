@@ -27,8 +27,9 @@ static void usage(FILE *fp)
             "write it as one frame to stdout (sf stream) or FILE (.h5: H5MD).\n"
             "  -b, --box LX,LY,LZ       box edges [a] (default 20,50,20)\n"
             "  -p, --phi PHI            target volume fraction in (0, 0.74) (default 0.60)\n"
-            "  -n, --count N            number of particles; with --phi the box is scaled\n"
-            "                           (aspect kept) so that N particles give PHI\n"
+            "  -n, --count N            number of particles; the box is scaled (aspect kept)\n"
+            "                           so that N particles give PHI (also the default PHI);\n"
+            "                           with --box and no --phi the box stays and phi follows\n"
             "  -r, --ratio R            large/small radius ratio >= 1 (default 1.4)\n"
             "  -f, --large-fraction F   number fraction of large spheres (default 0.5)\n"
             "  -s, --seed S             random seed, unsigned integer (default 1)\n"
@@ -42,7 +43,8 @@ static void usage(FILE *fp)
             "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3; harmonics:\n"
             "                           K sum_m A_m sin(2 pi n_m y/Ly + P_m)\n"
             "      --modes N:A[:P],...  harmonics: the modes (e.g. 1:1,2:0.3; phase P in degrees)\n"
-            "  -o, --output FILE        output file (default stdout)\n"
+            "  -o, --output FILE        output file (default stdout; .h5: H5MD; .lammpstrj, .xyz:\n"
+            "                           LAMMPS dump, extended XYZ)\n"
             "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP);
 }
 
@@ -60,6 +62,7 @@ enum {
 struct options {
     struct sf_pack_params pack;
     int have_phi;
+    int have_box;
     long count;               /* 0: from phi */
     const char *flow_name;    /* NULL: rest or shear */
     double shear_rate;        /* [1/time] */
@@ -142,7 +145,7 @@ static int parse(int argc, char **argv, struct options *o)
             continue;
         }
         switch (opt) {
-        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); break;
+        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); o->have_box = 1; break;
         case 'p': {
             enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi", &x);
             if (!e && !(x > 0 && x < PHI_LIMIT))
@@ -192,15 +195,8 @@ static int parse(int argc, char **argv, struct options *o)
         }
         case 'o': o->output = optarg; break;
         case 'z': o->gzip = 1; break;
-        case ':':
-            sf_log_error("%s: missing value", argv[optind - 1]);
-            n_errors++;
-            break;
         default:
-            if (optopt && optopt < 0x1000)
-                sf_log_error("-%c: unknown option", optopt);
-            else
-                sf_log_error("%s: unknown option", argv[optind - 1]);
+            sf_tool_option_error(opt, argv, longs);
             n_errors++;
             break;
         }
@@ -239,12 +235,13 @@ static int parse(int argc, char **argv, struct options *o)
         fprintf(stderr, "%s: %d problem%s; try 'sf-init --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
         return 2;
     }
-    /* geometry: with both -n and --phi scale the box; with -n alone check phi */
+    /* geometry: -n scales the box (aspect kept) to give phi, the default phi
+     * too; only -n with --box and no --phi keeps the box, and phi follows */
     struct sf_pack_params *p = &o->pack;
     if (o->count > 0) {
         size_t n = (size_t)o->count, n_large = sf_pack_n_large(n, p->large_fraction);
         double V = p->box[0] * p->box[1] * p->box[2];
-        if (o->have_phi) {
+        if (o->have_phi || !o->have_box) {
             double c = cbrt(sf_pack_phi(n, n_large, p->ratio, V) / p->phi);
             for (int d = 0; d < 3; d++) p->box[d] *= c;
             V = p->box[0] * p->box[1] * p->box[2];
@@ -273,7 +270,8 @@ static int on_progress(void *ctx, const struct sf_pack_status *s)
     if (s->step == 0)
         sf_log_verbose("stage %d/%d: phi %.6f, largest overlap %.3g a after %ld steps so far", s->stage, s->n_stages,
                        s->phi, s->max_overlap, s->total_steps);
-    if (sf_tool_now() - pc->start >= 1.0 && sf_tool_progress_due())
+    (void)pc;
+    if (sf_tool_progress_due())
         sf_tool_progress("stage %d/%d, phi %.4f, step %ld, largest overlap %.3g a", s->stage, s->n_stages, s->phi, s->step,
                          s->max_overlap);
     return 0;

@@ -27,7 +27,8 @@ static void usage(FILE *fp)
             "      --every-strain S  write a frame whenever the strain max|du_inf/dy| t crosses a multiple of S\n"
             "      --initial      also write the starting frame\n"
             "  -i, --input FILE   read frames from FILE instead of stdin (needed for H5MD)\n"
-            "  -o, --output FILE  write to FILE (.h5 = H5MD) instead of stdout\n"
+            "  -o, --output FILE  write to FILE instead of stdout (.h5: H5MD; .lammpstrj, .xyz:\n"
+            "                     LAMMPS dump, extended XYZ for viewers, man sf-frame.5)\n"
             "      --dt DT        timestep (overrides the scene's dt and dt_over_tau_lub)\n"
             "      --force        run even when dt is above the stability limit\n"
             "  -j, --threads N    OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
@@ -71,6 +72,7 @@ int main(int argc, char **argv)
     int force = 0, initial = 0, bad = 0, n_len = 0, n_every = 0;
     const char *input = NULL, *output = NULL;
     int opt;
+    opterr = 0;
     while ((opt = getopt_long(argc, argv, "n:e:i:o:j:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
         if (sf_tool_common_option(opt, &finished)) {
@@ -95,7 +97,7 @@ int main(int argc, char **argv)
         case OPT_FORCE: force = 1; break;
         case 'j': e = sf_parse_long(optarg, 1, 4096, "--threads", &threads); break;
         case OPT_LIST: list_effects(); return sf_io_close_stdout() ? 1 : 0;
-        default: bad = 1; break;
+        default: sf_tool_option_error(opt, argv, longopts); bad = 1; break;
         }
         if (e) { sf_log_error("%s", sf_err_message()); bad = 1; }
     }
@@ -240,14 +242,15 @@ int main(int argc, char **argv)
             double now = sf_tool_now(), el = now - t0, rate = (double)s / (el > 0 ? el : 1e-9);
             double run = eng->time - time0; /* engine time: right for adaptive dt too */
             double eta = t_end < HUGE_VAL ? (run > 0 ? (t_end - eng->time) / run * el : 0.0) : (double)(total - s) / rate;
-            char of[48] = "";
+            double done_frac = t_end < HUGE_VAL ? run / (t_end - time0) : (double)s / (double)total;
+            char of[48] = "", etab[32];
             /* the frame's step counter runs on from the input; the count is this run's */
             if (t_end == HUGE_VAL) snprintf(of, sizeof of, " (%lld/%lld)", s, total);
-            sf_tool_progress("step %lld%s strain %.4g rate %.3g steps/s (%.3g particle-steps/s) ETA %.0f s max "
+            sf_tool_progress("%.0f%%, strain %.4g, %s, %.3g steps/s (%.3g particle-steps/s), step %lld%s, max "
                              "overlap %.3g a%s%s",
-                             (long long)eng->step, of, gmax * run, rate, rate * (double)eng->n, eta,
-                             eng->max_overlap / eng->a_small, eng->integrator_status[0] ? ", " : "",
-                             eng->integrator_status);
+                             100 * done_frac, gmax * run, sf_tool_eta(eta, etab), rate, rate * (double)eng->n,
+                             (long long)eng->step, of, eng->max_overlap / eng->a_small,
+                             eng->integrator_status[0] ? ", " : "", eng->integrator_status);
         }
         if ((s & 63) == 0) {
             double now = sf_tool_now();

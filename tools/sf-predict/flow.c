@@ -71,6 +71,7 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
     int n_ok = 0, n_fail = 0;
     struct sf_predict_options bo = *po;
     bo.starts = 1;
+    double t_bands = sf_tool_now();
     for (int s = 0; s < o->bands && !sf_tool_interrupted(); s++) {
         struct sf_law sl;
         law_sampler_next(ls, &sl);
@@ -102,7 +103,12 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
         }
         if (ok) n_ok++;
         else n_fail++;
-        if (sf_tool_progress_due()) sf_tool_progress("bands: %d/%d samples (%d failed)", s + 1, o->bands, n_fail);
+        if (sf_tool_progress_due()) {
+            char eta[32];
+            double el = sf_tool_now() - t_bands;
+            sf_tool_progress("bands: %d/%d samples (%d failed), %s", s + 1, o->bands, n_fail,
+                             sf_tool_eta(el / (s + 1) * (o->bands - s - 1), eta));
+        }
     }
     if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
     band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
@@ -249,14 +255,14 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
 static void write_all(const struct opts *o, const struct sf_predict_problem *p, struct sf_predict_solution *all,
                       int n_all, int n_full)
 {
-    struct sf_outfile out;
-    if (sf_outfile_open(&out, o->all_solutions)) {
+    struct sf_table_out out;
+    if (sf_table_out_open(&out, o->all_solutions, "solutions")) {
         sf_log_fail(sf_err_wrap(SF_ERR_IO, "--all-solutions"));
         return;
     }
     double *buf = malloc(sizeof(double) * 6 * (size_t)n_full);
     if (!buf) {
-        sf_outfile_abort(&out);
+        sf_table_out_abort(&out);
         return;
     }
     sf_table_write_magic(out.fp);
@@ -278,5 +284,5 @@ static void write_all(const struct opts *o, const struct sf_predict_problem *p, 
         }
     }
     free(buf);
-    if (sf_outfile_commit(&out)) sf_log_fail(sf_err_wrap(SF_ERR_IO, "--all-solutions"));
+    if (sf_table_out_commit(&out)) sf_log_fail(sf_err_wrap(SF_ERR_IO, "--all-solutions"));
 }

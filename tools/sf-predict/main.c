@@ -66,7 +66,7 @@ static void usage(FILE *fp)
             "      --comparison FILE    with --compare: the block-by-block comparison as a table\n"
             "      --derive-forcing TABLE  paper: write the forcing y u that balances the profile\n"
             "                           phi(y) of TABLE (manufactured solutions), then exit\n"
-            "  -o, --output FILE        output table (default stdout)\n" SF_TOOL_COMMON_HELP);
+            "  -o, --output FILE        output table (default stdout; .h5: HDF5)\n" SF_TOOL_COMMON_HELP);
 }
 
 /* ---- small shared pieces ------------------------------------------------------ */
@@ -94,7 +94,7 @@ void meta_add(struct meta_list *m, const char *key, const char *fmt, ...)
 void meta_num(struct meta_list *m, const char *key, double v)
 {
     if (isfinite(v)) meta_add(m, key, "%.17g", v);
-    else meta_add(m, key, "-");
+    else meta_add(m, key, "nan"); /* undefined, as in the table body */
 }
 
 void meta_free(struct meta_list *m)
@@ -330,8 +330,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         case O_ALL: o->all_solutions = optarg; break;
         case 'o': o->output = optarg; break;
         default:
-            if (optopt) fprintf(stderr, PROG ": error: -%c: unknown option or missing argument\n", optopt);
-            else fprintf(stderr, PROG ": error: %s: unknown option or missing argument\n", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longs);
             bad = 1;
             break;
         }
@@ -461,8 +460,8 @@ static enum sf_err make_forcing(const char *spec, double Ly, struct sf_flow *flo
         return sf_flow_set_harmonics(flow, spec, "--forcing");
     }
     if (access(spec, F_OK) != 0)
-        return sf_err_set(SF_ERR_USAGE, "--forcing: expected sin, sin3, harmonics N:A[:P],... or a table file, got "
-                                        "'%s' (no such file)", spec);
+        return sf_err_set(SF_ERR_USAGE, "--forcing: expected sin, sin3, harmonics N:A[:P],... or a file of two columns "
+                                        "y u, got '%s' (no such name or file)", spec);
     return sf_err_wrap(read_forcing_table(spec, Ly, flow), "--forcing");
 }
 
@@ -528,7 +527,7 @@ static void write_comparison_meta(struct meta_list *meta, const struct sf_profil
             meta_add(meta, key, "rms %.17g max %.17g n %ld%s", c->rms[q], c->max[q], c->n[q],
                      q == SF_COMPARE_U ? " (u/kappa against u/Lambda, A = 1)" : "");
         else
-            meta_add(meta, key, "- (no data)");
+            meta_add(meta, key, "nan (no data)");
         if (isfinite(c->rel_rms[q])) {
             snprintf(key, sizeof key, "compare_%s_relative", sf_compare_name(q));
             meta_add(meta, key, "rms %.17g max %.17g", c->rel_rms[q], c->rel_max[q]);
@@ -545,8 +544,8 @@ static void write_comparison_meta(struct meta_list *meta, const struct sf_profil
 
 static enum sf_err write_comparison(const char *path, const struct sf_profile *pr, const struct sf_compare_result *c)
 {
-    struct sf_outfile out;
-    enum sf_err e = sf_outfile_open(&out, path);
+    struct sf_table_out out;
+    enum sf_err e = sf_table_out_open(&out, path, "comparison");
     if (e) return e;
     sf_table_write_magic(out.fp);
     sf_table_write_meta(out.fp, "tool", PROG);
@@ -591,14 +590,14 @@ static enum sf_err write_comparison(const char *path, const struct sf_profile *p
         }
         sf_table_write_row(out.fp, (size_t)k, row);
     }
-    return sf_outfile_commit(&out);
+    return sf_table_out_commit(&out);
 }
 
 static enum sf_err write_table(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
                                const struct pr_out *r, const struct meta_list *meta)
 {
-    struct sf_outfile out;
-    enum sf_err e = sf_outfile_open(&out, o->output);
+    struct sf_table_out out;
+    enum sf_err e = sf_table_out_open(&out, o->output, "prediction");
     if (e) return e;
     FILE *fp = out.fp;
     char buf[128];
@@ -616,7 +615,7 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
             snprintf(v, sizeof v, "%.17g", law->value[i]);
             sf_table_write_meta(fp, buf, v);
         } else {
-            sf_table_write_meta(fp, buf, "-");
+            sf_table_write_meta(fp, buf, "nan");
         }
     }
     sf_table_write_meta(fp, "closure", cl->continuous ? "continuous (max of both branches)"
@@ -660,7 +659,7 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
             }
         sf_table_write_row(fp, (size_t)nc, row);
     }
-    return sf_outfile_commit(&out);
+    return sf_table_out_commit(&out);
 }
 
 int main(int argc, char **argv)
@@ -680,7 +679,8 @@ int main(int argc, char **argv)
     enum sf_err e;
     if (!strcmp(o.law, "paper")) sf_law_paper(&law);
     else if (access(o.law, F_OK) != 0)
-        return sf_log_fail(sf_err_set(SF_ERR_USAGE, "--law: expected paper or a law file, got '%s' (no such file)", o.law));
+        return sf_log_fail(sf_err_set(SF_ERR_USAGE, "--law: expected paper or a law file (man sf-law.5), got '%s' (no such "
+                                                    "name or file)", o.law));
     else if ((e = sf_law_read(o.law, &law)))
         return sf_log_fail(sf_err_wrap(e, "--law"));
     struct sf_closure cl;

@@ -41,6 +41,7 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
     double *hi = lo + nq * n + 1;
     int n_ok = 0, n_fail = 0;
     char path[256];
+    double t_bands = sf_tool_now();
     for (int s = 0; s < o->bands && !sf_tool_interrupted(); s++) {
         struct sf_law sl;
         law_sampler_next(ls, &sl);
@@ -69,7 +70,12 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
         }
         row[nq * n] = r.Lambda;
         n_ok++;
-        if (sf_tool_progress_due()) sf_tool_progress("bands: %d/%d samples (%d failed)", s + 1, o->bands, n_fail);
+        if (sf_tool_progress_due()) {
+            char eta[32];
+            double el = sf_tool_now() - t_bands;
+            sf_tool_progress("bands: %d/%d samples (%d failed), %s", s + 1, o->bands, n_fail,
+                             sf_tool_eta(el / (s + 1) * (o->bands - s - 1), eta));
+        }
     }
     if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
     band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
@@ -219,7 +225,9 @@ int derive_forcing(const struct opts *o, const struct sf_closure *cl, const stru
     }
     pr_balancing_forcing(&m, phi, Lf);
     struct sf_outfile out;
-    if ((e = sf_outfile_open(&out, o->output))) return sf_log_fail(e);
+    if (sf_table_path_is_h5(o->output))
+        e = sf_err_set(SF_ERR_USAGE, "--derive-forcing: writes a two-column text file (y u), not HDF5: '%s'", o->output);
+    if (e || (e = sf_outfile_open(&out, o->output))) return sf_log_fail(e);
     char *h = history_line();
     fprintf(out.fp, "# forcing that balances the phi(y) of %s (Lambda = 1)\n", o->derive);
     if (h) fprintf(out.fp, "# history %s\n", h);

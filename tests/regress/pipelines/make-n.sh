@@ -8,7 +8,7 @@ for p in 0.48 0.55 0.63; do grep -q "o/hom/phi$p.tsv" hom.txt || { echo "homogen
 grep -q 'o/hom/phi0.58/r2.sf' hom.txt
 ! grep -q 'o/hom/phi0.58/r3.sf' hom.txt
 # two stages: equilibration (skip strain 1, its last frame only) then the sampled 3 strain units
-grep -q 'sf-run .*--strain 1 --every-strain 0.02 -i o/hom/phi0.58/r1.init.sf' hom.txt
+grep -q 'sf-run .*--strain 1 --every-strain 0.02 --initial -i o/hom/phi0.58/r1.init.sf' hom.txt
 grep -q 'sf-run .*--strain 3 --every-strain 0.02 -i o/hom/phi0.58/r1.eq.sf' hom.txt
 grep -q 'integrator overdamped' hom.txt
 grep -q 'sf-bin .*-n 1 ' hom.txt
