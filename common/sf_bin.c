@@ -151,6 +151,86 @@ enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt,
 }
 
 /* ------------------------------------------------------------------ */
+/* assignment: sphere–slab volumes and kernels                         */
+
+double sf_bin_slab_fraction(double a, double lo, double hi)
+{
+    /* the volume fraction below height t is 1/2 + (3u - u^3)/4, u = t/a in [-1, 1];
+     * the difference is written so that a thin slab loses no digits */
+    double u0 = fmax(-1.0, fmin(1.0, lo / a)), u1 = fmax(-1.0, fmin(1.0, hi / a));
+    if (!(u1 > u0)) return 0.0;
+    return (u1 - u0) * (3.0 - (u1 * u1 + u1 * u0 + u0 * u0)) / 4.0;
+}
+
+/* [a] the standard deviation of the Gaussian before truncation at 3 sg, chosen so that
+ * the truncated kernel has the variance W^2/12: truncation leaves sg^2 (1 - 6 phi(3)/erf(3/sqrt 2)) */
+static double gauss_sigma(double W)
+{
+    double kappa = 1.0 - 6.0 * exp(-4.5) / sqrt(2 * M_PI) / erf(3.0 / M_SQRT2);
+    return W / sqrt(12.0 * kappa);
+}
+
+double sf_bin_kernel_support(enum sf_bin_kernel k, double W)
+{
+    return k == SF_BIN_KERNEL_GAUSS ? 3.0 * gauss_sigma(W) : W * sqrt(7.0 / 8.0);
+}
+
+/* the 1D Lucy kernel of half-support c, normalised: (5/(4c)) (1 + 3u)(1 - u)^3, u = |t|/c < 1 */
+static double lucy(double t, double c)
+{
+    double u = fabs(t) / c;
+    if (u >= 1) return 0;
+    double v = 1 - u;
+    return 5.0 / (4.0 * c) * (1 + 3 * u) * v * v * v;
+}
+
+/* int_lo^hi (a^2 - s^2) lucy(d - s) ds on a piece where d - s keeps its sign:
+ * the integrand is a polynomial of degree 6, so 4-point Gauss–Legendre is exact */
+static double lucy_piece(double a, double c, double d, double lo, double hi)
+{
+    static const double x[4] = {-0.86113631159405257522, -0.33998104358485626480, 0.33998104358485626480,
+                                0.86113631159405257522};
+    static const double w[4] = {0.34785484513745385737, 0.65214515486254614263, 0.65214515486254614263,
+                                0.34785484513745385737};
+    if (!(hi > lo)) return 0;
+    double m = 0.5 * (lo + hi), h = 0.5 * (hi - lo), s = 0;
+    for (int i = 0; i < 4; i++) {
+        double y = m + h * x[i];
+        s += w[i] * (a * a - y * y) * lucy(d - y, c);
+    }
+    return s * h;
+}
+
+/* Phi(u2) - Phi(u1) for u1 <= u2, from the tail that keeps the digits */
+static double normal_mass(double u1, double u2)
+{
+    if (u1 >= 0) return 0.5 * (erfc(u1 / M_SQRT2) - erfc(u2 / M_SQRT2));
+    if (u2 <= 0) return 0.5 * (erfc(-u2 / M_SQRT2) - erfc(-u1 / M_SQRT2));
+    return 0.5 * (erf(u2 / M_SQRT2) - erf(u1 / M_SQRT2));
+}
+
+double sf_bin_kernel_profile(enum sf_bin_kernel k, double W, double a, double d)
+{
+    double c = sf_bin_kernel_support(k, W);
+    double lo = fmax(-a, d - c), hi = fmin(a, d + c);
+    if (!(hi > lo)) return 0;
+    double norm = 3.0 / (4.0 * a * a * a);
+    if (k == SF_BIN_KERNEL_LUCY) {
+        double mid = fmin(fmax(d, lo), hi);
+        return norm * (lucy_piece(a, c, d, lo, mid) + lucy_piece(a, c, d, mid, hi));
+    }
+    /* Gaussian of standard deviation sg truncated at 3 sg: with s = d + sg u,
+     * a^2 - s^2 = (a^2 - d^2) - 2 d sg u - sg^2 u^2 against the standard normal
+     * density over [u1, u2]: moments I0, I1, I2 in closed form */
+    double sg = gauss_sigma(W);
+    double u1 = (lo - d) / sg, u2 = (hi - d) / sg;
+    double p1 = exp(-0.5 * u1 * u1) / sqrt(2 * M_PI), p2 = exp(-0.5 * u2 * u2) / sqrt(2 * M_PI);
+    double I0 = normal_mass(u1, u2), I1 = p1 - p2, I2 = I0 + u1 * p1 - u2 * p2;
+    double v = norm / erf(3.0 / M_SQRT2) * ((a * a - d * d) * I0 - 2 * d * sg * I1 - sg * sg * I2);
+    return v > 0 ? v : 0;
+}
+
+/* ------------------------------------------------------------------ */
 /* profiles                                                            */
 
 enum { Q_N, Q_VOL, Q_UX, Q_UY, Q_UZ, Q_PXX, Q_PYY, Q_PZZ, Q_PXY, Q_PXZ, Q_PYZ, Q_DU, Q_DUN, Q_DRAG, NQ };
@@ -172,12 +252,17 @@ struct acc {
     double sum_jump;  /* sum over frames of the LE velocity jump shear_rate*Ly */
 };
 
+/* the weight of a particle in the unwrapped block j (block j mod n_blocks) */
+struct wgt { long j; double f; };
+
 struct sf_bin {
     struct sf_bin_config cfg;
     int started;
     double box[3];
     size_t n_blocks;
     double Vb;               /* [a^3] */
+    double kernel_width;     /* [a] W (assign kernel) */
+    double kernel_support;   /* [a] half-support of the kernel */
     int has_stress, has_du, boundary;
     struct sf_scene scene;
     int scene_ok;
@@ -196,6 +281,8 @@ struct sf_bin {
     size_t n_batch;          /* index of the batch being filled */
     size_t batch_len;        /* frames per batch */
     double *frame_q;         /* scratch, one frame */
+    struct wgt *w;           /* scratch, particle weights */
+    size_t w_cap;
     struct sf_bin_summary summary;
 };
 
@@ -223,6 +310,10 @@ void sf_bin_config_defaults(struct sf_bin_config *c)
     c->drag_small = -1;
     c->scene = NULL;
     c->centreline = NAN;
+    c->assign = SF_BIN_ASSIGN_CENTRE;
+    c->kernel = SF_BIN_KERNEL_LUCY;
+    c->kernel_width = NAN;
+    c->velocity_weight = SF_BIN_WEIGHT_NUMBER;
 }
 
 enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
@@ -232,6 +323,11 @@ enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
         return sf_err_set(SF_ERR_USAGE, "block width %g: expected a positive number", c->block_width);
     if (c->max_batches < 4 || c->max_batches % 2)
         return sf_err_set(SF_ERR_USAGE, "batches %d: expected an even number >= 4", c->max_batches);
+    if (!isnan(c->kernel_width) && (!(c->kernel_width > 0) || !isfinite(c->kernel_width)))
+        return sf_err_set(SF_ERR_USAGE, "kernel width %g: expected a positive number", c->kernel_width);
+    if ((unsigned)c->assign > SF_BIN_ASSIGN_KERNEL || (unsigned)c->kernel > SF_BIN_KERNEL_GAUSS ||
+        (unsigned)c->velocity_weight > SF_BIN_WEIGHT_VOLUME)
+        return sf_err_set(SF_ERR_USAGE, "an assignment, kernel or weight out of range");
     struct sf_bin *b = calloc(1, sizeof *b);
     if (!b) return sf_err_set(SF_ERR_NOMEM, "out of memory");
     b->cfg = *c;
@@ -263,6 +359,20 @@ static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const c
         return sf_err_set(SF_ERR_USAGE, "%s: block width %g does not divide Ly = %g", what, w, Ly);
     b->n_blocks = (size_t)nbr;
     b->Vb = f->box[0] * w * f->box[2];
+    if (b->cfg.assign == SF_BIN_ASSIGN_KERNEL) {
+        b->kernel_width = isnan(b->cfg.kernel_width) ? w : b->cfg.kernel_width;
+        b->kernel_support = sf_bin_kernel_support(b->cfg.kernel, b->kernel_width);
+        /* the kernel must reach the nearest block centre, or a small sphere could miss every block */
+        if (b->kernel_support < 0.5 * w)
+            return sf_err_set(SF_ERR_USAGE,
+                              "%s: kernel width %g: its half-support %g is below half the block width %g "
+                              "(expected a kernel width >= %.4g)",
+                              what, b->kernel_width, b->kernel_support, w,
+                              0.5 * w * b->kernel_width / b->kernel_support);
+    } else {
+        b->kernel_width = NAN;
+        b->kernel_support = 0;
+    }
     b->has_stress = sf_frame_f64(f, SF_FIELD_STRESS, 9) != NULL;
     b->has_du = sf_frame_field(f, SF_FIELD_DELTA_U) != NULL;
     b->boundary = (int)f->boundary;
@@ -315,6 +425,45 @@ static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const c
     return SF_OK;
 }
 
+/* The weights of a sphere (centre y in [0, Ly), radius a) over the unwrapped
+ * blocks; b->w must hold enough entries (see weights_capacity). Returns the count. */
+static size_t particle_weights(const struct sf_bin *b, double y, double a, struct wgt *out)
+{
+    double w = b->cfg.block_width;
+    if (b->cfg.assign == SF_BIN_ASSIGN_CENTRE) {
+        size_t k = (size_t)(y / w);
+        if (k >= b->n_blocks) k = b->n_blocks - 1;
+        out[0].j = (long)k;
+        out[0].f = 1.0;
+        return 1;
+    }
+    size_t n = 0;
+    if (b->cfg.assign == SF_BIN_ASSIGN_VOLUME) {
+        long j0 = (long)floor((y - a) / w), j1 = (long)floor((y + a) / w);
+        for (long j = j0; j <= j1; j++) {
+            double f = sf_bin_slab_fraction(a, (double)j * w - y, (double)(j + 1) * w - y);
+            if (f > 0) { out[n].j = j; out[n].f = f; n++; }
+        }
+        return n;
+    }
+    double c = b->kernel_support, sum = 0;
+    long j0 = (long)ceil((y - a - c) / w - 0.5), j1 = (long)floor((y + a + c) / w - 0.5);
+    for (long j = j0; j <= j1; j++) {
+        double v = sf_bin_kernel_profile(b->cfg.kernel, b->kernel_width, a, ((double)j + 0.5) * w - y);
+        if (v > 0) { out[n].j = j; out[n].f = v; n++; sum += v; }
+    }
+    for (size_t m = 0; m < n; m++) out[m].f /= sum; /* sum > 0: the support reaches the nearest centre */
+    return n;
+}
+
+static size_t weights_capacity(const struct sf_bin *b, double a_max)
+{
+    double w = b->cfg.block_width;
+    if (b->cfg.assign == SF_BIN_ASSIGN_CENTRE) return 1;
+    if (b->cfg.assign == SF_BIN_ASSIGN_VOLUME) return (size_t)(2 * a_max / w) + 3;
+    return (size_t)(2 * (a_max + b->kernel_support) / w) + 3;
+}
+
 enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realization, const char *what)
 {
     const double *pos = sf_frame_f64(f, SF_FIELD_POSITION, 3);
@@ -345,6 +494,20 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
     const int32_t *wc = fwc && fwc->dtype == SF_DTYPE_I32 && fwc->n_components == 1 ? fwc->data : NULL;
     if (realization + 1 < b->n_real || realization > b->n_real)
         return sf_err_set(SF_ERR_USAGE, "%s: realization %zu out of order", what, realization);
+    double a_max = 0;
+    for (size_t i = 0; i < f->n_particles && b->cfg.assign != SF_BIN_ASSIGN_CENTRE; i++) {
+        if (!(rad[i] > 0) || !isfinite(rad[i]))
+            return sf_err_set(SF_ERR_FORMAT, "%s: particle %zu has radius %g: the %s assignment needs positive radii",
+                              what, i, rad[i], b->cfg.assign == SF_BIN_ASSIGN_VOLUME ? "volume" : "kernel");
+        if (rad[i] > a_max) a_max = rad[i];
+    }
+    size_t need = weights_capacity(b, a_max);
+    if (need > b->w_cap) {
+        struct wgt *nw = realloc(b->w, need * sizeof *nw);
+        if (!nw) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+        b->w = nw;
+        b->w_cap = need;
+    }
     if (realization == b->n_real) {
         struct acc *r = realloc(b->real, (b->n_real + 1) * sizeof *r);
         if (!r) return sf_err_set(SF_ERR_NOMEM, "out of memory");
@@ -354,37 +517,53 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
     }
 
     size_t nb = b->n_blocks;
-    double Ly = b->box[1], w = b->cfg.block_width, jump = le_jump(f);
+    long nbl = (long)nb;
+    double Ly = b->box[1], jump = le_jump(f);
     double *q = b->frame_q;
     memset(q, 0, nb * NQ * sizeof *q);
     double eta = b->viscosity;
+    int vw = b->cfg.velocity_weight == SF_BIN_WEIGHT_VOLUME;
     for (size_t i = 0; i < f->n_particles; i++) {
         double periods, y = wrap_y(pos[3 * i + 1], Ly, &periods);
-        size_t k = (size_t)(y / w);
-        if (k >= nb) k = nb - 1;
-        double *qk = q + k * NQ;
         double ux = vel[3 * i] - periods * jump, a = rad[i];
-        qk[Q_N] += 1;
-        qk[Q_VOL] += 4.0 / 3.0 * M_PI * a * a * a;
-        qk[Q_UX] += ux;
-        qk[Q_UY] += vel[3 * i + 1];
-        qk[Q_UZ] += vel[3 * i + 2];
+        double vol = 4.0 / 3.0 * M_PI * a * a * a;
+        double s6[6] = {0};
         if (st) {
             const double *s = st + 9 * i;
-            qk[Q_PXX] += s[0];
-            qk[Q_PYY] += s[4];
-            qk[Q_PZZ] += s[8];
-            qk[Q_PXY] += 0.5 * (s[1] + s[3]);
-            qk[Q_PXZ] += 0.5 * (s[2] + s[6]);
-            qk[Q_PYZ] += 0.5 * (s[5] + s[7]);
+            s6[0] = s[0];
+            s6[1] = s[4];
+            s6[2] = s[8];
+            s6[3] = 0.5 * (s[1] + s[3]);
+            s6[4] = 0.5 * (s[2] + s[6]);
+            s6[5] = 0.5 * (s[5] + s[7]);
         }
-        if (du && (!wc || wc[i] > 0)) {
-            qk[Q_DU] += du[(size_t)du_stride * i];
-            qk[Q_DUN] += 1;
-        }
+        int has_du = du && (!wc || wc[i] > 0);
+        double dui = has_du ? du[(size_t)du_stride * i] : 0;
+        double drag = 0;
         if (b->has_flow) {
             double ad = b->drag_small ? 1.0 : a;
-            qk[Q_DRAG] += -6.0 * M_PI * eta * ad * (ux - sf_flow_velocity(&b->flow, y));
+            drag = -6.0 * M_PI * eta * ad * (ux - sf_flow_velocity(&b->flow, y));
+        }
+        size_t n_w = particle_weights(b, y, a, b->w);
+        for (size_t m = 0; m < n_w; m++) {
+            long j = b->w[m].j, k = (j % nbl + nbl) % nbl;
+            /* a part of the sphere beyond the box is its periodic (LE) image's: u_x shifts by the jump */
+            double img = (double)((j - k) / nbl);
+            double f1 = b->w[m].f, fv = vw ? f1 * vol : f1;
+            double uxi = img != 0 ? ux - img * jump : ux;
+            double *qk = q + (size_t)k * NQ;
+            qk[Q_N] += f1;
+            qk[Q_VOL] += f1 * vol;
+            qk[Q_UX] += fv * uxi;
+            qk[Q_UY] += fv * vel[3 * i + 1];
+            qk[Q_UZ] += fv * vel[3 * i + 2];
+            if (st)
+                for (int c = 0; c < 6; c++) qk[Q_PXX + c] += f1 * s6[c];
+            if (has_du) {
+                qk[Q_DU] += fv * dui;
+                qk[Q_DUN] += fv;
+            }
+            if (b->has_flow) qk[Q_DRAG] += f1 * drag;
         }
     }
     acc_add(&b->total, q, nb, 1, jump);
@@ -428,20 +607,21 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v)
 {
     size_t nb = b->n_blocks;
     double Vb = b->Vb, w = b->cfg.block_width, eta = b->viscosity;
+    int vw = b->cfg.velocity_weight == SF_BIN_WEIGHT_VOLUME;
     for (size_t m = 0; m < NCOL * nb; m++) v[m] = NAN;
     if (!a->n_frames) return;
     double nf = (double)a->n_frames, jump = a->sum_jump / nf;
     double *ux = v + C_UX * nb;
     for (size_t k = 0; k < nb; k++) {
         const double *q = a->q + k * NQ;
-        double n = q[Q_N];
+        double n = q[Q_N], nu = vw ? q[Q_VOL] : n;
         v[C_N * nb + k] = n / nf;
         v[C_PHI * nb + k] = q[Q_VOL] / (nf * Vb);
         v[C_PHIMONO * nb + k] = 4.0 / 3.0 * M_PI * n / (nf * Vb);
         if (n <= 0) continue;
-        v[C_UX * nb + k] = q[Q_UX] / n;
-        v[C_UY * nb + k] = q[Q_UY] / n;
-        v[C_UZ * nb + k] = q[Q_UZ] / n;
+        v[C_UX * nb + k] = q[Q_UX] / nu;
+        v[C_UY * nb + k] = q[Q_UY] / nu;
+        v[C_UZ * nb + k] = q[Q_UZ] / nu;
         if (b->has_stress) {
             double p[6];
             for (int c = 0; c < 6; c++) p[c] = q[Q_PXX + c] / (nf * Vb);
@@ -599,14 +779,19 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
             if (!isfinite(central[c * nb + k])) se[c * nb + k] = NAN;
     }
     /* summary */
-    double ps = 0, ps2 = 0, ms = 0, ms2 = 0;
-    size_t pn = 0, mn = 0, empty = 0;
+    double ps = 0, ps2 = 0, ms = 0, ms2 = 0, rs = 0;
+    size_t pn = 0, mn = 0, rn = 0, empty = 0;
     for (size_t k = 0; k < nb; k++) {
         if (central[C_N * nb + k] <= 0) empty++;
         double P = central[C_P * nb + k];
         if (isfinite(P)) { ps += P; ps2 += P * P; pn++; }
         double s1 = central[C_SXY * nb + k], s2 = central[C_SDRAG * nb + k];
         if (isfinite(s1) && isfinite(s2)) { ms += (s1 - s2) * (s1 - s2); ms2 += s1 * s1; mn++; }
+        if (nb >= 3) {
+            double r = (central[C_PHI * nb + (k + 1) % nb] - 2 * central[C_PHI * nb + k] +
+                        central[C_PHI * nb + (k + nb - 1) % nb]) / 4;
+            if (isfinite(r)) { rs += r * r; rn++; }
+        }
     }
     b->summary.n_blocks = nb;
     b->summary.n_empty = empty;
@@ -614,6 +799,7 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
     double var = pn ? ps2 / (double)pn - b->summary.P_mean * b->summary.P_mean : NAN;
     b->summary.P_cv = pn && b->summary.P_mean != 0 ? sqrt(fmax(var, 0)) / fabs(b->summary.P_mean) : NAN;
     b->summary.momentum_rel_rms = mn && ms2 > 0 ? sqrt(ms / ms2) : NAN;
+    b->summary.phi_roughness = rn ? sqrt(rs / (double)rn) : NAN;
 
     /* the table */
     enum sf_err e = SF_OK;
@@ -666,6 +852,14 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         snprintf(buf, sizeof buf, "%zu", nb);
         if (!e) e = sf_bin_table_meta(t, "blocks", buf);
         if (!e) e = sf_bin_table_meta(t, "block_centres", "(k+1/2) block_width, k = 0 .. blocks-1");
+        static const char *const assign_name[] = {"centre", "volume", "kernel"};
+        if (!e) e = sf_bin_table_meta(t, "assign", assign_name[b->cfg.assign]);
+        int kern = b->cfg.assign == SF_BIN_ASSIGN_KERNEL;
+        if (!e) e = sf_bin_table_meta(t, "kernel", !kern ? "none" : b->cfg.kernel == SF_BIN_KERNEL_GAUSS ? "gauss" : "lucy");
+        if (!e) e = meta_num(t, "kernel_width", kern ? b->kernel_width : NAN);
+        if (!e) e = meta_num(t, "kernel_support", kern ? b->kernel_support : NAN);
+        if (!e) e = sf_bin_table_meta(t, "velocity_weight",
+                                      b->cfg.velocity_weight == SF_BIN_WEIGHT_VOLUME ? "volume" : "number");
         if (!e) e = meta_num(t, "viscosity", b->viscosity);
         if (!e) e = sf_bin_table_meta(t, "drag_radius", b->drag_small ? "small" : "own");
         if (!e) e = sf_bin_table_meta(t, "fluct_epsilon", b->fluct_eps);
@@ -681,6 +875,7 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         if (!e) e = meta_num(t, "P_mean", b->summary.P_mean);
         if (!e) e = meta_num(t, "P_cv", b->summary.P_cv);
         if (!e) e = meta_num(t, "momentum_balance", b->summary.momentum_rel_rms);
+        if (!e) e = meta_num(t, "phi_roughness", b->summary.phi_roughness);
     }
 out:
     free(central); free(se); free(sum); free(sum2); free(cnt); free(tmp);
@@ -700,6 +895,7 @@ void sf_bin_free(struct sf_bin *b)
         for (int i = 0; i < b->cfg.max_batches; i++) free(b->batch[i].q);
     free(b->batch);
     free(b->frame_q);
+    free(b->w);
     if (b->has_flow) sf_flow_free(&b->flow);
     sf_scene_free(&b->scene);
     free(b);

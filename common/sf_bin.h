@@ -7,15 +7,22 @@
  *   image above u_x + shear_rate Ly). Sort by y, then a two-pointer window
  *   over the periodic extension with long-double prefix sums: O(N log N).
  *
- * Profiles (struct sf_bin): blocks of width w along y from 0; per frame the
- * additive block sums (count, particle volume, velocity, stress, delta_u,
- * drag) are added to a run total, to one accumulator per realization (input
- * file) and to a set of batch accumulators (batch means over the correlated
- * time series, at most max_batches batches: when they are full, neighbours
- * are merged and the batch length doubles, so memory stays flat in the
- * number of frames). sf_bin_finish forms means, then ratios, and standard
- * errors (between realizations when there are >= 2, else between complete
- * batches). */
+ * Profiles (struct sf_bin): blocks of width w along y from 0. Every particle
+ * is split over the blocks by weights f_ik >= 0 with sum_k f_ik = 1:
+ *   centre  f = 1 in the block holding its centre (the paper's; default);
+ *   volume  f = the fraction of the sphere's volume inside block k (exact
+ *           sphere–slab volume, closed form);
+ *   kernel  f ∝ the sphere's volume profile convolved with a smooth kernel
+ *           (Lucy quartic or truncated Gaussian of width W), sampled at the
+ *           block centres and normalised so that sum_k f_ik = 1.
+ * Per frame the weighted block sums (count, particle volume, velocity,
+ * stress, delta_u, drag) are added to a run total, to one accumulator per
+ * realization (input file) and to a set of batch accumulators (batch means
+ * over the correlated time series, at most max_batches batches: when they
+ * are full, neighbours are merged and the batch length doubles, so memory
+ * stays flat in the number of frames). sf_bin_finish forms means, then
+ * ratios, and standard errors (between realizations when there are >= 2,
+ * else between complete batches). */
 #ifndef SF_BIN_H
 #define SF_BIN_H
 
@@ -41,6 +48,10 @@ struct sf_fluct_options {
 enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt, double *mean_n);
 
 /* ---- profiles ---- */
+enum sf_bin_assign { SF_BIN_ASSIGN_CENTRE = 0, SF_BIN_ASSIGN_VOLUME, SF_BIN_ASSIGN_KERNEL };
+enum sf_bin_kernel { SF_BIN_KERNEL_LUCY = 0, SF_BIN_KERNEL_GAUSS };
+enum sf_bin_weight { SF_BIN_WEIGHT_NUMBER = 0, SF_BIN_WEIGHT_VOLUME };
+
 struct sf_bin_config {
     double block_width;   /* [a], must divide Ly (ignored when n_blocks > 0) */
     long n_blocks;        /* > 0: that many blocks, width Ly / n_blocks */
@@ -49,6 +60,10 @@ struct sf_bin_config {
     int drag_small;       /* 1: drag radius a = 1 for every particle (paper text); 0: own a_i */
     const char *scene;    /* scene text giving u_inf(y) for the drag; NULL = none (drag undefined) */
     double centreline;    /* [a] where sigma_xy_drag = 0; NAN = first sign change of du_inf/dy */
+    enum sf_bin_assign assign;          /* default centre */
+    enum sf_bin_kernel kernel;          /* with assign kernel; default lucy */
+    double kernel_width;                /* [a] W, > 0; NAN = the block width */
+    enum sf_bin_weight velocity_weight; /* weights of ux, uy, uz, delta_u: f (number) or f V_i (volume) */
 };
 
 void sf_bin_config_defaults(struct sf_bin_config *c);
@@ -66,18 +81,31 @@ size_t sf_bin_frames(const struct sf_bin *b);
  *   N phi phi_mono ux uy uz gamma_dot Pxx Pyy Pzz Pxy Pxz Pyz P sigma_xy mu
  *   mu_inv J Theta delta_u sign drag sigma_xy_drag
  * X and X_err; NAN = undefined. Metadata: the computed keys (kind, flow,
- * phi_mean, box, forcing, realizations, frames, block_width, error method,
+ * phi_mean, box, forcing, realizations, frames, block_width, assign, kernel, error method,
  * P_cv, momentum_balance, ...). The caller adds inputs, skip, scene, history. */
 enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t);
 /* Summary numbers from the last sf_bin_finish (NAN when not defined). */
 struct sf_bin_summary {
     double P_mean, P_cv;              /* over non-empty blocks with P defined */
     double momentum_rel_rms;          /* rms(sigma_xy - sigma_xy_drag) / rms(sigma_xy) */
+    double phi_roughness;             /* rms_k |phi_{k+1} - 2 phi_k + phi_{k-1}| / 4 (periodic) */
     double centreline;                /* [a] used, or NAN */
     size_t n_blocks, n_empty;
 };
 void sf_bin_summary(const struct sf_bin *b, struct sf_bin_summary *s);
 void sf_bin_free(struct sf_bin *b);
+
+/* The pieces of the volume and kernel assignments, for tests.
+ * Fraction of the volume of a sphere of radius a between the planes at
+ * heights lo <= hi relative to its centre (clipped to [-a, a]). */
+double sf_bin_slab_fraction(double a, double lo, double hi);
+/* [1/a] The sphere's normalised volume profile (3/(4a^3))(a^2 - s^2) on |s| < a
+ * convolved with the kernel of width W, at distance d from the centre. */
+double sf_bin_kernel_profile(enum sf_bin_kernel k, double W, double a, double d);
+/* [a] The kernel's half-support: Lucy c = W sqrt(7/8); Gaussian 3 sigma, truncated there,
+ * sigma = W/sqrt(12 (1 - 6 phi(3)/erf(3/sqrt 2))) = 0.2926 W. Both have the variance W^2/12
+ * of a block of width W. */
+double sf_bin_kernel_support(enum sf_bin_kernel k, double W);
 
 /* Append a "key value" metadata line to a table (value copied). */
 enum sf_err sf_bin_table_meta(struct sf_table *t, const char *key, const char *value);

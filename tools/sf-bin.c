@@ -23,7 +23,15 @@ static void usage(FILE *fp)
             "realizations (errors between them); one FILE gets errors from batch means.\n"
             "No FILE or '-' reads stdin.\n"
             "  -w, --block-width W    block width [a] (default 1); must divide Ly\n"
-"  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
+            "  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
+            "      --assign A         how a particle is split over blocks: centre (or paper:\n"
+            "                         the block of its centre; default), volume (its exact\n"
+            "                         sphere-slab volumes) or kernel (its volume smoothed)\n"
+            "      --kernel K         lucy (default) or gauss, with --assign kernel\n"
+            "      --kernel-width W   kernel width [a], the width of a block of equal\n"
+            "                         variance (default: the block width)\n"
+            "      --velocity-weight V  number (default) or volume: weights of the velocity\n"
+            "                         and delta_u means\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
             "  -o, --output FILE      write the table to FILE instead of stdout\n"
@@ -152,7 +160,7 @@ static enum sf_err write_h5(const char *path, const struct sf_table *t)
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-bin", argc, argv);
-    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES };
+    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
         {"blocks", required_argument, 0, 'n'},
@@ -165,6 +173,10 @@ int main(int argc, char **argv)
         {"drag-radius", required_argument, 0, O_DRAG},
         {"centreline", required_argument, 0, O_CENTRE},
         {"batches", required_argument, 0, O_BATCHES},
+        {"assign", required_argument, 0, O_ASSIGN},
+        {"kernel", required_argument, 0, O_KERNEL},
+        {"kernel-width", required_argument, 0, O_KWIDTH},
+        {"velocity-weight", required_argument, 0, O_VWEIGHT},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_bin_config cfg;
@@ -172,7 +184,7 @@ int main(int argc, char **argv)
     const char *output = NULL, *h5 = NULL, *scene_path = NULL;
     long skip = 0, batches = 32;
     double skip_strain = 0;
-    int bad = 0, c;
+    int bad = 0, c, kernel_given = 0;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
@@ -203,12 +215,37 @@ int main(int argc, char **argv)
             pe = sf_parse_long(optarg, 4, 1000000, "--batches", &batches);
             if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
             break;
+        case O_ASSIGN:
+            if (!strcmp(optarg, "centre") || !strcmp(optarg, "paper")) cfg.assign = SF_BIN_ASSIGN_CENTRE;
+            else if (!strcmp(optarg, "volume")) cfg.assign = SF_BIN_ASSIGN_VOLUME;
+            else if (!strcmp(optarg, "kernel")) cfg.assign = SF_BIN_ASSIGN_KERNEL;
+            else pe = sf_err_set(SF_ERR_USAGE, "--assign: expected centre, paper, volume or kernel, got '%s'", optarg);
+            break;
+        case O_KERNEL:
+            kernel_given = 1;
+            if (!strcmp(optarg, "lucy")) cfg.kernel = SF_BIN_KERNEL_LUCY;
+            else if (!strcmp(optarg, "gauss")) cfg.kernel = SF_BIN_KERNEL_GAUSS;
+            else pe = sf_err_set(SF_ERR_USAGE, "--kernel: expected lucy or gauss, got '%s'", optarg);
+            break;
+        case O_KWIDTH:
+            kernel_given = 1;
+            pe = sf_parse_positive(optarg, "--kernel-width", &cfg.kernel_width);
+            break;
+        case O_VWEIGHT:
+            if (!strcmp(optarg, "number")) cfg.velocity_weight = SF_BIN_WEIGHT_NUMBER;
+            else if (!strcmp(optarg, "volume")) cfg.velocity_weight = SF_BIN_WEIGHT_VOLUME;
+            else pe = sf_err_set(SF_ERR_USAGE, "--velocity-weight: expected number or volume, got '%s'", optarg);
+            break;
         default:
             sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
             bad = 1;
             break;
         }
         if (pe) { sf_log_fail(pe); bad = 1; }
+    }
+    if (kernel_given && cfg.assign != SF_BIN_ASSIGN_KERNEL) {
+        sf_log_error("--kernel, --kernel-width: only with --assign kernel");
+        bad = 1;
     }
     if (bad) {
         fprintf(stderr, "Try 'sf-bin --help'.\n");

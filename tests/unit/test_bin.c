@@ -35,6 +35,17 @@ static double col(const struct sf_table *t, size_t row, const char *name)
     return sf_table_get(t, row, c);
 }
 
+/* entries of two tables of one shape that differ by more than 1e-12 (relative), or in definedness */
+static int mismatches(const struct sf_table *t1, const struct sf_table *t2)
+{
+    int bad = t1->n_rows * t1->n_columns != t2->n_rows * t2->n_columns;
+    for (size_t m = 0; !bad && m < t1->n_rows * t1->n_columns; m++) {
+        double x = t1->data[m], y = t2->data[m];
+        if (isnan(x) != isnan(y) || (!isnan(x) && !(fabs(x - y) <= 1e-12 * (1 + fabs(x))))) bad++;
+    }
+    return bad;
+}
+
 static struct sf_bin *new_bin(const char *scene, int batches)
 {
     struct sf_bin_config c;
@@ -49,11 +60,449 @@ static struct sf_bin *new_bin(const char *scene, int batches)
 static const char *shear_scene = "flow shear\n shear_rate 0.5\neffect drag\n";
 static const char *kol_scene = "viscosity 2\nflow kolmogorov\n amplitude 0.2\neffect drag\n";
 
+static struct sf_bin *bin_with(const char *scene, enum sf_bin_assign as, enum sf_bin_kernel k, double W,
+                               enum sf_bin_weight vw, double block_width)
+{
+    struct sf_bin_config c;
+    sf_bin_config_defaults(&c);
+    c.scene = scene;
+    c.assign = as;
+    c.kernel = k;
+    c.kernel_width = W;
+    c.velocity_weight = vw;
+    c.block_width = block_width;
+    struct sf_bin *b;
+    CHECK(sf_bin_create(&b, &c) == SF_OK);
+    return b;
+}
+
+/* the assignments the tests run through: centre, volume, and kernels of several widths */
+struct assign_case { enum sf_bin_assign as; enum sf_bin_kernel k; double W; const char *name; };
+static const struct assign_case cases[] = {
+    {SF_BIN_ASSIGN_CENTRE, SF_BIN_KERNEL_LUCY, NAN, "centre"},
+    {SF_BIN_ASSIGN_VOLUME, SF_BIN_KERNEL_LUCY, NAN, "volume"},
+    {SF_BIN_ASSIGN_KERNEL, SF_BIN_KERNEL_LUCY, NAN, "lucy W = w"},
+    {SF_BIN_ASSIGN_KERNEL, SF_BIN_KERNEL_LUCY, 3.0, "lucy W = 3"},
+    {SF_BIN_ASSIGN_KERNEL, SF_BIN_KERNEL_GAUSS, 2.0, "gauss W = 2"},
+};
+#define N_CASES (sizeof cases / sizeof cases[0])
+
+/* volume of a spherical cap of height h (0 <= h <= 2a) */
+static double cap(double a, double h) { return M_PI * h * h * (3 * a - h) / 3; }
+
+/* the fraction of a sphere of radius a between heights lo and hi (relative to its centre), from caps */
+static double slab_by_caps(double a, double lo, double hi)
+{
+    lo = fmax(lo, -a);
+    hi = fmin(hi, a);
+    if (!(hi > lo)) return 0;
+    return (cap(a, a - lo) - cap(a, a - hi)) / (4.0 / 3.0 * M_PI * a * a * a);
+}
+
+/* the kernels written out again, and their convolution with the sphere's volume
+ * profile by composite Simpson quadrature: the oracle of sf_bin_kernel_profile */
+static double kern(enum sf_bin_kernel k, double W, double t)
+{
+    if (k == SF_BIN_KERNEL_LUCY) {
+        double c = W * sqrt(7.0 / 8.0), u = fabs(t) / c;
+        return u < 1 ? 5 / (4 * c) * (1 + 3 * u) * pow(1 - u, 3) : 0;
+    }
+    double kappa = 1 - 6 * exp(-4.5) / sqrt(2 * M_PI) / erf(3 / sqrt(2.0));
+    double sg = W / sqrt(12 * kappa);
+    /* the truncation at 3 sg is in the integration limits: a test here would drop an end point */
+    return exp(-t * t / (2 * sg * sg)) / (sg * sqrt(2 * M_PI)) / erf(3 / sqrt(2.0));
+}
+
+static double simpson_profile(enum sf_bin_kernel k, double W, double a, double d, double lo, double hi)
+{
+    if (!(hi > lo)) return 0;
+    int n = 4000;
+    double h = (hi - lo) / n, s = 0;
+    for (int i = 0; i <= n; i++) {
+        double x = lo + h * i, f = 3 / (4 * a * a * a) * (a * a - x * x) * kern(k, W, d - x);
+        s += f * (i == 0 || i == n ? 1 : i % 2 ? 4 : 2);
+    }
+    return s * h / 3;
+}
+
+static double profile_by_quadrature(enum sf_bin_kernel k, double W, double a, double d)
+{
+    double c = sf_bin_kernel_support(k, W);
+    double lo = fmax(-a, d - c), hi = fmin(a, d + c), mid = fmin(fmax(d, lo), hi);
+    return simpson_profile(k, W, a, d, lo, mid) + simpson_profile(k, W, a, d, mid, hi);
+}
+
+/* a frame of n particles, radius 1, at positions y[i], x and z random; u = 0, no stress */
+static void spheres_at(struct sf_frame *f, size_t n, const double L[3], const double *y, const double *r)
+{
+    make_frame(f, n, L, 0, 0);
+    double *p = sf_frame_f64(f, SF_FIELD_POSITION, 3), *rad = sf_frame_f64(f, SF_FIELD_RADIUS, 1);
+    for (size_t i = 0; i < n; i++) {
+        p[3 * i] = urand() * L[0];
+        p[3 * i + 1] = y[i];
+        p[3 * i + 2] = urand() * L[2];
+        rad[i] = r ? r[i] : 1.0;
+    }
+}
+
+/* bin one frame; returns the table (caller frees) */
+static void bin_one(const struct assign_case *ac, double w, const char *scene, const struct sf_frame *f, struct sf_table *t)
+{
+    struct sf_bin *b = bin_with(scene, ac->as, ac->k, ac->W, SF_BIN_WEIGHT_NUMBER, w);
+    CHECK(sf_bin_add(b, f, 0, ac->name) == SF_OK);
+    CHECK(sf_bin_finish(b, t) == SF_OK);
+    sf_bin_free(b);
+}
+
+/* amplitude of the DFT component j of v[0..n) relative to its mean */
+static double dft_amplitude(const double *v, size_t n, size_t j)
+{
+    double re = 0, im = 0, mean = 0;
+    for (size_t k = 0; k < n; k++) {
+        re += v[k] * cos(2 * M_PI * (double)(j * k) / (double)n);
+        im -= v[k] * sin(2 * M_PI * (double)(j * k) / (double)n);
+        mean += v[k];
+    }
+    return 2 * hypot(re, im) / mean;
+}
+
+
 static long max_rss_kb(void)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     return ru.ru_maxrss;
+}
+
+/* 8. sphere–slab volumes: the closed form against caps, and two exact rationals */
+static void test_slab(void)
+{
+    CHECK_CLOSE(sf_bin_slab_fraction(1, -0.5, 0.5), 11.0 / 16.0, 1e-15, 0);
+    CHECK_CLOSE(sf_bin_slab_fraction(1, 0.5, 1.5), 5.0 / 32.0, 1e-15, 0);
+    CHECK_CLOSE(sf_bin_slab_fraction(1, -1.5, -0.5), 5.0 / 32.0, 1e-15, 0);
+    CHECK(sf_bin_slab_fraction(1, 1.0, 2.0) == 0 && sf_bin_slab_fraction(1, 0.3, 0.3) == 0);
+    CHECK(sf_bin_slab_fraction(1.4, -5, 5) == 1);
+    for (int i = 0; i < 200; i++) {
+        double a = i % 2 ? 1.4 : 1.0, lo = (urand() * 2 - 1) * 1.6, hi = lo + urand() * 1.5;
+        CHECK_CLOSE(sf_bin_slab_fraction(a, lo, hi), slab_by_caps(a, lo, hi), 0, 1e-14);
+    }
+}
+
+/* 9. the kernel profiles: closed form (Lucy: exact Gauss–Legendre; Gaussian: erf)
+ *    against Simpson quadrature; each integrates to 1 and has the variance
+ *    a^2/5 + W^2/12 (the sphere's plus that of a block of width W) */
+static void test_kernel_profile(void)
+{
+    enum sf_bin_kernel ks[2] = {SF_BIN_KERNEL_LUCY, SF_BIN_KERNEL_GAUSS};
+    double Ws[3] = {0.7, 1.0, 4.0}, as[2] = {1.0, 1.4};
+    for (int ki = 0; ki < 2; ki++)
+        for (int wi = 0; wi < 3; wi++)
+            for (int ai = 0; ai < 2; ai++) {
+                enum sf_bin_kernel k = ks[ki];
+                double W = Ws[wi], a = as[ai], reach = a + sf_bin_kernel_support(k, W);
+                for (int i = 0; i < 40; i++) {
+                    double d = (urand() * 2 - 1) * (reach + 0.2);
+                    CHECK_CLOSE(sf_bin_kernel_profile(k, W, a, d), profile_by_quadrature(k, W, a, d), 0, 1e-11);
+                }
+                CHECK(sf_bin_kernel_profile(k, W, a, reach + 1e-9) == 0);
+                int n = 20000;
+                double h = 2 * reach / n, m0 = 0, m2 = 0;
+                for (int i = 0; i <= n; i++) {
+                    double d = -reach + h * i, v = sf_bin_kernel_profile(k, W, a, d);
+                    double wgt = (i == 0 || i == n ? 1 : i % 2 ? 4 : 2) * h / 3;
+                    m0 += wgt * v;
+                    m2 += wgt * v * d * d;
+                }
+                CHECK_CLOSE(m0, 1, 1e-9, 0);
+                CHECK_CLOSE(m2, a * a / 5 + W * W / 12, 1e-8, 0);
+            }
+    CHECK_CLOSE(sf_bin_kernel_support(SF_BIN_KERNEL_LUCY, 2), 2 * sqrt(7.0 / 8.0), 1e-15, 0);
+}
+
+/* 10. one sphere through sf_bin: a = 1 at y = 0.5 in width-1 blocks puts 11/16 of
+ *     itself in block 0 and 5/32 in blocks 1 and 5 (across the periodic boundary);
+ *     a = 1.4 at y = 3.2 the cap fractions; the kernel spreads it further, and the
+ *     weights of every assignment sum to one particle */
+static void test_single_sphere(void)
+{
+    double L[3] = {3, 6, 3}, y[2] = {0.5, 3.2}, r[2] = {1.0, 1.4};
+    struct sf_frame f;
+    struct sf_table t;
+    for (int s = 0; s < 2; s++) {
+        spheres_at(&f, 1, L, &y[s], &r[s]);
+        bin_one(&cases[1], 1.0, NULL, &f, &t);
+        double V = 4.0 / 3.0 * M_PI * r[s] * r[s] * r[s];
+        for (size_t k = 0; k < 6; k++) {
+            double want = s == 0 ? (k == 0 ? 11.0 / 16 : k == 1 || k == 5 ? 5.0 / 32 : 0)
+                                 : slab_by_caps(r[s], (double)k - y[s], (double)k + 1 - y[s]);
+            CHECK_CLOSE(col(&t, k, "N"), want, 1e-14, 1e-16);
+            CHECK_CLOSE(col(&t, k, "phi"), want * V / 9, 1e-14, 1e-16);
+        }
+        sf_table_free(&t);
+        for (size_t c = 2; c < N_CASES; c++) {
+            bin_one(&cases[c], 1.0, NULL, &f, &t);
+            double n = 0;
+            for (size_t k = 0; k < 6; k++) n += col(&t, k, "N");
+            CHECK_CLOSE(n, 1, 1e-14, 0);
+            sf_table_free(&t);
+        }
+        sf_frame_free(&f);
+    }
+}
+
+/* 11. conservation to rounding, every assignment and two block widths: sum_k N_k = n,
+ *     mean_k phi_k = phi_mean, and the block sums of stress and drag equal the
+ *     particle sums (Kolmogorov drag, radii 1 and 1.4) */
+static void test_conservation(void)
+{
+    const char *scene = "viscosity 2\nflow kolmogorov\n amplitude 0.2\neffect drag\n";
+    double L[3] = {6, 12, 6}, A = 0.2, eta = 2;
+    size_t n = 300;
+    struct sf_frame f;
+    make_frame(&f, n, L, 0, 0);
+    double *p = sf_frame_f64(&f, SF_FIELD_POSITION, 3), *v = sf_frame_f64(&f, SF_FIELD_VELOCITY, 3);
+    double *r = sf_frame_f64(&f, SF_FIELD_RADIUS, 1), *s = sf_frame_f64(&f, SF_FIELD_STRESS, 9);
+    double vol = 0, pxx = 0, pxy = 0, drag = 0;
+    for (size_t i = 0; i < n; i++) {
+        for (int d = 0; d < 3; d++) { p[3 * i + d] = urand() * L[d]; v[3 * i + d] = urand() - 0.5; }
+        r[i] = i % 2 ? 1.4 : 1.0;
+        for (int c = 0; c < 9; c++) s[9 * i + c] = urand() - 0.3;
+        vol += 4.0 / 3.0 * M_PI * r[i] * r[i] * r[i];
+        pxx += s[9 * i];
+        pxy += 0.5 * (s[9 * i + 1] + s[9 * i + 3]);
+        drag += -6 * M_PI * eta * r[i] * (v[3 * i] - A * sin(2 * M_PI * p[3 * i + 1] / L[1]));
+    }
+    double ws[2] = {1.0, 1.5};
+    for (size_t c = 0; c < N_CASES; c++)
+        for (int wi = 0; wi < 2; wi++) {
+            struct sf_table t;
+            bin_one(&cases[c], ws[wi], scene, &f, &t);
+            double Vb = L[0] * L[2] * ws[wi], sn = 0, sphi = 0, sp = 0, sq = 0, sd = 0;
+            for (size_t k = 0; k < t.n_rows; k++) {
+                sn += col(&t, k, "N");
+                sphi += col(&t, k, "phi");
+                sp += col(&t, k, "Pxx") * Vb;
+                sq += col(&t, k, "Pxy") * Vb;
+                sd += col(&t, k, "drag") * Vb;
+            }
+            CHECK_CLOSE(sn, (double)n, 1e-13, 0);
+            CHECK_CLOSE(sphi / (double)t.n_rows, vol / (L[0] * L[1] * L[2]), 1e-13, 0);
+            CHECK_CLOSE(atof(sf_table_meta(&t, "phi_mean")), vol / (L[0] * L[1] * L[2]), 1e-14, 0);
+            CHECK_CLOSE(sp, pxx, 1e-12, 1e-12);
+            CHECK_CLOSE(sq, pxy, 1e-12, 1e-12);
+            CHECK_CLOSE(sd, drag, 1e-12, 1e-12);
+            sf_table_free(&t);
+        }
+    sf_frame_free(&f);
+}
+
+/* 12. a uniform packing gives a flat phi: centres evenly spaced in y (spacing
+ *     dividing the block width) give exactly equal blocks with centre and volume
+ *     assignment, and with the kernels to the sampling error of a smooth kernel;
+ *     random centres scatter as Poisson counts (centre) and less (volume) */
+static void test_uniform(void)
+{
+    double L[3] = {10, 12, 10};
+    size_t n = 240;
+    double *y = malloc(n * sizeof *y);
+    for (size_t i = 0; i < n; i++) y[i] = ((double)i + 0.5) * L[1] / (double)n;
+    struct sf_frame f;
+    spheres_at(&f, n, L, y, NULL);
+    double phi = (double)n * 4.0 / 3.0 * M_PI / (L[0] * L[1] * L[2]);
+    for (size_t c = 0; c < N_CASES; c++) {
+        struct sf_table t;
+        bin_one(&cases[c], 1.0, NULL, &f, &t);
+        double dev = 0;
+        for (size_t k = 0; k < t.n_rows; k++) dev = fmax(dev, fabs(col(&t, k, "phi") / phi - 1));
+        CHECK(dev < (c < 2 ? 1e-13 : 1e-6));
+        sf_table_free(&t);
+    }
+    sf_frame_free(&f);
+    /* random centres, 2400 spheres in 12 blocks: 200 per block, Poisson sd 7% */
+    n = 2400;
+    y = realloc(y, n * sizeof *y);
+    for (size_t i = 0; i < n; i++) y[i] = urand() * L[1];
+    spheres_at(&f, n, L, y, NULL);
+    phi = (double)n * 4.0 / 3.0 * M_PI / (L[0] * L[1] * L[2]);
+    double rms[2];
+    for (size_t c = 0; c < 2; c++) {
+        struct sf_table t;
+        bin_one(&cases[c], 1.0, NULL, &f, &t);
+        double s2 = 0;
+        for (size_t k = 0; k < t.n_rows; k++) s2 += pow(col(&t, k, "phi") / phi - 1, 2);
+        rms[c] = sqrt(s2 / (double)t.n_rows);
+        sf_table_free(&t);
+    }
+    CHECK(rms[0] < 3 / sqrt(200.0) && rms[1] < rms[0]);
+    sf_frame_free(&f);
+    free(y);
+}
+
+/* 13. layering: planes of spheres (a = 1, 4 x 4 per plane) spaced 2.25a, Ly = 18,
+ *     blocks of width a. Centre assignment aliases the layering (harmonics of
+ *     1/2.25 fold onto wavelengths 9a and 4.5a of the block grid): a spurious
+ *     long-wavelength modulation S = max over wavelengths >= 4.5a of the DFT
+ *     amplitude / mean, 0.33 here. The volume assignment follows the exact
+ *     Fourier series of the planes' volume density (form factor g(q), block
+ *     average sinc(q w/2)) and cuts S 15x; kernels of width a likewise; a kernel
+ *     of width 2a removes it, and of width 4a the layering itself */
+static void test_layered(void)
+{
+    double L[3] = {8, 18, 8}, d = 2.25, y0 = 0.5625;
+    size_t n = 8 * 16;
+    struct sf_frame f;
+    make_frame(&f, n, L, 0, 0);
+    double *p = sf_frame_f64(&f, SF_FIELD_POSITION, 3);
+    for (size_t i = 0; i < n; i++) {
+        size_t plane = i / 16, m = i % 16;
+        p[3 * i] = 1 + 2 * (double)(m % 4);
+        p[3 * i + 1] = y0 + d * (double)plane;
+        p[3 * i + 2] = 1 + 2 * (double)(m / 4);
+    }
+    double V = 4.0 / 3.0 * M_PI, Vb = 64, phibar = (double)n * V / (L[0] * L[1] * L[2]);
+    double phi[18], want[18];
+    struct sf_table t;
+    /* centre: 16 spheres in each block holding a plane's centre */
+    bin_one(&cases[0], 1.0, NULL, &f, &t);
+    for (size_t k = 0; k < 18; k++) {
+        want[k] = 0;
+        for (int q = 0; q < 8; q++) want[k] += floor(y0 + d * q) == (double)k ? 16 * V / Vb : 0;
+        phi[k] = col(&t, k, "phi");
+        CHECK_CLOSE(phi[k], want[k], 1e-14, 0);
+    }
+    sf_table_free(&t);
+    double S_centre = 0, S_want = 0;
+    for (size_t j = 1; j <= 4; j++) {
+        S_centre = fmax(S_centre, dft_amplitude(phi, 18, j));
+        S_want = fmax(S_want, dft_amplitude(want, 18, j));
+    }
+    CHECK_CLOSE(S_centre, S_want, 1e-12, 0);
+    CHECK(S_centre > 0.3);
+    /* volume: the Fourier series of the planes' density averaged over the blocks */
+    bin_one(&cases[1], 1.0, NULL, &f, &t);
+    double rms = 0;
+    for (size_t k = 0; k < 18; k++) {
+        double sum = 1, yk = (double)k + 0.5;
+        for (int m = 1; m <= 20000; m++) {
+            double qv = 2 * M_PI * m / d, g = 3 * (sin(qv) - qv * cos(qv)) / (qv * qv * qv);
+            sum += 2 * g * sin(qv / 2) / (qv / 2) * cos(qv * (yk - y0));
+        }
+        want[k] = phibar * sum;
+        phi[k] = col(&t, k, "phi");
+        CHECK_CLOSE(phi[k], want[k], 0, 1e-8);
+        rms += pow(phi[k] / phibar - 1, 2);
+    }
+    sf_table_free(&t);
+    double S_volume = 0;
+    for (size_t j = 1; j <= 4; j++) S_volume = fmax(S_volume, dft_amplitude(phi, 18, j));
+    CHECK(S_volume < S_centre / 10);
+    CHECK_CLOSE(S_volume, 0.0208, 0.01, 0);
+    /* the layering itself is real density: at width a the volume assignment keeps it */
+    CHECK_CLOSE(sqrt(rms / 18), 0.408, 0.01, 0);
+    /* kernels: width a as the volume assignment; 2a removes the alias; 4a the layering */
+    double Wk[3] = {1, 2, 4}, S_max[3] = {S_centre / 10, 1e-3, 1e-4}, rms_max[3] = {0.45, 0.15, 0.01};
+    for (int i = 0; i < 3; i++) {
+        struct assign_case kc = {SF_BIN_ASSIGN_KERNEL, SF_BIN_KERNEL_LUCY, Wk[i], "lucy"};
+        bin_one(&kc, 1.0, NULL, &f, &t);
+        double S = 0, r2 = 0;
+        for (size_t k = 0; k < 18; k++) {
+            phi[k] = col(&t, k, "phi");
+            r2 += pow(phi[k] / phibar - 1, 2);
+        }
+        for (size_t j = 1; j <= 4; j++) S = fmax(S, dft_amplitude(phi, 18, j));
+        CHECK(S < S_max[i]);
+        CHECK(sqrt(r2 / 18) < rms_max[i]);
+        sf_table_free(&t);
+    }
+    sf_frame_free(&f);
+}
+
+/* 14. linear velocity fields: the lattice of test 1 (layers at the block centres,
+ *     radii 1 and 1.4 alternating) under Lees–Edwards with u_x = G (y - Ly/2): every
+ *     assignment and both velocity weights give u_x(y_k) and gamma_dot = G exactly
+ *     (the weights are symmetric about each block, images carry the LE jump);
+ *     random positions: the block mean of gamma_dot is G exactly (telescoping) */
+static void test_linear(void)
+{
+    double L[3] = {4, 6, 4}, rate = 0.5;
+    struct sf_frame f;
+    make_frame(&f, 96, L, 1, rate);
+    double *p = sf_frame_f64(&f, SF_FIELD_POSITION, 3), *v = sf_frame_f64(&f, SF_FIELD_VELOCITY, 3);
+    double *r = sf_frame_f64(&f, SF_FIELD_RADIUS, 1);
+    for (size_t i = 0; i < 96; i++) {
+        size_t j = i / 16, m = i % 16;
+        p[3 * i] = (double)(m % 4) + 0.5; p[3 * i + 1] = (double)j + 0.5; p[3 * i + 2] = (double)(m / 4) + 0.5;
+        r[i] = j % 2 ? 1.4 : 1.0;
+        v[3 * i] = rate * (p[3 * i + 1] - 3);
+    }
+    for (size_t c = 0; c < N_CASES; c++)
+        for (int vw = 0; vw < 2; vw++) {
+            struct sf_bin *b = bin_with(shear_scene, cases[c].as, cases[c].k, cases[c].W, (enum sf_bin_weight)vw, 1.0);
+            struct sf_table t;
+            CHECK(sf_bin_add(b, &f, 0, "lattice") == SF_OK);
+            CHECK(sf_bin_finish(b, &t) == SF_OK);
+            for (size_t k = 0; k < 6; k++) {
+                CHECK_CLOSE(col(&t, k, "ux"), rate * ((double)k + 0.5 - 3), 0, 1e-14);
+                CHECK_CLOSE(col(&t, k, "gamma_dot"), rate, 1e-13, 0);
+            }
+            CHECK(!strcmp(sf_table_meta(&t, "velocity_weight"), vw ? "volume" : "number"));
+            sf_table_free(&t);
+            sf_bin_free(b);
+        }
+    sf_frame_free(&f);
+    make_frame(&f, 200, L, 1, rate);
+    p = sf_frame_f64(&f, SF_FIELD_POSITION, 3);
+    v = sf_frame_f64(&f, SF_FIELD_VELOCITY, 3);
+    r = sf_frame_f64(&f, SF_FIELD_RADIUS, 1);
+    for (size_t i = 0; i < 200; i++) {
+        for (int d = 0; d < 3; d++) p[3 * i + d] = urand() * L[d];
+        r[i] = i % 2 ? 1.4 : 1.0;
+        v[3 * i] = rate * (p[3 * i + 1] - 3);
+    }
+    for (size_t c = 0; c < N_CASES; c++) {
+        struct sf_table t;
+        bin_one(&cases[c], 1.0, shear_scene, &f, &t);
+        double g = 0;
+        for (size_t k = 0; k < 6; k++) g += col(&t, k, "gamma_dot");
+        CHECK_CLOSE(g / 6, rate, 1e-12, 0);
+        sf_table_free(&t);
+    }
+    sf_frame_free(&f);
+}
+
+/* 15. Lees–Edwards wrapping unchanged for every assignment: particles unwrapped
+ *     across the boundary (y +- Ly, u_x +- rate Ly) bin identically */
+static void test_le_wrap(void)
+{
+    double L[3] = {4, 6, 4}, rate = 0.5;
+    struct sf_frame f, g;
+    make_frame(&f, 120, L, 1, rate);
+    double *p = sf_frame_f64(&f, SF_FIELD_POSITION, 3), *v = sf_frame_f64(&f, SF_FIELD_VELOCITY, 3);
+    double *r = sf_frame_f64(&f, SF_FIELD_RADIUS, 1), *s = sf_frame_f64(&f, SF_FIELD_STRESS, 9);
+    for (size_t i = 0; i < 120; i++) {
+        for (int d = 0; d < 3; d++) { p[3 * i + d] = urand() * L[d]; v[3 * i + d] = 0.1 * (urand() - 0.5); }
+        v[3 * i] += rate * (p[3 * i + 1] - 3);
+        r[i] = i % 2 ? 1.4 : 1.0;
+        for (int c = 0; c < 9; c++) s[9 * i + c] = urand();
+    }
+    sf_frame_init(&g);
+    sf_frame_copy(&g, &f);
+    double *gp = sf_frame_f64(&g, SF_FIELD_POSITION, 3), *gv = sf_frame_f64(&g, SF_FIELD_VELOCITY, 3);
+    for (size_t i = 0; i < 120; i += 3) {
+        double m = i % 2 ? 1 : -1;
+        gp[3 * i + 1] += m * L[1];
+        gv[3 * i] += m * rate * L[1];
+    }
+    for (size_t c = 0; c < N_CASES; c++) {
+        struct sf_table t1, t2;
+        bin_one(&cases[c], 1.0, shear_scene, &f, &t1);
+        bin_one(&cases[c], 1.0, shear_scene, &g, &t2);
+        CHECK(mismatches(&t1, &t2) == 0);
+        sf_table_free(&t1);
+        sf_table_free(&t2);
+    }
+    sf_frame_free(&f);
+    sf_frame_free(&g);
 }
 
 int main(void)
@@ -145,12 +594,7 @@ int main(void)
         CHECK(sf_bin_add(b, &g, 0, "b") == SF_OK);
         sf_bin_finish(b, &t2);
         sf_bin_free(b);
-        int bad = 0;
-        for (size_t m = 0; m < t1.n_rows * t1.n_columns; m++) {
-            double x = t1.data[m], y = t2.data[m];
-            if (isnan(x) != isnan(y) || (!isnan(x) && !(fabs(x - y) <= 1e-12 * (1 + fabs(x))))) bad++;
-        }
-        CHECK(bad == 0);
+        CHECK(mismatches(&t1, &t2) == 0);
         sf_table_free(&t1);
         sf_table_free(&t2);
         sf_frame_free(&g);
@@ -366,5 +810,13 @@ int main(void)
         sf_bin_free(b);
         sf_frame_free(&f);
     }
+    test_slab();
+    test_kernel_profile();
+    test_single_sphere();
+    test_conservation();
+    test_uniform();
+    test_layered();
+    test_linear();
+    test_le_wrap();
     CHECK_DONE();
 }

@@ -13,6 +13,15 @@ expect 2 sf-bin --drag-radius huge s.sfs
 expect 2 sf-bin --bogus s.sfs
 expect 2 sf-bin -w 3 s.sfs            # 3 does not divide Ly = 8
 grep -q 'does not divide' err.txt
+expect 2 sf-bin --assign nearest s.sfs
+expect 2 sf-bin --assign kernel --kernel cubic s.sfs
+expect 2 sf-bin --assign kernel --kernel-width 0 s.sfs
+expect 2 sf-bin --kernel-width 2 s.sfs          # a kernel without --assign kernel
+grep -q 'only with --assign kernel' err.txt
+[ "$(wc -l < err.txt)" -le 2 ]                  # one line and the hint
+expect 2 sf-bin --assign kernel --kernel-width 0.2 s.sfs   # does not reach the block centres
+grep -q 'half-support' err.txt
+expect 2 sf-bin --velocity-weight mass s.sfs
 expect 1 sf-bin missing.sfs
 : > empty
 expect 1 sf-bin empty
