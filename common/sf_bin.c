@@ -1,7 +1,9 @@
 /* sf_bin: velocity fluctuations and block profiles (see sf_bin.h, SPEC §4). */
 #include "sf_bin.h"
 
+#include <gsl/gsl_cdf.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -245,11 +247,25 @@ static const char *const col_name[NCOL] = {"N", "phi", "phi_mono", "ux", "uy", "
 static const char *const col_unit[NCOL] = {"-", "-", "-", "a/time", "a/time", "a/time", "1/time", "eta/time",
                                            "eta/time", "eta/time", "eta/time", "eta/time", "eta/time", "eta/time",
                                            "eta/time", "-", "-", "-", "-", "a/time", "-", "eta/(a*time)", "eta/time"};
+/* the per-block error columns after the X, X_err pairs */
+enum { E_NEFF, E_TAU, E_PLATEAU, NEXTRA };
+static const char *const extra_name[NEXTRA] = {"n_eff", "tau_int", "plateau"};
+static const char *const extra_unit[NEXTRA] = {"-", "frames", "-"};
+
+/* the blocking analysis needs at least this many blocks at a level */
+#define MIN_BLOCKS 4
 
 struct acc {
     double *q;        /* n_blocks * NQ */
     size_t n_frames;
     double sum_jump;  /* sum over frames of the LE velocity jump shear_rate*Ly */
+};
+
+/* one level of the blocking hierarchy: blocks of 2^l consecutive frames of one realization */
+struct level {
+    struct acc pend;             /* the block being filled (level >= 1) */
+    double *mean, *m2, *cnt;     /* Welford statistics of each column over complete blocks, NCOL * nb */
+    size_t n_done;               /* complete blocks */
 };
 
 /* the weight of a particle in the unwrapped block j (block j mod n_blocks) */
@@ -263,6 +279,7 @@ struct sf_bin {
     double Vb;               /* [a^3] */
     double kernel_width;     /* [a] W (assign kernel) */
     double kernel_support;   /* [a] half-support of the kernel */
+    double centreline;       /* [a] or NAN */
     int has_stress, has_du, boundary;
     struct sf_scene scene;
     int scene_ok;
@@ -277,12 +294,19 @@ struct sf_bin {
     struct acc total;
     struct acc *real;
     size_t n_real;
-    struct acc *batch;       /* max_batches */
-    size_t n_batch;          /* index of the batch being filled */
-    size_t batch_len;        /* frames per batch */
+    struct level *lev;       /* the blocking hierarchy, levels 0 .. n_lev-1 */
+    size_t n_lev;
+    size_t lev_real;         /* the realization whose frames the pending blocks hold */
+    double t_first, t_last;  /* [time] first and last frame of the current realization */
+    double time_span;        /* [time] sum over finished realizations of t_last - t_first */
+    size_t n_intervals;      /* frame intervals in time_span */
+    size_t real_frames;      /* frames of the current realization */
     double *frame_q;         /* scratch, one frame */
+    double *dv;              /* scratch, NCOL * nb derived values */
+    double *cum;             /* scratch, nb + 1 */
     struct wgt *w;           /* scratch, particle weights */
     size_t w_cap;
+    struct sf_bin_error_info *info;  /* NCOL * nb, after sf_bin_finish */
     struct sf_bin_summary summary;
 };
 
@@ -301,6 +325,13 @@ static void acc_add(struct acc *a, const double *q, size_t nb, size_t frames, do
     a->sum_jump += jump;
 }
 
+static void acc_clear(struct acc *a, size_t nb)
+{
+    memset(a->q, 0, nb * NQ * sizeof *a->q);
+    a->n_frames = 0;
+    a->sum_jump = 0;
+}
+
 void sf_bin_config_defaults(struct sf_bin_config *c)
 {
     c->block_width = 1.0;
@@ -314,6 +345,7 @@ void sf_bin_config_defaults(struct sf_bin_config *c)
     c->kernel = SF_BIN_KERNEL_LUCY;
     c->kernel_width = NAN;
     c->velocity_weight = SF_BIN_WEIGHT_NUMBER;
+    c->errors = SF_BIN_ERRORS_AUTO;
 }
 
 enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
@@ -326,8 +358,8 @@ enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
     if (!isnan(c->kernel_width) && (!(c->kernel_width > 0) || !isfinite(c->kernel_width)))
         return sf_err_set(SF_ERR_USAGE, "kernel width %g: expected a positive number", c->kernel_width);
     if ((unsigned)c->assign > SF_BIN_ASSIGN_KERNEL || (unsigned)c->kernel > SF_BIN_KERNEL_GAUSS ||
-        (unsigned)c->velocity_weight > SF_BIN_WEIGHT_VOLUME)
-        return sf_err_set(SF_ERR_USAGE, "an assignment, kernel or weight out of range");
+        (unsigned)c->velocity_weight > SF_BIN_WEIGHT_VOLUME || (unsigned)c->errors > SF_BIN_ERRORS_BATCH)
+        return sf_err_set(SF_ERR_USAGE, "an assignment, kernel, weight or error method out of range");
     struct sf_bin *b = calloc(1, sizeof *b);
     if (!b) return sf_err_set(SF_ERR_NOMEM, "out of memory");
     b->cfg = *c;
@@ -346,6 +378,25 @@ enum sf_err sf_bin_create(struct sf_bin **out, const struct sf_bin_config *c)
     }
     *out = b;
     return SF_OK;
+}
+
+static double find_centreline(const struct sf_bin *b);
+
+/* Append level n_lev of the blocking hierarchy; 0 when out of memory. */
+static int level_add(struct sf_bin *b)
+{
+    size_t nb = b->n_blocks, m = NCOL * nb;
+    struct level *l = realloc(b->lev, (b->n_lev + 1) * sizeof *l);
+    if (!l) return 0;
+    b->lev = l;
+    struct level *L = &b->lev[b->n_lev];
+    memset(L, 0, sizeof *L);
+    L->mean = calloc(m, sizeof *L->mean);
+    L->m2 = calloc(m, sizeof *L->m2);
+    L->cnt = calloc(m, sizeof *L->cnt);
+    int ok = L->mean && L->m2 && L->cnt && acc_init(&L->pend, nb);
+    b->n_lev++; /* counted even when incomplete, so that sf_bin_free frees it */
+    return ok;
 }
 
 static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const char *what)
@@ -414,13 +465,13 @@ static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const c
     const char *fe = sf_frame_meta_get(f, "sf.fluct.epsilon"), *fs = sf_frame_meta_get(f, "sf.fluct.self");
     snprintf(b->fluct_eps, sizeof b->fluct_eps, "%s", fe ? fe : "-");
     snprintf(b->fluct_self, sizeof b->fluct_self, "%s", fs ? fs : "-");
+    b->centreline = find_centreline(b);
     size_t nb = b->n_blocks;
-    b->batch = calloc((size_t)b->cfg.max_batches, sizeof *b->batch);
     b->frame_q = calloc(nb * NQ, sizeof *b->frame_q);
-    if (!b->batch || !b->frame_q || !acc_init(&b->total, nb)) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    for (int i = 0; i < b->cfg.max_batches; i++)
-        if (!acc_init(&b->batch[i], nb)) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    b->batch_len = 1;
+    b->dv = malloc(NCOL * nb * sizeof *b->dv);
+    b->cum = malloc((nb + 1) * sizeof *b->cum);
+    if (!b->frame_q || !b->dv || !b->cum || !acc_init(&b->total, nb) || !level_add(b) || !level_add(b))
+        return sf_err_set(SF_ERR_NOMEM, "out of memory");
     b->started = 1;
     return SF_OK;
 }
@@ -462,6 +513,41 @@ static size_t weights_capacity(const struct sf_bin *b, double a_max)
     if (b->cfg.assign == SF_BIN_ASSIGN_CENTRE) return 1;
     if (b->cfg.assign == SF_BIN_ASSIGN_VOLUME) return (size_t)(2 * a_max / w) + 3;
     return (size_t)(2 * (a_max + b->kernel_support) / w) + 3;
+}
+
+static void derive(const struct sf_bin *b, const struct acc *a, double *v, double *cum);
+
+/* Welford update of a level's statistics with one block's derived columns */
+static void level_update(struct level *L, const double *v, size_t m)
+{
+    for (size_t i = 0; i < m; i++) {
+        double x = v[i];
+        if (!isfinite(x)) continue;
+        double n = ++L->cnt[i], d = x - L->mean[i];
+        L->mean[i] += d / n;
+        L->m2[i] += d * (x - L->mean[i]);
+    }
+    L->n_done++;
+}
+
+/* Feed one frame (an accumulator of one frame) to the blocking hierarchy:
+ * level 0 takes the frame, level l >= 1 completes a block every 2^l frames
+ * and hands it on to level l + 1. */
+static enum sf_err blocking_push(struct sf_bin *b, const struct acc *frame)
+{
+    size_t nb = b->n_blocks, m = NCOL * nb;
+    derive(b, frame, b->dv, b->cum);
+    level_update(&b->lev[0], b->dv, m);
+    acc_add(&b->lev[1].pend, frame->q, nb, 1, frame->sum_jump);
+    for (size_t l = 1; l < 63 && b->lev[l].pend.n_frames == (size_t)1 << l; l++) {
+        derive(b, &b->lev[l].pend, b->dv, b->cum);
+        level_update(&b->lev[l], b->dv, m);
+        if (l + 1 == b->n_lev && !level_add(b)) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+        const struct acc *p = &b->lev[l].pend;
+        acc_add(&b->lev[l + 1].pend, p->q, nb, p->n_frames, p->sum_jump);
+        acc_clear(&b->lev[l].pend, nb);
+    }
+    return SF_OK;
 }
 
 enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realization, const char *what)
@@ -568,28 +654,21 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
     }
     acc_add(&b->total, q, nb, 1, jump);
     acc_add(&b->real[realization], q, nb, 1, jump);
-    /* dynamic batch means: when every batch is complete and a new one is
-     * needed, merge neighbours pairwise and double the batch length */
-    if (b->n_batch == (size_t)b->cfg.max_batches) {
-        size_t half = b->n_batch / 2;
-        for (size_t j = 0; j < half; j++) {
-            struct acc *dst = &b->batch[j], *s0 = &b->batch[2 * j], *s1 = &b->batch[2 * j + 1];
-            for (size_t m = 0; m < nb * NQ; m++) dst->q[m] = s0->q[m] + s1->q[m]; /* in place: batch j was read already */
-            dst->n_frames = s0->n_frames + s1->n_frames;
-            dst->sum_jump = s0->sum_jump + s1->sum_jump;
+    /* a new realization: the pending blocks of the last one are dropped (no block spans two files) */
+    if (realization != b->lev_real) {
+        for (size_t l = 1; l < b->n_lev; l++) acc_clear(&b->lev[l].pend, nb);
+        b->lev_real = realization;
+        if (b->real_frames > 1) {
+            b->time_span += b->t_last - b->t_first;
+            b->n_intervals += b->real_frames - 1;
         }
-        for (size_t j = half; j < b->n_batch; j++) {
-            memset(b->batch[j].q, 0, nb * NQ * sizeof *b->batch[j].q);
-            b->batch[j].n_frames = 0;
-            b->batch[j].sum_jump = 0;
-        }
-        b->n_batch = half;
-        b->batch_len *= 2;
+        b->real_frames = 0;
     }
-    struct acc *cur = &b->batch[b->n_batch];
-    acc_add(cur, q, nb, 1, jump);
-    if (cur->n_frames >= b->batch_len) b->n_batch++;
-    return SF_OK;
+    if (!b->real_frames) b->t_first = f->time;
+    b->t_last = f->time;
+    b->real_frames++;
+    struct acc one = {q, 1, jump};
+    return blocking_push(b, &one);
 }
 
 size_t sf_bin_frames(const struct sf_bin *b) { return b->total.n_frames; }
@@ -603,7 +682,7 @@ static double ux_at(const double *u, long k, long nb, double jump)
 }
 
 /* Derive every column from one accumulator; v is NCOL * nb (column-major). */
-static void derive(const struct sf_bin *b, const struct acc *a, double *v)
+static void derive(const struct sf_bin *b, const struct acc *a, double *v, double *cum)
 {
     size_t nb = b->n_blocks;
     double Vb = b->Vb, w = b->cfg.block_width, eta = b->viscosity;
@@ -656,10 +735,8 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v)
     }
     /* sigma_xy from the drag integrated from the centreline y0 (sigma = 0 there):
      * d sigma/dy = -drag, drag piecewise constant per block (empty blocks: 0) */
-    double y0 = b->summary.centreline;
+    double y0 = b->centreline;
     if (b->has_flow && isfinite(y0)) {
-        double *cum = malloc((nb + 1) * sizeof *cum);
-        if (!cum) return;
         cum[0] = 0;
         for (size_t k = 0; k < nb; k++) {
             double d = a->q[k * NQ + Q_DRAG] / (nf * Vb);
@@ -675,7 +752,6 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v)
             v[C_SDRAG * nb + k] = D0 - Dk; /* not -(Dk - D0): no "-0" */
         }
 #undef DINT
-        free(cum);
     }
 }
 
@@ -731,40 +807,150 @@ static enum sf_err meta_num(struct sf_table *t, const char *key, double v)
     return sf_bin_table_meta(t, key, buf);
 }
 
+static double level_se(const struct level *L, size_t m)
+{
+    double n = L->cnt[m];
+    return n >= 2 ? sqrt(L->m2[m] / (n - 1) / n) : NAN;
+}
+
+/* The blocking analysis of series m (column-major index c * nb + k). The
+ * standard error SE_l of blocks of B = 2^l frames rises with l while B is
+ * shorter than the correlation time and levels off beyond it. The plateau is
+ * the smallest level with at least MIN_BLOCKS blocks where
+ *   B^3 > 2 n (SE_l / SE_0)^4
+ * (Lee, Conduit, Nemec, Lopez Rios, Drummond, PRE 83, 066706 (2011), Eq. 14;
+ * Wolff, CPC 156, 143 (2004)): there the bias of the blocked estimate, of
+ * order tau/B, is below its statistical error. No such level: no plateau;
+ * the error is then the largest SE_l seen, a lower bound. */
+static void blocking_analyse(const struct sf_bin *b, size_t m, struct sf_bin_error_info *o)
+{
+    o->error = o->n_eff = o->tau_int = o->se_naive = NAN;
+    o->level = -1;
+    o->n_blocks = 0;
+    o->plateau = 0;
+    double n0 = b->lev[0].cnt[m];
+    if (n0 < 2) return;
+    double se0 = level_se(&b->lev[0], m);
+    o->se_naive = se0;
+    int found = -1, top_l = -1;
+    double top = 0;
+    for (size_t l = 0; l < b->n_lev && found < 0; l++) {
+        if (b->lev[l].cnt[m] < MIN_BLOCKS) break; /* fewer blocks at every higher level */
+        double se = level_se(&b->lev[l], m);
+        if (top_l < 0 || se > top) { top = se; top_l = (int)l; }
+        double B = ldexp(1.0, (int)l);
+        if (se0 > 0 ? B * B * B > 2 * n0 * pow(se / se0, 4) : se == 0) found = (int)l;
+    }
+    if (found >= 0) {
+        o->level = found;
+        o->error = level_se(&b->lev[found], m);
+        o->plateau = 1;
+    } else if (top_l >= 0) {
+        o->level = top_l;
+        o->error = top;
+    } else {
+        o->level = 0;
+        o->error = se0;
+    }
+    o->n_blocks = (size_t)b->lev[o->level].cnt[m];
+    /* statistical inefficiency g = n SE^2 / var = 2 tau_int; a series without
+     * fluctuations has no correlation time, and every frame counts */
+    double g = se0 > 0 ? (o->error / se0) * (o->error / se0) : NAN;
+    o->tau_int = 0.5 * g;
+    o->n_eff = g > 0 ? n0 / g : n0;
+}
+
+static int cmp_double(const void *x, const void *y)
+{
+    double a = *(const double *)x, c = *(const double *)y;
+    return (a > c) - (a < c);
+}
+
+/* median of the finite values of v[0..n) (reorders a copy); NAN if none */
+static double median_finite(const double *v, size_t n, double *scratch)
+{
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++)
+        if (isfinite(v[i])) scratch[m++] = v[i];
+    if (!m) return NAN;
+    qsort(scratch, m, sizeof *scratch, cmp_double);
+    return m % 2 ? scratch[m / 2] : 0.5 * (scratch[m / 2 - 1] + scratch[m / 2]);
+}
+
+enum sf_err sf_bin_error_info(const struct sf_bin *b, const char *column, size_t block, struct sf_bin_error_info *out)
+{
+    if (!b->info) return sf_err_set(SF_ERR_USAGE, "no error analysis before sf_bin_finish");
+    if (block >= b->n_blocks) return sf_err_set(SF_ERR_USAGE, "block %zu: expected < %zu", block, b->n_blocks);
+    for (size_t c = 0; c < NCOL; c++)
+        if (!strcmp(col_name[c], column)) {
+            *out = b->info[c * b->n_blocks + block];
+            return SF_OK;
+        }
+    return sf_err_set(SF_ERR_USAGE, "no column '%s'", column);
+}
+
+static const char *errors_name(enum sf_bin_errors e)
+{
+    return e == SF_BIN_ERRORS_REALIZATIONS ? "realizations" : e == SF_BIN_ERRORS_BATCH ? "batch_means" : "blocking";
+}
+
 enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
 {
     memset(t, 0, sizeof *t);
     if (!b->started || !b->total.n_frames) return sf_err_set(SF_ERR_FORMAT, "no frames to bin");
-    size_t nb = b->n_blocks;
-    b->summary.centreline = find_centreline(b);
-    double *central = malloc(NCOL * nb * sizeof *central);
-    double *se = malloc(NCOL * nb * sizeof *se);
-    double *sum = calloc(NCOL * nb, sizeof *sum), *sum2 = calloc(NCOL * nb, sizeof *sum2);
-    size_t *cnt = calloc(NCOL * nb, sizeof *cnt);
-    double *tmp = malloc(NCOL * nb * sizeof *tmp);
-    if (!central || !se || !sum || !sum2 || !cnt || !tmp) {
-        free(central); free(se); free(sum); free(sum2); free(cnt); free(tmp);
+    size_t nb = b->n_blocks, nm = NCOL * nb;
+    b->summary.centreline = b->centreline;
+    enum sf_bin_errors method = b->cfg.errors;
+    if (method == SF_BIN_ERRORS_AUTO) method = b->n_real >= 2 ? SF_BIN_ERRORS_REALIZATIONS : SF_BIN_ERRORS_BLOCKING;
+    if (method == SF_BIN_ERRORS_REALIZATIONS && b->n_real < 2)
+        return sf_err_set(SF_ERR_USAGE, "errors from realizations need two or more inputs, got %zu", b->n_real);
+    double *central = malloc(nm * sizeof *central);
+    double *se = malloc(nm * sizeof *se);
+    double *sum = calloc(nm, sizeof *sum), *sum2 = calloc(nm, sizeof *sum2);
+    size_t *cnt = calloc(nm, sizeof *cnt);
+    double *tmp = malloc(nm * sizeof *tmp);
+    double *extra = malloc(NEXTRA * nb * sizeof *extra);
+    double *scratch = malloc(2 * nm * sizeof *scratch); /* values, then room to sort them */
+    free(b->info);
+    b->info = malloc(nm * sizeof *b->info);
+    if (!central || !se || !sum || !sum2 || !cnt || !tmp || !extra || !scratch || !b->info) {
+        free(central); free(se); free(sum); free(sum2); free(cnt); free(tmp); free(extra); free(scratch);
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
-    derive(b, &b->total, central);
-    /* error samples: realizations, else complete batches */
-    const struct acc *samples = b->n_real >= 2 ? b->real : b->batch;
-    size_t n_samples = b->n_real >= 2 ? b->n_real : b->n_batch;
-    const char *method = b->n_real >= 2 ? "realizations" : "batch_means";
-    /* Two-pass for accuracy: mean then squared deviations. */
-    for (size_t s = 0; s < n_samples; s++) {
-        derive(b, &samples[s], tmp);
-        for (size_t m = 0; m < NCOL * nb; m++)
-            if (isfinite(tmp[m])) { sum[m] += tmp[m]; cnt[m]++; }
+    derive(b, &b->total, central, b->cum);
+    /* the blocking analysis of every series, whatever the error method: it
+     * gives the integrated autocorrelation time and the plateau verdict */
+    for (size_t m = 0; m < nm; m++) blocking_analyse(b, m, &b->info[m]);
+    size_t batch_level = 0, n_samples = 0;
+    if (method == SF_BIN_ERRORS_REALIZATIONS) {
+        /* Two-pass for accuracy: mean then squared deviations. */
+        for (size_t s = 0; s < b->n_real; s++) {
+            derive(b, &b->real[s], tmp, b->cum);
+            for (size_t m = 0; m < nm; m++)
+                if (isfinite(tmp[m])) { sum[m] += tmp[m]; cnt[m]++; }
+        }
+        for (size_t m = 0; m < nm; m++) sum[m] = cnt[m] ? sum[m] / (double)cnt[m] : 0;
+        for (size_t s = 0; s < b->n_real; s++) {
+            derive(b, &b->real[s], tmp, b->cum);
+            for (size_t m = 0; m < nm; m++)
+                if (isfinite(tmp[m])) sum2[m] += (tmp[m] - sum[m]) * (tmp[m] - sum[m]);
+        }
+        for (size_t m = 0; m < nm; m++)
+            se[m] = cnt[m] >= 2 ? sqrt(sum2[m] / (double)(cnt[m] - 1) / (double)cnt[m]) : NAN;
+        n_samples = b->n_real;
+    } else if (method == SF_BIN_ERRORS_BATCH) {
+        /* batch means: at most max_batches complete batches of 2^l frames */
+        size_t n = b->total.n_frames;
+        while (batch_level + 1 < b->n_lev && ((size_t)b->cfg.max_batches << batch_level) < n) batch_level++;
+        const struct level *L = &b->lev[batch_level];
+        for (size_t m = 0; m < nm; m++) {
+            cnt[m] = (size_t)L->cnt[m];
+            se[m] = level_se(L, m);
+        }
+        n_samples = L->n_done;
+    } else {
+        for (size_t m = 0; m < nm; m++) se[m] = b->info[m].error;
     }
-    for (size_t m = 0; m < NCOL * nb; m++) sum[m] = cnt[m] ? sum[m] / (double)cnt[m] : 0;
-    for (size_t s = 0; s < n_samples; s++) {
-        derive(b, &samples[s], tmp);
-        for (size_t m = 0; m < NCOL * nb; m++)
-            if (isfinite(tmp[m])) sum2[m] += (tmp[m] - sum[m]) * (tmp[m] - sum[m]);
-    }
-    for (size_t m = 0; m < NCOL * nb; m++)
-        se[m] = cnt[m] >= 2 ? sqrt(sum2[m] / (double)(cnt[m] - 1) / (double)cnt[m]) : NAN;
     for (size_t k = 0; k < nb; k++) {
         se[C_SIGN * nb + k] = NAN;
         double g = central[C_GD * nb + k], gse = se[C_GD * nb + k];
@@ -778,6 +964,53 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         for (size_t c = 0; c < NCOL; c++)
             if (!isfinite(central[c * nb + k])) se[c * nb + k] = NAN;
     }
+    /* effective samples: realizations or batches with a defined value, or the
+     * blocking analysis's n / (2 tau_int); per block the fewest over its columns */
+    double *neff = tmp; /* reuse: NCOL * nb */
+    struct sf_bin_summary *S = &b->summary;
+    S->errors = method;
+    S->n_series = S->n_no_plateau = S->n_few = 0;
+    S->n_eff_min = NAN;
+    S->tau_int_max = NAN;
+    S->first_no_plateau[0] = '\0';
+    size_t dof_min = SIZE_MAX, samples_min = SIZE_MAX;
+    for (size_t k = 0; k < nb; k++) {
+        double bn = NAN, bt = NAN, bp = NAN;
+        for (size_t c = 0; c < NCOL; c++) {
+            size_t m = c * nb + k;
+            neff[m] = NAN;
+            if (!isfinite(se[m])) continue;
+            const struct sf_bin_error_info *in = &b->info[m];
+            size_t samples;
+            if (method == SF_BIN_ERRORS_BLOCKING) {
+                neff[m] = in->n_eff;
+                samples = in->n_blocks;
+                if (!in->plateau) {
+                    if (!S->n_no_plateau)
+                        snprintf(S->first_no_plateau, sizeof S->first_no_plateau, "%s in block %zu", col_name[c], k);
+                    S->n_no_plateau++;
+                }
+            } else {
+                neff[m] = (double)cnt[m];
+                samples = cnt[m];
+            }
+            S->n_series++;
+            if (neff[m] < SF_BIN_FEW_SAMPLES || samples < SF_BIN_FEW_SAMPLES) S->n_few++;
+            if (samples - 1 < dof_min) dof_min = samples - 1;
+            if (samples < samples_min) samples_min = samples;
+            if (!(neff[m] >= S->n_eff_min)) S->n_eff_min = neff[m];
+            if (!(neff[m] >= bn)) bn = neff[m];
+            if (isfinite(in->tau_int)) {
+                if (!(in->tau_int <= bt)) bt = in->tau_int;
+                if (!(in->tau_int <= S->tau_int_max)) S->tau_int_max = in->tau_int;
+            }
+            if (isfinite(in->error)) bp = isnan(bp) ? in->plateau : fmin(bp, in->plateau);
+        }
+        extra[E_NEFF * nb + k] = bn;
+        extra[E_TAU * nb + k] = bt;
+        extra[E_PLATEAU * nb + k] = bp;
+    }
+    S->t_factor = dof_min != SIZE_MAX && dof_min >= 1 ? gsl_cdf_tdist_Pinv(0.5 + 0.5 * erf(1 / M_SQRT2), (double)dof_min) : NAN;
     /* summary */
     double ps = 0, ps2 = 0, ms = 0, ms2 = 0, rs = 0;
     size_t pn = 0, mn = 0, rn = 0, empty = 0;
@@ -793,17 +1026,17 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
             if (isfinite(r)) { rs += r * r; rn++; }
         }
     }
-    b->summary.n_blocks = nb;
-    b->summary.n_empty = empty;
-    b->summary.P_mean = pn ? ps / (double)pn : NAN;
-    double var = pn ? ps2 / (double)pn - b->summary.P_mean * b->summary.P_mean : NAN;
-    b->summary.P_cv = pn && b->summary.P_mean != 0 ? sqrt(fmax(var, 0)) / fabs(b->summary.P_mean) : NAN;
-    b->summary.momentum_rel_rms = mn && ms2 > 0 ? sqrt(ms / ms2) : NAN;
-    b->summary.phi_roughness = rn ? sqrt(rs / (double)rn) : NAN;
+    S->n_blocks = nb;
+    S->n_empty = empty;
+    S->P_mean = pn ? ps / (double)pn : NAN;
+    double var = pn ? ps2 / (double)pn - S->P_mean * S->P_mean : NAN;
+    S->P_cv = pn && S->P_mean != 0 ? sqrt(fmax(var, 0)) / fabs(S->P_mean) : NAN;
+    S->momentum_rel_rms = mn && ms2 > 0 ? sqrt(ms / ms2) : NAN;
+    S->phi_roughness = rn ? sqrt(rs / (double)rn) : NAN;
 
     /* the table */
     enum sf_err e = SF_OK;
-    t->n_columns = 1 + 2 * NCOL;
+    t->n_columns = 1 + 2 * NCOL + NEXTRA;
     t->names = calloc(t->n_columns, sizeof *t->names);
     t->units = calloc(t->n_columns, sizeof *t->units);
     t->data = malloc(nb * t->n_columns * sizeof *t->data);
@@ -818,6 +1051,10 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         t->units[1 + 2 * c] = strdup(col_unit[c]);
         t->units[2 + 2 * c] = strdup(col_unit[c]);
     }
+    for (size_t c = 0; c < NEXTRA; c++) {
+        t->names[1 + 2 * NCOL + c] = strdup(extra_name[c]);
+        t->units[1 + 2 * NCOL + c] = strdup(extra_unit[c]);
+    }
     for (size_t c = 0; c < t->n_columns; c++)
         if (!t->names[c] || !t->units[c]) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto out; }
     t->n_rows = nb;
@@ -828,6 +1065,7 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
             row[1 + 2 * c] = central[c * nb + k];
             row[2 + 2 * c] = se[c * nb + k];
         }
+        for (size_t c = 0; c < NEXTRA; c++) row[1 + 2 * NCOL + c] = extra[c * nb + k];
     }
     {
         const char *kind = !strcmp(b->flow_name, "shear") ? "homogeneous"
@@ -865,20 +1103,53 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         if (!e) e = sf_bin_table_meta(t, "fluct_epsilon", b->fluct_eps);
         if (!e) e = sf_bin_table_meta(t, "fluct_self", b->fluct_self);
         if (!e) e = meta_num(t, "centreline", b->summary.centreline);
-        if (!e) e = sf_bin_table_meta(t, "error_method", method);
+        if (!e) e = sf_bin_table_meta(t, "error_method", errors_name(method));
+        if (method == SF_BIN_ERRORS_BLOCKING) n_samples = samples_min != SIZE_MAX ? samples_min : 0;
         snprintf(buf, sizeof buf, "%zu", n_samples);
         if (!e) e = sf_bin_table_meta(t, "error_samples", buf);
-        if (!e && b->n_real < 2) {
-            snprintf(buf, sizeof buf, "%zu", b->batch_len);
+        if (!e && method == SF_BIN_ERRORS_BATCH) {
+            snprintf(buf, sizeof buf, "%zu", (size_t)1 << batch_level);
             e = sf_bin_table_meta(t, "batch_frames", buf);
         }
-        if (!e) e = meta_num(t, "P_mean", b->summary.P_mean);
-        if (!e) e = meta_num(t, "P_cv", b->summary.P_cv);
-        if (!e) e = meta_num(t, "momentum_balance", b->summary.momentum_rel_rms);
-        if (!e) e = meta_num(t, "phi_roughness", b->summary.phi_roughness);
+        if (!e) e = meta_num(t, "n_eff_min", S->n_eff_min);
+        if (!e) e = meta_num(t, "n_eff_median", median_finite(neff, nm, scratch + nm));
+        if (!e) e = meta_num(t, "error_dof_min", dof_min != SIZE_MAX ? (double)dof_min : NAN);
+        if (!e) e = meta_num(t, "t_factor_68", S->t_factor);
+        if (!e) {
+            /* the fewest effective samples of each column over the blocks */
+            char line[2048];
+            size_t len = 0;
+            line[0] = '\0';
+            for (size_t c = 0; c < NCOL && len < sizeof line; c++) {
+                double mn_c = NAN;
+                for (size_t k = 0; k < nb; k++)
+                    if (!(neff[c * nb + k] >= mn_c)) mn_c = neff[c * nb + k];
+                if (isfinite(mn_c))
+                    len += (size_t)snprintf(line + len, sizeof line - len, "%s%s=%.4g", len ? " " : "", col_name[c], mn_c);
+            }
+            e = sf_bin_table_meta(t, "n_eff_columns", len ? line : "-");
+        }
+        size_t n_bseries = 0, n_bno = 0;
+        for (size_t m = 0; m < nm; m++)
+            if (isfinite(se[m]) && isfinite(b->info[m].error)) { n_bseries++; n_bno += !b->info[m].plateau; }
+        if (!n_bno) snprintf(buf, sizeof buf, n_bseries ? "yes" : "-");
+        else snprintf(buf, sizeof buf, "no (%zu of %zu series)", n_bno, n_bseries);
+        if (!e) e = sf_bin_table_meta(t, "blocking_plateau", buf);
+        for (size_t m = 0; m < nm; m++) scratch[m] = isfinite(se[m]) ? b->info[m].tau_int : NAN;
+        if (!e) e = meta_num(t, "tau_int_max", S->tau_int_max);
+        if (!e) e = meta_num(t, "tau_int_median", median_finite(scratch, nm, scratch + nm));
+        double span = b->time_span, ni = (double)b->n_intervals;
+        if (b->real_frames > 1) { span += b->t_last - b->t_first; ni += (double)(b->real_frames - 1); }
+        double dt = ni > 0 ? span / ni : NAN;
+        if (!e) e = meta_num(t, "frame_interval", dt);
+        if (!e) e = meta_num(t, "frame_strain", b->has_flow ? dt * sf_flow_max_gradient(&b->flow) : NAN);
+        if (!e) e = meta_num(t, "P_mean", S->P_mean);
+        if (!e) e = meta_num(t, "P_cv", S->P_cv);
+        if (!e) e = meta_num(t, "momentum_balance", S->momentum_rel_rms);
+        if (!e) e = meta_num(t, "phi_roughness", S->phi_roughness);
     }
 out:
-    free(central); free(se); free(sum); free(sum2); free(cnt); free(tmp);
+    free(central); free(se); free(sum); free(sum2); free(cnt); free(tmp); free(extra); free(scratch);
     if (e) sf_table_free(t);
     return e;
 }
@@ -891,11 +1162,18 @@ void sf_bin_free(struct sf_bin *b)
     free(b->total.q);
     for (size_t i = 0; i < b->n_real; i++) free(b->real[i].q);
     free(b->real);
-    if (b->batch)
-        for (int i = 0; i < b->cfg.max_batches; i++) free(b->batch[i].q);
-    free(b->batch);
+    for (size_t l = 0; l < b->n_lev; l++) {
+        free(b->lev[l].pend.q);
+        free(b->lev[l].mean);
+        free(b->lev[l].m2);
+        free(b->lev[l].cnt);
+    }
+    free(b->lev);
     free(b->frame_q);
+    free(b->dv);
+    free(b->cum);
     free(b->w);
+    free(b->info);
     if (b->has_flow) sf_flow_free(&b->flow);
     sf_scene_free(&b->scene);
     free(b);

@@ -17,12 +17,13 @@
  *           block centres and normalised so that sum_k f_ik = 1.
  * Per frame the weighted block sums (count, particle volume, velocity,
  * stress, delta_u, drag) are added to a run total, to one accumulator per
- * realization (input file) and to a set of batch accumulators (batch means
- * over the correlated time series, at most max_batches batches: when they
- * are full, neighbours are merged and the batch length doubles, so memory
- * stays flat in the number of frames). sf_bin_finish forms means, then
- * ratios, and standard errors (between realizations when there are >= 2,
- * else between complete batches). */
+ * realization (input file) and to a blocking hierarchy (Flyvbjerg–Petersen):
+ * per level l, Welford statistics of every column derived from consecutive
+ * blocks of 2^l frames, with one pending block per level, so memory grows
+ * only with log2(frames). sf_bin_finish forms means, then ratios, and
+ * standard errors: between realizations (>= 2 input files), else from the
+ * blocking analysis at its plateau (Lee et al. 2011 criterion), or from
+ * batch means on request. */
 #ifndef SF_BIN_H
 #define SF_BIN_H
 
@@ -51,6 +52,7 @@ enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt,
 enum sf_bin_assign { SF_BIN_ASSIGN_CENTRE = 0, SF_BIN_ASSIGN_VOLUME, SF_BIN_ASSIGN_KERNEL };
 enum sf_bin_kernel { SF_BIN_KERNEL_LUCY = 0, SF_BIN_KERNEL_GAUSS };
 enum sf_bin_weight { SF_BIN_WEIGHT_NUMBER = 0, SF_BIN_WEIGHT_VOLUME };
+enum sf_bin_errors { SF_BIN_ERRORS_AUTO = 0, SF_BIN_ERRORS_REALIZATIONS, SF_BIN_ERRORS_BLOCKING, SF_BIN_ERRORS_BATCH };
 
 struct sf_bin_config {
     double block_width;   /* [a], must divide Ly (ignored when n_blocks > 0) */
@@ -64,6 +66,7 @@ struct sf_bin_config {
     enum sf_bin_kernel kernel;          /* with assign kernel; default lucy */
     double kernel_width;                /* [a] W, > 0; NAN = the block width */
     enum sf_bin_weight velocity_weight; /* weights of ux, uy, uz, delta_u: f (number) or f V_i (volume) */
+    enum sf_bin_errors errors;          /* auto: realizations if >= 2, else blocking */
 };
 
 void sf_bin_config_defaults(struct sf_bin_config *c);
@@ -80,9 +83,12 @@ size_t sf_bin_frames(const struct sf_bin *b);
 /* The profile table: columns y and, for every quantity X in
  *   N phi phi_mono ux uy uz gamma_dot Pxx Pyy Pzz Pxy Pxz Pyz P sigma_xy mu
  *   mu_inv J Theta delta_u sign drag sigma_xy_drag
- * X and X_err; NAN = undefined. Metadata: the computed keys (kind, flow,
- * phi_mean, box, forcing, realizations, frames, block_width, assign, kernel, error method,
- * P_cv, momentum_balance, ...). The caller adds inputs, skip, scene, history. */
+ * X and X_err, then n_eff, tau_int and plateau (per block: the fewest
+ * effective samples, the longest autocorrelation time [frames] and whether
+ * every series of the block reached a plateau); NAN = undefined. Metadata:
+ * the computed keys (kind, flow, phi_mean, box, forcing, realizations,
+ * frames, block_width, assign, kernel, error method, n_eff, P_cv,
+ * momentum_balance, ...). The caller adds inputs, skip, scene, history. */
 enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t);
 /* Summary numbers from the last sf_bin_finish (NAN when not defined). */
 struct sf_bin_summary {
@@ -91,7 +97,30 @@ struct sf_bin_summary {
     double phi_roughness;             /* rms_k |phi_{k+1} - 2 phi_k + phi_{k-1}| / 4 (periodic) */
     double centreline;                /* [a] used, or NAN */
     size_t n_blocks, n_empty;
+    /* errors: the "series" are the (column, block) pairs with a defined error */
+    enum sf_bin_errors errors;        /* the method used (never AUTO) */
+    size_t n_series;
+    size_t n_no_plateau;              /* blocking series without a plateau (their errors are lower bounds) */
+    size_t n_few;                     /* series whose error rests on < SF_BIN_FEW_SAMPLES samples */
+    double n_eff_min;                 /* smallest effective sample number over the series */
+    double tau_int_max;               /* [frames] largest integrated autocorrelation time (blocking) */
+    double t_factor;                  /* 68% Student-t factor for the smallest error dof */
+    char first_no_plateau[64];        /* "column in block k" of the first such series, or "" */
 };
+#define SF_BIN_FEW_SAMPLES 4
+
+/* The blocking analysis of one column of one block after sf_bin_finish. */
+struct sf_bin_error_info {
+    double error;      /* the reported standard error (NAN: none) */
+    double n_eff;      /* effective samples the error rests on */
+    double tau_int;    /* [frames] g/2, g = n_frames SE^2 / var(frame values) (blocking) */
+    double se_naive;   /* [as the column] level-0 standard error, as if frames were independent */
+    int level;         /* chosen level: blocks of 2^level frames (-1: none) */
+    size_t n_blocks;   /* blocks at that level */
+    int plateau;       /* 1: the blocking criterion was met */
+};
+/* column: a value column name (e.g. "phi"); block 0 .. n_blocks-1. */
+enum sf_err sf_bin_error_info(const struct sf_bin *b, const char *column, size_t block, struct sf_bin_error_info *out);
 void sf_bin_summary(const struct sf_bin *b, struct sf_bin_summary *s);
 void sf_bin_free(struct sf_bin *b);
 

@@ -19,9 +19,9 @@ static void usage(FILE *fp)
             "usage: sf-bin [options] [FILE...]\n"
             "Average frames into blocks of width w along y and write a profile table:\n"
             "N, phi, velocity, stress, P, sigma_xy, gamma_dot, J, mu, mu_inv, Theta, delta_u,\n"
-            "drag and sigma_xy_drag, each with a standard error. Several FILEs are\n"
-            "realizations (errors between them); one FILE gets errors from batch means.\n"
-            "No FILE or '-' reads stdin.\n"
+            "drag and sigma_xy_drag, each with a standard error and the effective samples\n"
+            "it rests on. Several FILEs are realizations (errors between them); one FILE\n"
+            "gets errors from a blocking analysis of its frames. No FILE or '-' reads stdin.\n"
             "  -w, --block-width W    block width [a] (default 1); must divide Ly\n"
             "  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
             "      --assign A         how a particle is split over blocks: centre (or paper:\n"
@@ -32,6 +32,8 @@ static void usage(FILE *fp)
             "                         variance (default: the block width)\n"
             "      --velocity-weight V  number (default) or volume: weights of the velocity\n"
             "                         and delta_u means\n"
+            "      --errors E         auto (default: realizations with >= 2 FILEs, else\n"
+            "                         blocking), realizations, blocking or batch\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
             "  -o, --output FILE      write the table to FILE instead of stdout\n"
@@ -41,7 +43,8 @@ static void usage(FILE *fp)
             "      --drag-radius R    own|small: radius in the drag sum (default: the scene's)\n"
             "      --centreline Y     where sigma_xy_drag = 0 [a] (default: first sign\n"
             "                         change of du_inf/dy)\n"
-            "      --batches N        largest number of batch means (even, >= 4; default 32)\n"
+            "      --batches N        largest number of batch means with --errors batch\n"
+            "                         (even, >= 4; default 32); alone it implies batch\n"
             SF_TOOL_COMMON_HELP);
 }
 
@@ -160,7 +163,8 @@ static enum sf_err write_h5(const char *path, const struct sf_table *t)
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-bin", argc, argv);
-    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT };
+    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT,
+           O_ERRORS };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
         {"blocks", required_argument, 0, 'n'},
@@ -177,6 +181,7 @@ int main(int argc, char **argv)
         {"kernel", required_argument, 0, O_KERNEL},
         {"kernel-width", required_argument, 0, O_KWIDTH},
         {"velocity-weight", required_argument, 0, O_VWEIGHT},
+        {"errors", required_argument, 0, O_ERRORS},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_bin_config cfg;
@@ -184,7 +189,7 @@ int main(int argc, char **argv)
     const char *output = NULL, *h5 = NULL, *scene_path = NULL;
     long skip = 0, batches = 32;
     double skip_strain = 0;
-    int bad = 0, c, kernel_given = 0;
+    int bad = 0, c, kernel_given = 0, batches_given = 0;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
@@ -214,6 +219,7 @@ int main(int argc, char **argv)
         case O_BATCHES:
             pe = sf_parse_long(optarg, 4, 1000000, "--batches", &batches);
             if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
+            batches_given = 1;
             break;
         case O_ASSIGN:
             if (!strcmp(optarg, "centre") || !strcmp(optarg, "paper")) cfg.assign = SF_BIN_ASSIGN_CENTRE;
@@ -236,6 +242,13 @@ int main(int argc, char **argv)
             else if (!strcmp(optarg, "volume")) cfg.velocity_weight = SF_BIN_WEIGHT_VOLUME;
             else pe = sf_err_set(SF_ERR_USAGE, "--velocity-weight: expected number or volume, got '%s'", optarg);
             break;
+        case O_ERRORS:
+            if (!strcmp(optarg, "auto")) cfg.errors = SF_BIN_ERRORS_AUTO;
+            else if (!strcmp(optarg, "realizations")) cfg.errors = SF_BIN_ERRORS_REALIZATIONS;
+            else if (!strcmp(optarg, "blocking")) cfg.errors = SF_BIN_ERRORS_BLOCKING;
+            else if (!strcmp(optarg, "batch")) cfg.errors = SF_BIN_ERRORS_BATCH;
+            else pe = sf_err_set(SF_ERR_USAGE, "--errors: expected auto, realizations, blocking or batch, got '%s'", optarg);
+            break;
         default:
             sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
             bad = 1;
@@ -245,6 +258,16 @@ int main(int argc, char **argv)
     }
     if (kernel_given && cfg.assign != SF_BIN_ASSIGN_KERNEL) {
         sf_log_error("--kernel, --kernel-width: only with --assign kernel");
+        bad = 1;
+    }
+    /* --batches alone asks for batch means, as it did when they were the default */
+    if (batches_given && cfg.errors == SF_BIN_ERRORS_AUTO) cfg.errors = SF_BIN_ERRORS_BATCH;
+    if (batches_given && cfg.errors != SF_BIN_ERRORS_BATCH) {
+        sf_log_error("--batches: only with --errors batch");
+        bad = 1;
+    }
+    if (cfg.errors == SF_BIN_ERRORS_REALIZATIONS && argc - optind < 2) {
+        sf_log_error("--errors realizations: needs two or more input files, got %d", argc - optind);
         bad = 1;
     }
     if (bad) {
@@ -369,6 +392,19 @@ int main(int argc, char **argv)
     sf_log_info("steady state: P mean %s, coefficient of variation %s over %zu blocks (%zu empty); "
                 "momentum balance rms(sigma_xy - sigma_xy_drag)/rms(sigma_xy) = %s (centreline y = %s)",
                 pm, pcv, sum.n_blocks - sum.n_empty, sum.n_empty, mb, cl);
+    /* one line per problem with the errors, never one per block */
+    if (sum.n_no_plateau)
+        sf_log_warn("blocking analysis: no plateau for %zu of %zu series (first: %s): their errors are lower "
+                    "bounds; run longer or give several realizations",
+                    sum.n_no_plateau, sum.n_series, sum.first_no_plateau);
+    if (sum.n_few) {
+        char ne[32], tf[32];
+        fmt_num(ne, sizeof ne, sum.n_eff_min);
+        fmt_num(tf, sizeof tf, sum.t_factor);
+        sf_log_warn("the errors of %zu of %zu series rest on fewer than %d effective samples (fewest %s; "
+                    "68%% t-factor %s): scale them or add realizations",
+                    sum.n_few, sum.n_series, SF_BIN_FEW_SAMPLES, ne, tf);
+    }
     if (interrupted) return 130;
     return sf_io_close_stdout() ? 1 : 0;
 }

@@ -46,15 +46,21 @@ static int mismatches(const struct sf_table *t1, const struct sf_table *t2)
     return bad;
 }
 
-static struct sf_bin *new_bin(const char *scene, int batches)
+static struct sf_bin *new_bin_errors(const char *scene, int batches, enum sf_bin_errors errors)
 {
     struct sf_bin_config c;
     sf_bin_config_defaults(&c);
     c.scene = scene;
     if (batches) c.max_batches = batches;
+    c.errors = errors;
     struct sf_bin *b;
     CHECK(sf_bin_create(&b, &c) == SF_OK);
     return b;
+}
+
+static struct sf_bin *new_bin(const char *scene, int batches)
+{
+    return new_bin_errors(scene, batches, SF_BIN_ERRORS_AUTO);
 }
 
 static const char *shear_scene = "flow shear\n shear_rate 0.5\neffect drag\n";
@@ -86,6 +92,13 @@ static const struct assign_case cases[] = {
     {SF_BIN_ASSIGN_KERNEL, SF_BIN_KERNEL_GAUSS, 2.0, "gauss W = 2"},
 };
 #define N_CASES (sizeof cases / sizeof cases[0])
+
+/* a standard normal deviate (Box–Muller on urand) */
+static double nrand(void)
+{
+    double u = urand(), v = urand();
+    return sqrt(-2 * log(1 - u)) * cos(2 * M_PI * v);
+}
 
 /* volume of a spherical cap of height h (0 <= h <= 2a) */
 static double cap(double a, double h) { return M_PI * h * h * (3 * a - h) / 3; }
@@ -505,6 +518,174 @@ static void test_le_wrap(void)
     sf_frame_free(&g);
 }
 
+/* An AR(1) series x_t = rho x_{t-1} + e_t (unit innovations, stationary start) as u_x
+ * of one particle in one block; returns the blocking analysis of ux and the exact
+ * standard error of the mean of n values. */
+static void ar1(double rho, size_t n, struct sf_bin_error_info *ei, double *se_true, double *se_plain,
+                struct sf_bin_summary *sum)
+{
+    double L[3] = {1, 1, 1};
+    struct sf_frame f;
+    make_frame(&f, 1, L, 0, 0);
+    double *p = sf_frame_f64(&f, SF_FIELD_POSITION, 3), *v = sf_frame_f64(&f, SF_FIELD_VELOCITY, 3);
+    double *r = sf_frame_f64(&f, SF_FIELD_RADIUS, 1);
+    p[0] = p[1] = p[2] = 0.5;
+    r[0] = 0.3;
+    struct sf_bin_config c;
+    sf_bin_config_defaults(&c);
+    c.n_blocks = 1;
+    struct sf_bin *b;
+    CHECK(sf_bin_create(&b, &c) == SF_OK);
+    double var = 1 / (1 - rho * rho), x = sqrt(var) * nrand(), m = 0, m2 = 0;
+    for (size_t t = 0; t < n; t++) {
+        if (t) x = rho * x + nrand();
+        v[0] = x;
+        f.time = (double)t;
+        CHECK(sf_bin_add(b, &f, 0, "ar1") == SF_OK);
+        double dd = x - m;
+        m += dd / (double)(t + 1);
+        m2 += dd * (x - m);
+    }
+    struct sf_table tab;
+    CHECK(sf_bin_finish(b, &tab) == SF_OK);
+    CHECK(sf_bin_error_info(b, "ux", 0, ei) == SF_OK);
+    CHECK(col(&tab, 0, "ux_err") == ei->error);
+    /* ux is the only column that varies: the others have n_eff = frames and no tau_int */
+    CHECK(col(&tab, 0, "n_eff") == fmin(ei->n_eff, (double)n));
+    CHECK(col(&tab, 0, "tau_int") == ei->tau_int);
+    CHECK(col(&tab, 0, "plateau") == ei->plateau);
+    CHECK_CLOSE(atof(sf_table_meta(&tab, "frame_interval")), 1, 1e-14, 0);
+    sf_bin_summary(b, sum);
+    double s = 1;
+    for (size_t t = 1; t < n; t++) s += 2 * (1 - (double)t / (double)n) * pow(rho, (double)t);
+    *se_true = sqrt(var * s / (double)n);
+    *se_plain = sqrt(m2 / (double)(n - 1) / (double)n);
+    sf_table_free(&tab);
+    sf_bin_free(b);
+    sf_frame_free(&f);
+}
+
+/* 16. the blocking analysis against AR(1) series of known correlation: the error at
+ *     the plateau is the exact standard error of the mean within its own statistical
+ *     uncertainty 1/sqrt(2 (blocks - 1)), and n_eff = n / g with g = (1 + rho)/(1 - rho);
+ *     an uncorrelated series gives the naive error (tau_int = 1/2); a series shorter
+ *     than ~10 correlation times reaches no plateau and says so */
+static void test_blocking_ar1(void)
+{
+    struct sf_bin_error_info ei;
+    struct sf_bin_summary sum;
+    double se_true, se_plain;
+    /* correlated: rho 0.9, g = 19 (tau_int 9.5 frames), 2^16 frames */
+    ar1(0.9, 65536, &ei, &se_true, &se_plain, &sum);
+    double delta = 1 / sqrt(2.0 * ((double)ei.n_blocks - 1)), g = 65536 * se_true * se_true / (1 / (1 - 0.81));
+    CHECK(ei.plateau && ei.n_blocks >= 16);
+    CHECK_CLOSE(ei.error, se_true, 3 * delta, 0);
+    CHECK_CLOSE(ei.n_eff, 65536 / g, 6 * delta, 0);
+    CHECK_CLOSE(ei.tau_int, g / 2, 6 * delta, 0);
+    CHECK_CLOSE(g, 19, 0.01, 0);
+    CHECK_CLOSE(ei.se_naive, se_plain, 1e-9, 0);
+    CHECK(ei.error > 3 * ei.se_naive); /* the naive error would be sqrt(19) too small */
+    CHECK(sum.n_no_plateau == 0 && sum.n_few == 0 && sum.errors == SF_BIN_ERRORS_BLOCKING);
+    /* uncorrelated: the naive error */
+    ar1(0.0, 65536, &ei, &se_true, &se_plain, &sum);
+    delta = 1 / sqrt(2.0 * ((double)ei.n_blocks - 1));
+    CHECK(ei.plateau);
+    CHECK_CLOSE(ei.error, se_plain, 3 * delta, 0);
+    CHECK_CLOSE(ei.error, se_true, 3 * delta, 0);
+    CHECK_CLOSE(ei.tau_int, 0.5, 6 * delta, 0);
+    CHECK_CLOSE(ei.n_eff, 65536, 6 * delta, 0);
+    /* too short: rho 0.99 (g = 199) over 1024 frames */
+    ar1(0.99, 1024, &ei, &se_true, &se_plain, &sum);
+    CHECK(!ei.plateau && ei.n_eff < 11);
+    CHECK(sum.n_no_plateau >= 1 && !strcmp(sum.first_no_plateau, "ux in block 0"));
+}
+
+/* 17. realizations and blocks: no block spans two input files. Two realizations of
+ *     5 and 9 frames alternating u_x 1, 2 in block 1 (so every pair inside a file has
+ *     mean 1.5; a pair across the files would be 1, 1): the blocking error is 0 */
+static void test_blocking_realizations(void)
+{
+    double L2[3] = {2, 4, 2};
+    struct sf_frame fr[2];
+    for (int q = 0; q < 2; q++) {
+        make_frame(&fr[q], 4, L2, 0, 0);
+        double *p = sf_frame_f64(&fr[q], SF_FIELD_POSITION, 3), *v = sf_frame_f64(&fr[q], SF_FIELD_VELOCITY, 3);
+        for (size_t i = 0; i < 4; i++) {
+            p[3 * i] = 1; p[3 * i + 1] = (double)i + 0.5; p[3 * i + 2] = 1;
+            v[3 * i] = (q ? 2.0 : 1.0) * (double)i;
+        }
+    }
+    struct sf_bin *b = new_bin_errors(NULL, 0, SF_BIN_ERRORS_BLOCKING);
+    for (int i = 0; i < 5; i++) { fr[i % 2].time = i; CHECK(sf_bin_add(b, &fr[i % 2], 0, "r0") == SF_OK); }
+    for (int i = 0; i < 9; i++) { fr[i % 2].time = 100 + 2 * i; CHECK(sf_bin_add(b, &fr[i % 2], 1, "r1") == SF_OK); }
+    struct sf_table t;
+    CHECK(sf_bin_finish(b, &t) == SF_OK);
+    CHECK(!strcmp(sf_table_meta(&t, "error_method"), "blocking"));
+    CHECK(col(&t, 1, "ux_err") == 0);
+    CHECK_CLOSE(atof(sf_table_meta(&t, "frame_interval")), (4.0 + 16.0) / (4 + 8), 1e-14, 0);
+    sf_table_free(&t);
+    sf_bin_free(b);
+    /* the same frames, errors between the two realizations: few samples, said so */
+    b = new_bin(NULL, 0);
+    for (int i = 0; i < 5; i++) sf_bin_add(b, &fr[i % 2], 0, "r0");
+    for (int i = 0; i < 9; i++) sf_bin_add(b, &fr[(i + 1) % 2], 1, "r1");
+    CHECK(sf_bin_finish(b, &t) == SF_OK);
+    CHECK(!strcmp(sf_table_meta(&t, "error_method"), "realizations"));
+    CHECK(col(&t, 1, "n_eff") == 2 && !strcmp(sf_table_meta(&t, "n_eff_min"), "2"));
+    CHECK(!strcmp(sf_table_meta(&t, "error_dof_min"), "1"));
+    CHECK_CLOSE(atof(sf_table_meta(&t, "t_factor_68")), 1.8373, 1e-4, 0);
+    struct sf_bin_summary sum;
+    sf_bin_summary(b, &sum);
+    CHECK(sum.n_few == sum.n_series && sum.n_series > 0 && sum.errors == SF_BIN_ERRORS_REALIZATIONS);
+    sf_table_free(&t);
+    sf_bin_free(b);
+    sf_frame_free(&fr[0]);
+    sf_frame_free(&fr[1]);
+}
+
+/* 18. bad assignments and error methods */
+static void test_bad_config(void)
+{
+    struct sf_bin_config c;
+    struct sf_bin *b;
+    sf_bin_config_defaults(&c);
+    c.assign = SF_BIN_ASSIGN_KERNEL;
+    c.kernel_width = 0;
+    CHECK(sf_bin_create(&b, &c) == SF_ERR_USAGE);
+    c.kernel_width = -1;
+    CHECK(sf_bin_create(&b, &c) == SF_ERR_USAGE);
+    c.assign = (enum sf_bin_assign)7;
+    c.kernel_width = NAN;
+    CHECK(sf_bin_create(&b, &c) == SF_ERR_USAGE);
+    double L[3] = {2, 4, 2};
+    struct sf_frame f;
+    make_frame(&f, 2, L, 0, 0);
+    /* a kernel that does not reach the nearest block centre */
+    c.assign = SF_BIN_ASSIGN_KERNEL;
+    c.kernel_width = 0.3;
+    CHECK(sf_bin_create(&b, &c) == SF_OK);
+    CHECK(sf_bin_add(b, &f, 0, "x") == SF_ERR_USAGE);
+    CHECK(strstr(sf_err_message(), "half-support") != NULL);
+    sf_bin_free(b);
+    /* volume assignment needs positive radii */
+    c.assign = SF_BIN_ASSIGN_VOLUME;
+    CHECK(sf_bin_create(&b, &c) == SF_OK);
+    sf_frame_f64(&f, SF_FIELD_RADIUS, 1)[1] = 0;
+    CHECK(sf_bin_add(b, &f, 0, "x") == SF_ERR_FORMAT);
+    CHECK(strstr(sf_err_message(), "radius") != NULL);
+    sf_bin_free(b);
+    /* errors from realizations with one */
+    sf_frame_f64(&f, SF_FIELD_RADIUS, 1)[1] = 1;
+    sf_bin_config_defaults(&c);
+    c.errors = SF_BIN_ERRORS_REALIZATIONS;
+    CHECK(sf_bin_create(&b, &c) == SF_OK);
+    CHECK(sf_bin_add(b, &f, 0, "x") == SF_OK);
+    struct sf_table t;
+    CHECK(sf_bin_finish(b, &t) == SF_ERR_USAGE);
+    sf_bin_free(b);
+    sf_frame_free(&f);
+}
+
 int main(void)
 {
     const double L[3] = {4, 6, 4};
@@ -603,7 +784,9 @@ int main(void)
 
     /* 3. errors from batch means and from realizations, exact: u_x alternates between
      *    two fields; 32 frames in 32 batches (one frame each), 64 frames in 32 batches of
-     *    2 (each batch mean equal: error 0); two realizations, each constant */
+     *    2 (each batch mean equal: error 0); two realizations, each constant. The
+     *    default for one input, the blocking analysis, sees the anticorrelation: pairs
+     *    of frames have equal means, so the mean of an even number of frames is exact */
     {
         double L2[3] = {2, 4, 2};
         struct sf_frame fa, fb;
@@ -620,6 +803,21 @@ int main(void)
             }
         }
         struct sf_bin *b = new_bin(NULL, 0);
+        for (int i = 0; i < 32; i++) CHECK(sf_bin_add(b, i % 2 ? &fb : &fa, 0, "alt") == SF_OK);
+        CHECK(sf_bin_finish(b, &t) == SF_OK);
+        CHECK(!strcmp(sf_table_meta(&t, "error_method"), "blocking"));
+        CHECK_CLOSE(col(&t, 1, "ux"), 1.5, 1e-15, 0);
+        CHECK(col(&t, 1, "ux_err") == 0);
+        CHECK(!strcmp(sf_table_meta(&t, "blocking_plateau"), "yes"));
+        struct sf_bin_error_info ei;
+        CHECK(sf_bin_error_info(b, "ux", 1, &ei) == SF_OK);
+        CHECK(ei.plateau && ei.level == 1 && ei.n_blocks == 16);
+        CHECK_CLOSE(ei.se_naive, 0.5 * sqrt(32.0 / 31.0) / sqrt(32.0), 1e-13, 0);
+        CHECK(sf_bin_error_info(b, "nonesuch", 1, &ei) == SF_ERR_USAGE);
+        CHECK(sf_bin_error_info(b, "ux", 4, &ei) == SF_ERR_USAGE);
+        sf_table_free(&t);
+        sf_bin_free(b);
+        b = new_bin_errors(NULL, 0, SF_BIN_ERRORS_BATCH);
         for (int i = 0; i < 32; i++) CHECK(sf_bin_add(b, i % 2 ? &fb : &fa, 0, "alt") == SF_OK);
         CHECK(sf_bin_finish(b, &t) == SF_OK);
         /* block 1: u_x = 1 or 2, mean 1.5, sd sqrt(32/31)/2 -> se = sd/sqrt(32) */
@@ -652,7 +850,7 @@ int main(void)
         sf_bin_free(b);
         int bad = 0;
         for (size_t row = 0; row < tm.n_rows; row++)
-            for (size_t c = 1; c < tm.n_columns; c += 2) { /* value columns */
+            for (size_t c = 1; c < (size_t)sf_table_column(&tm, "n_eff"); c += 2) { /* value columns */
                 double x = tm.data[row * tm.n_columns + c], y = ts.data[row * ts.n_columns + c];
                 if (isnan(x) != isnan(y) || (!isnan(x) && x != y)) bad++;
             }
@@ -794,7 +992,7 @@ int main(void)
         make_frame(&f, 200, L2, 1, 0.1);
         double *p = sf_frame_f64(&f, SF_FIELD_POSITION, 3);
         for (size_t i = 0; i < 200; i++) for (int d = 0; d < 3; d++) p[3 * i + d] = urand() * L2[d];
-        struct sf_bin *b = new_bin(shear_scene, 0);
+        struct sf_bin *b = new_bin_errors(shear_scene, 0, SF_BIN_ERRORS_BATCH);
         long rss1 = 0;
         for (int i = 0; i < 10000; i++) {
             f.time = i;
@@ -818,5 +1016,8 @@ int main(void)
     test_layered();
     test_linear();
     test_le_wrap();
+    test_blocking_ar1();
+    test_blocking_realizations();
+    test_bad_config();
     CHECK_DONE();
 }

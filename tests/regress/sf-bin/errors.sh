@@ -22,6 +22,11 @@ grep -q 'only with --assign kernel' err.txt
 expect 2 sf-bin --assign kernel --kernel-width 0.2 s.sfs   # does not reach the block centres
 grep -q 'half-support' err.txt
 expect 2 sf-bin --velocity-weight mass s.sfs
+expect 2 sf-bin --errors jackknife s.sfs
+expect 2 sf-bin --errors realizations s.sfs     # one file
+grep -q 'two or more input files' err.txt
+expect 2 sf-bin --errors blocking --batches 8 s.sfs   # batches with another method
+grep -q 'only with --errors batch' err.txt
 expect 1 sf-bin missing.sfs
 : > empty
 expect 1 sf-bin empty
