@@ -24,8 +24,12 @@ if command -v script > /dev/null 2>&1; then
 else
     echo "SKIP terminal: script(1) absent"
 fi
-# the pipelines do not warn (tools at their default level)
+# the pipelines do not warn (tools at their default level) but where a
+# warning says what to change: sf-bin's honest-error warnings on a run this
+# short (one realization of 3 frames: no blocking plateau, few effective
+# samples) name their remedy
 make --no-print-directory -C "$SF_TOP" -f pipelines/kolmogorov.mk SIZE=tiny REALIZATIONS=1 KOL_STRAIN=0.03 \
     KOL_SKIP_STRAIN=0 QUIET= OUT="$PWD/o" > make.log 2>&1 || { cat make.log; exit 1; }
-! grep -i 'warning' make.log || { cat make.log; exit 1; }
+grep -i 'warning' make.log | grep -v 'sf-bin: warning: .*\(run longer or give several realizations\|add realizations\)$' > other.txt || true
+[ ! -s other.txt ] || { cat make.log; exit 1; }
 echo ok
