@@ -248,9 +248,9 @@ static const char *const col_unit[NCOL] = {"-", "-", "-", "a/time", "a/time", "a
                                            "eta/time", "eta/time", "eta/time", "eta/time", "eta/time", "eta/time",
                                            "eta/time", "-", "-", "-", "-", "a/time", "-", "eta/(a*time)", "eta/time"};
 /* the per-block error columns after the X, X_err pairs */
-enum { E_NEFF, E_TAU, E_PLATEAU, NEXTRA };
-static const char *const extra_name[NEXTRA] = {"n_eff", "tau_int", "plateau"};
-static const char *const extra_unit[NEXTRA] = {"-", "frames", "-"};
+enum { E_NEFF, E_TAU, E_PLATEAU, E_UINF, E_GINF, NEXTRA };
+static const char *const extra_name[NEXTRA] = {"n_eff", "tau_int", "plateau", "u_inf", "gamma_dot_inf"};
+static const char *const extra_unit[NEXTRA] = {"-", "frames", "-", "a/time", "1/time"};
 
 /* the blocking analysis needs at least this many blocks at a level */
 #define MIN_BLOCKS 4
@@ -1009,6 +1009,10 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         extra[E_NEFF * nb + k] = bn;
         extra[E_TAU * nb + k] = bt;
         extra[E_PLATEAU * nb + k] = bp;
+        /* the imposed flow at the block centre (for plots against the measured u_x, gamma_dot) */
+        double yc = (k + 0.5) * b->cfg.block_width;
+        extra[E_UINF * nb + k] = b->has_flow ? sf_flow_velocity(&b->flow, yc) : NAN;
+        extra[E_GINF * nb + k] = b->has_flow ? sf_flow_gradient(&b->flow, yc) : NAN;
     }
     S->t_factor = dof_min != SIZE_MAX && dof_min >= 1 ? gsl_cdf_tdist_Pinv(0.5 + 0.5 * erf(1 / M_SQRT2), (double)dof_min) : NAN;
     /* summary */
@@ -1077,6 +1081,8 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         e = sf_bin_table_meta(t, "kind", kind);
         if (!e) e = sf_bin_table_meta(t, "flow", b->flow_name);
         if (!e && b->forcing_key[0]) e = meta_num(t, b->forcing_key, b->forcing);
+        if (!e && b->has_flow && b->scene.flow.desc && !strcmp(b->scene.flow.desc->name, "harmonics"))
+            e = sf_bin_table_meta(t, "modes", sf_scene_text(&b->scene.flow, "modes"));
         if (!e) e = meta_num(t, "phi_mean", phi_mean);
         if (!e) e = meta_num(t, "Lx", b->box[0]);
         if (!e) e = meta_num(t, "Ly", b->box[1]);

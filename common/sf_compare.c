@@ -242,17 +242,18 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
         if (c < 0) continue;
         double scale = q == SF_COMPARE_U ? p->amplitude : 1.0;
         if (q == SF_COMPARE_U && !(isfinite(scale) && scale != 0)) continue;
-        double s2 = 0, mx = 0, rs2 = 0, rmx = 0;
+        double s2 = 0, mx = 0, rs2 = 0, rmx = 0, m2 = 0;
         long cnt = 0, rel = 0, in = 0, ov = 0, nband = 0;
         for (int j = 0; j < nb; j++) {
             double m = sf_table_get(&p->t, j, c) / scale, err = ce >= 0 ? sf_table_get(&p->t, j, ce) / fabs(scale) : 0;
             if (!isfinite(m)) continue;
             double d = m - pred[q][j];
             s2 += d * d;
+            m2 += m * m;
             mx = fmax(mx, fabs(d));
             cnt++;
-            if (q != SF_COMPARE_PHI && q != SF_COMPARE_U && pred[q][j] > 0) {
-                double rd = d / pred[q][j];
+            if (q != SF_COMPARE_PHI && q != SF_COMPARE_U && m > 0) {
+                double rd = -d / m;
                 rs2 += rd * rd;
                 rmx = fmax(rmx, fabs(rd));
                 rel++;
@@ -273,6 +274,7 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
         }
         r->n[q] = cnt;
         r->rms[q] = cnt ? sqrt(s2 / cnt) : NAN;
+        r->nrms[q] = cnt && m2 > 0 ? sqrt(s2 / m2) : NAN;
         r->max[q] = cnt ? mx : NAN;
         r->rel_rms[q] = rel ? sqrt(rs2 / rel) : NAN;
         r->rel_max[q] = rel ? rmx : NAN;

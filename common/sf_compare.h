@@ -52,10 +52,14 @@ enum { SF_COMPARE_PHI = 0, SF_COMPARE_J, SF_COMPARE_MU, SF_COMPARE_THETA, SF_COM
 struct sf_compare_result {
     int n_blocks;
     /* per quantity: blocks with a defined measured value, rms and max of the
-     * difference measured - predicted, and of the relative difference (J, mu,
-     * Theta; u is compared as u/kappa against u/Lambda, A = 1) */
+     * difference measured - predicted; the normalised rms, rms(difference) /
+     * rms(measured); and for J, mu, Theta the rms and max of the pointwise
+     * relative error (predicted - measured)/measured over blocks with a
+     * measured value > 0 (large where mu -> 0 at a zero-stress plane: the
+     * normalised rms is the robust measure). u is compared as u/kappa against
+     * u/Lambda (A = 1). */
     long n[SF_COMPARE_NQ];
-    double rms[SF_COMPARE_NQ], max[SF_COMPARE_NQ], rel_rms[SF_COMPARE_NQ], rel_max[SF_COMPARE_NQ];
+    double rms[SF_COMPARE_NQ], max[SF_COMPARE_NQ], nrms[SF_COMPARE_NQ], rel_rms[SF_COMPARE_NQ], rel_max[SF_COMPARE_NQ];
     /* log10 J over blocks where both are > 0 */
     long n_logJ;
     double logJ_rms, logJ_max;

@@ -33,17 +33,9 @@ $(VAL_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW)
 	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) $$bands $(PREDICT_FLAGS) \
 	  --compare $< --comparison $(VAL_DIR)/cmp-$*.tsv -o $@
 
-$(VAL_COMPARISON): $(VAL_PREDS)
+$(VAL_COMPARISON): $(VAL_PREDS) $(PIPE)/comparison.sh
 	@echo "compare $@"
-	@{ printf '# sf-table 1\n# kind comparison\n# law %s\n' "$(LAW)"; \
-	   printf '# columns\tcase\tphi_mean\tLambda\tresidual_norm\tphi_rms\tphi_max\tJ_rms\tJ_max\tmu_rms\tmu_max\tTheta_rms\tTheta_max\tlog10_J_rms\n'; \
-	   for f in $^; do awk -v f="$$(basename $$f .tsv)" ' \
-	     $$1=="#" && $$2=="phi_mean" {pm=$$3} \
-	     $$1=="#" && $$2=="Lambda" {L=$$3} $$1=="#" && $$2=="residual_norm" {R=$$3} \
-	     $$1=="#" && $$2 ~ /^compare_/ {k=substr($$2,9); rms[k]=$$4; mx[k]=$$6} \
-	     END {printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", f, pm, L, R, \
-	          rms["phi"], mx["phi"], rms["J"], mx["J"], rms["mu"], mx["mu"], rms["Theta"], mx["Theta"], rms["log10_J"]}' $$f; done; \
-	} > $@.tmp && mv $@.tmp $@
+	@sh $(PIPE)/comparison.sh $(VAL_PREDS) > $@.tmp && mv $@.tmp $@
 
 endif
 

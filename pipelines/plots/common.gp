@@ -13,3 +13,11 @@ lawv(f, name) = real(system(sprintf("awk '$1==\"%s\" && $2==\"=\" {print $3; exi
 # terminal: pngcairo if this gnuplot has it, else png (libgd)
 if (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) { set terminal pngcairo enhanced size W, H font "Sans,10" } else { set terminal png size W, H }
 set output out
+# hdrline(FILE, KEY): everything after '# KEY ' on that header line
+hdrline(f, key) = system(sprintf("awk '$1==\"#\" && $2==\"%s\" {sub(/^# %s /, \"\"); print; exit}' '%s'", key, key, f))
+# logtics(AXIS, LO, HI): a 'set AXIStics' command with readable labels on a
+# log axis (logtics.awk): decades 10^k when the range spans two or more, else
+# 1-2-5 (or finer) steps labelled plainly, so a narrow range never shows a
+# single label. Use as: eval logtics("y", lo, hi)
+plotsdir = system("dirname '" . ARG0 . "'")
+logtics(ax, lo, hi) = system(sprintf("awk -v lo=%.10g -v hi=%.10g -v ax=%s -f '%s/logtics.awk'", lo, hi, ax, plotsdir))

@@ -19,36 +19,43 @@ rel2(J) = (J > Js) ? beta*J**n1 : vth*J**n2
 F2(p) = eps*((p - phim) + sqrt((p - phim)**2 + zeta)) + lam*p
 label(f) = sprintf("L=%s {/Symbol f}=%.2f", hdr(f, "Ly"), real(hdr(f, "phi_mean")))
 
-set multiplot layout 2,3 title "Homogeneous (black) and inhomogeneous blocks; collapses with the fitted law (line)"
+src = system(sprintf("awk '$1==\"source\" && $2==\"=\" {sub(/^source = /, \"\"); print; exit}' '%s'", law))
+used = system(sprintf("awk '$1==\"blocks.used\" {print $3; exit}' '%s'", law))
+lawtext = (strstrt(src, "published") > 0) ? "the paper's published law (not fitted here)" : \
+          (strlen(used) > 0) ? sprintf("the law fitted here (sf-fit, %s blocks)", used) : "the law of ".law
+set multiplot layout 2,3 title "Homogeneous (black) and inhomogeneous blocks; collapses with ".lawtext." (red line)" font ",10"
 set grid; set key bottom right font ",7" spacing 0.8
 set logscale x; set format x "10^{%L}"; set xlabel "J"
 # the homogeneous clause only when there are homogeneous tables (gnuplot's
 # plot-for over an empty range still opens a file named " ")
 homclause(c) = (words(hom) > 0) ? sprintf("for [i=1:words(hom)] word(hom, i) u cJ:%s w p pt 9 lc 'black' ps 0.7 t '', ", c) : ""
 set ylabel "{/Symbol f}"
-eval "plot ".homclause("cphi")."for [i=1:words(inh)] word(inh, i) u cJ:cphi w p pt 7 ps 0.4 t label(word(inh, i))"
+eval "plot ".homclause("cphi")."for [i=1:words(inh)] word(inh, i) u cJ:cphi w p pt 7 ps 0.4 lc i+1 t label(word(inh, i))"
 set ylabel "{/Symbol m}"; set logscale y; set format y "10^{%L}"
-eval "plot ".homclause("cmu")."for [i=1:words(inh)] word(inh, i) u cJ:cmu w p pt 7 ps 0.4 t ''"
+eval "plot ".homclause("cmu")."for [i=1:words(inh)] word(inh, i) u cJ:cmu w p pt 7 ps 0.4 lc i+1 t ''"
 set ylabel "{/Symbol Q}"
-eval "plot ".homclause("cT")."for [i=1:words(inh)] word(inh, i) u cJ:cT w p pt 7 ps 0.4 t ''"
+eval "plot ".homclause("cT")."for [i=1:words(inh)] word(inh, i) u cJ:cT w p pt 7 ps 0.4 lc i+1 t ''"
 
-ch = col(collapse, "homogeneous"); cp = col(collapse, "phi"); cj = col(collapse, "J")
+ch = col(collapse, "homogeneous"); cp = col(collapse, "phi"); cj = col(collapse, "J"); cg = col(collapse, "group")
+cgp = col(collapse, "group_phi_mean"); cgl = col(collapse, "group_Ly")
 l1 = col(collapse, "lhs1"); l2 = col(collapse, "lhs2"); l3 = col(collapse, "lhs3")
+# one colour per inhomogeneous group (the homogeneous ones are black), and a
+# legend entry only for what is drawn
+stats collapse u (column(ch) == 1 ? 1 : 0) nooutput; nhom = STATS_sum
+stats collapse u cg nooutput; ngroups = int(STATS_max)
+ghom(g) = real(system(sprintf("awk -F'\t' 'NR > 1 && !/^#/ && $%d == %d {print $%d; exit}' '%s'", cg, g, ch, collapse)))
+glabel(g) = system(sprintf("awk -F'\t' 'NR > 1 && !/^#/ && $%d == %d {printf \"L=%%s {/Symbol f}=%%.2f\", $%d, $%d; exit}' '%s'", cg, g, cgl, cgp, collapse))
+homplot(c) = (nhom > 0) ? sprintf("collapse u cp:(column(ch) == 1 ? column(%d) : 1/0) w p pt 9 lc 'black' ps 0.7 t 'homogeneous', ", c) : ""
+inhplot(x, c, keyed) = sprintf("for [g=1:ngroups] collapse u %s:(column(cg) == g && column(ch) == 0 ? column(%d) : 1/0) w p pt 7 lc g+1 ps 0.4 t (%d && ghom(g) == 0 ? glabel(g) : ''), ", x, c, keyed)
 set key top right
 unset logscale x; set format x "%g"; set xlabel "{/Symbol f}"; set xrange [0.4:0.68]
 set ylabel "J/{/Symbol m}"
-plot collapse u cp:(column(ch) == 1 ? column(l1) : 1/0) w p pt 9 lc "black" ps 0.7 t "homogeneous", \
-     collapse u cp:(column(ch) == 0 ? column(l1) : 1/0) w p pt 7 lc 2 ps 0.4 t "inhomogeneous", \
-     rel1(x) w l lw 2 lc "red" t sprintf("%.3g ({/Symbol f}_J - {/Symbol f})^2, {/Symbol f}_J = %.4f", alpha, phiJ)
+eval "plot ".homplot(l1).inhplot("cp", l1, 1)."rel1(x) w l lw 2 lc 'red' t sprintf('%.3g ({/Symbol f}_J - {/Symbol f})^2, {/Symbol f}_J = %.4f', alpha, phiJ)"
 set xrange [*:*]; set logscale x; set format x "10^{%L}"; set xlabel "J"
 set ylabel "{/Symbol Q}^a {/Symbol m}^b"
-plot collapse u cj:(column(ch) == 1 ? column(l2) : 1/0) w p pt 9 lc "black" ps 0.7 t "", \
-     collapse u cj:(column(ch) == 0 ? column(l2) : 1/0) w p pt 7 lc 2 ps 0.4 t "", \
-     rel2(x) w l lw 2 lc "red" t "relation (2)"
+eval "plot ".homplot(l2).inhplot("cj", l2, 0)."rel2(x) w l lw 2 lc 'red' t 'relation (2)'"
 unset logscale x; set format x "%g"; set xlabel "{/Symbol f}"; set xrange [0.4:0.68]
 unset logscale y; set format y "%g"
 set ylabel "J / ({/Symbol Q}^p {/Symbol m}^q)"
-plot collapse u cp:(column(ch) == 1 ? column(l3) : 1/0) w p pt 9 lc "black" ps 0.7 t "", \
-     collapse u cp:(column(ch) == 0 ? column(l3) : 1/0) w p pt 7 lc 2 ps 0.4 t "", \
-     F2(x) w l lw 2 lc "red" t "F_2({/Symbol f})"
+eval "plot ".homplot(l3).inhplot("cp", l3, 0)."F2(x) w l lw 2 lc 'red' t 'F_2({/Symbol f})'"
 unset multiplot

@@ -524,7 +524,7 @@ static void write_comparison_meta(struct meta_list *meta, const struct sf_profil
         char key[48];
         snprintf(key, sizeof key, "compare_%s", sf_compare_name(q));
         if (c->n[q])
-            meta_add(meta, key, "rms %.17g max %.17g n %ld%s", c->rms[q], c->max[q], c->n[q],
+            meta_add(meta, key, "rms %.17g max %.17g n %ld nrms %.17g%s", c->rms[q], c->max[q], c->n[q], c->nrms[q],
                      q == SF_COMPARE_U ? " (u/kappa against u/Lambda, A = 1)" : "");
         else
             meta_add(meta, key, "nan (no data)");
@@ -608,6 +608,12 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
     free(h);
     sf_table_write_meta(fp, "status", r->status);
     sf_table_write_meta(fp, "law", o->law);
+    /* where the law comes from: the paper's constants, or a fit (its source line) */
+    const char *src = sf_law_get_extra(law, "source"), *used = sf_law_get_extra(law, "blocks.used");
+    char fitted[128];
+    snprintf(fitted, sizeof fitted, "fitted by sf-fit to %s blocks", used ? used : "?");
+    sf_table_write_meta(fp, "law_source", !strcmp(o->law, "paper") ? "Bhowmik & Ness, published constants"
+                                          : src ? src : fitted);
     for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
         snprintf(buf, sizeof buf, "law_%s", sf_law_param_name(i));
         if (isfinite(law->value[i])) {

@@ -23,7 +23,7 @@ for f in hom/phi0.58.tsv kol/L14-phi0.55.tsv val/L14-phi0.55.tsv fit/law.txt fit
 done
 [ "$(grep -c '^run ' log1.txt)" -eq 6 ]            # 3 cases x 2 realizations
 grep -q 'figures in' log1.txt
-[ "$(grep -vc '^#' o/val/comparison.tsv)" -eq 1 ]
+[ "$(awk 'NR > 1 && !/^#/' o/val/comparison.tsv | wc -l)" -eq 1 ]
 for f in o/figures/*.png; do [ "$(wc -c < $f)" -gt 20000 ]; done
 # each run recorded its wall and CPU time
 awk 'NF != 3 {exit 1}' o/kol/L14-phi0.55/r1.sf.time

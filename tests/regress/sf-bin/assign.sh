@@ -31,7 +31,7 @@ grep -q '^# frames 100$' r.tsv
 grep -q '^# error_method blocking$' r.tsv
 grep -q '^# n_eff_min [0-9]' r.tsv && grep -q '^# t_factor_68 [0-9]' r.tsv && grep -q '^# n_eff_columns N=.* phi=' r.tsv
 grep -q '^# tau_int_max [0-9]' r.tsv && grep -q '^# frame_strain 0.0' r.tsv
-head -n 1 r.tsv | grep -q '	n_eff	tau_int	plateau$'
+head -n 1 r.tsv | grep -q '	n_eff	tau_int	plateau	u_inf	gamma_dot_inf$'
 grep -q '^# blocking_plateau no ([0-9]* of [0-9]* series)$' r.tsv
 [ "$(grep -c 'warning: blocking analysis: no plateau for [0-9]* of [0-9]* series' err.txt)" -eq 1 ]
 [ "$(grep -c 'warning' err.txt)" -le 2 ]

@@ -11,7 +11,7 @@ grep -q '^# bands_seed 7$' b1.tsv
 head -n 1 b1.tsv | grep -q 'phi_lo	phi_hi	J_lo	J_hi'
 awk -F'\t' 'FNR > 1 && !/^#/{if (!($11 <= $2 + 1e-12 || $12 >= $2 - 1e-12)) exit 1; if ($11 > $12) exit 1}' b1.tsv
 sf-predict --compare p.tsv -o c.tsv 2>err
-grep -q '^# compare_phi rms 0 max 0 n 100$' c.tsv
+grep -q '^# compare_phi rms 0 max 0 n 100 nrms 0$' c.tsv
 awk -F'\t' -v OFS='\t' -v OFMT='%.17g' -v CONVFMT='%.17g' 'FNR == 1 || /^#/{print; next} {$2 = $2 + 0.001; print}' p.tsv > shifted.tsv
 sf-predict --compare shifted.tsv -o c2.tsv 2>err
 awk '/^# compare_phi/{d = $4 - 0.001; if (d*d > 1e-24) exit 1; n = 1} END {if (!n) exit 1}' c2.tsv

@@ -45,5 +45,5 @@ p = 0.8
 q = 1.2
 LAW
 sf-predict --formulation paper --drag literal --law paper.law --phi 0.55 -o q.tsv
-grep -v '^# \(history\|law \)' p.tsv > a; grep -v '^# \(history\|law \)' q.tsv > b
+grep -v '^# \(history\|law \|law_source \)' p.tsv > a; grep -v '^# \(history\|law \|law_source \)' q.tsv > b
 cmp a b
