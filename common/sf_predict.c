@@ -13,24 +13,90 @@
 
 /* ---- the constitutive map tau -> state ------------------------------------ */
 
-static double lnmu_at(const struct sf_closure *c, double phi, struct sf_closure_point *pt)
+/* the homogeneous laws at phi, in the closure's terms (branch 1; clamped above phi_J) */
+static void hom_point(const struct sf_hom_law *h, double phi, struct sf_closure_point *pt)
 {
-    sf_closure_eval(c, phi, pt);
+    memset(pt, 0, sizeof *pt);
+    pt->phi = phi;
+    double gap = h->phi_J - phi;
+    if (!(gap > 1e-12)) {
+        gap = 1e-12;
+        pt->flags |= SF_CLOSURE_FLAG_CLAMPED;
+    }
+    pt->lnJ = log(gap / h->c_phi) / h->x_phi;
+    pt->J = exp(pt->lnJ);
+    pt->dlnJ = -1.0 / (h->x_phi * gap);
+    double Jx = h->c_mu * pow(pt->J, h->x_mu);
+    pt->mu = h->mu_J + Jx;
+    pt->lnmu = log(pt->mu);
+    pt->dlnmu = h->x_mu * Jx / pt->mu * pt->dlnJ;
+    pt->Theta = h->c_Theta * pow(pt->J, h->x_Theta);
+    pt->lnTheta = log(pt->Theta);
+    pt->dlnTheta = h->x_Theta * pt->dlnJ;
+    pt->branch = SF_BRANCH_1;
+}
+
+enum sf_err sf_hom_law_from_law(const struct sf_law *law, struct sf_hom_law *h, double cov[8][8])
+{
+    static const char *key[8] = {"phi_power.phi_J", "phi_power.c", "phi_power.x", "mu_J.mu_J",
+                                 "mu_J.c",          "mu_J.x",      "Theta_power.c", "Theta_power.x"};
+    static const int fit[8] = {0, 0, 0, 1, 1, 1, 2, 2};
+    double v[8];
+    memset(cov, 0, sizeof(double) * 64);
+    for (int i = 0; i < 8; i++) {
+        const char *t = sf_law_get_extra(law, key[i]);
+        char *end;
+        if (!t || (v[i] = strtod(t, &end), end == t) || !isfinite(v[i]))
+            return sf_err_set(SF_ERR_USAGE, "law: no homogeneous law '%s' (fit them: sf-fit --fit hom ... with "
+                                            "homogeneous tables)", key[i]);
+        char k2[64];
+        snprintf(k2, sizeof k2, "%s.sigma", key[i]);
+        const char *sg = sf_law_get_extra(law, k2);
+        double sd = sg ? strtod(sg, NULL) : 0;
+        cov[i][i] = isfinite(sd) ? sd * sd : 0;
+    }
+    for (int i = 0; i < 8; i++)
+        for (int j = i + 1; j < 8; j++) {
+            if (fit[i] != fit[j]) continue;
+            /* "mu_J.covariance.mu_J.c": the fit's name, then the two parameter names */
+            const char *fi = key[i], *pi = strchr(fi, '.') + 1, *pj = strchr(key[j], '.') + 1;
+            char k2[96];
+            snprintf(k2, sizeof k2, "%.*s.covariance.%s.%s", (int)(pi - fi - 1), fi, pi, pj);
+            const char *c = sf_law_get_extra(law, k2);
+            double cv = c ? strtod(c, NULL) : 0;
+            cov[i][j] = cov[j][i] = isfinite(cv) ? cv : 0;
+        }
+    h->phi_J = v[0], h->c_phi = v[1], h->x_phi = v[2], h->mu_J = v[3], h->c_mu = v[4], h->x_mu = v[5];
+    h->c_Theta = v[6], h->x_Theta = v[7];
+    return SF_OK;
+}
+
+void sf_predict_law_point(const struct sf_predict_law *pl, double phi, struct sf_closure_point *pt)
+{
+    if (pl->hom) hom_point(pl->hom, phi, pt);
+    else sf_closure_eval(pl->closure, phi, pt);
+}
+
+static double lnmu_at(const struct sf_predict_law *pl, double phi, struct sf_closure_point *pt)
+{
+    sf_predict_law_point(pl, phi, pt);
     return pt->lnmu;
 }
 
 /* mu falls strictly on [lo, hi] (sampled) */
-static int falls(const struct sf_closure *c, double lo, double hi)
+static int falls(const struct sf_predict_law *pl, double lo, double hi)
 {
     struct sf_closure_point pt;
-    double prev = lnmu_at(c, lo, &pt);
+    double prev = lnmu_at(pl, lo, &pt);
     for (int i = 1; i <= 2000; i++) {
-        double m = lnmu_at(c, lo + (hi - lo) * i / 2000, &pt);
+        double m = lnmu_at(pl, lo + (hi - lo) * i / 2000, &pt);
         if (!(m < prev)) return 0;
         prev = m;
     }
     return 1;
 }
+
+static enum sf_err law_finish(struct sf_predict_law *pl, double phi_lo, double phi_hi);
 
 enum sf_err sf_predict_law_init(struct sf_predict_law *pl, const struct sf_closure *c, double phi_lo, double phi_hi)
 {
@@ -61,12 +127,18 @@ enum sf_err sf_predict_law_init(struct sf_predict_law *pl, const struct sf_closu
     }
     if (!(phi_lo < phi_hi) || !(phi_hi <= c->phi_clamp))
         return sf_err_set(SF_ERR_USAGE, "law: the branch [%.6g, %.6g] is empty or beyond phi_J", phi_lo, phi_hi);
-    if (!falls(c, phi_lo, phi_hi))
+    return law_finish(pl, phi_lo, phi_hi);
+}
+
+/* the branch's ends, checked */
+static enum sf_err law_finish(struct sf_predict_law *pl, double phi_lo, double phi_hi)
+{
+    if (!falls(pl, phi_lo, phi_hi))
         return sf_err_set(SF_ERR_USAGE, "law: mu(phi) does not fall strictly on [%.6g, %.6g]: the inversion "
                                         "mu -> phi needs a monotone branch (--phi-lo, --phi-hi)", phi_lo, phi_hi);
     struct sf_closure_point hi, lo;
-    sf_closure_eval(c, phi_hi, &hi);
-    sf_closure_eval(c, phi_lo, &lo);
+    sf_predict_law_point(pl, phi_hi, &hi);
+    sf_predict_law_point(pl, phi_lo, &lo);
     pl->phi_lo = phi_lo;
     pl->phi_hi = phi_hi;
     pl->mu_min = hi.mu;
@@ -81,16 +153,31 @@ enum sf_err sf_predict_law_init(struct sf_predict_law *pl, const struct sf_closu
     return SF_OK;
 }
 
+enum sf_err sf_predict_law_init_hom(struct sf_predict_law *pl, const struct sf_hom_law *h, double phi_lo, double phi_hi)
+{
+    memset(pl, 0, sizeof *pl);
+    pl->hom = h;
+    if (!(h->phi_J > 0 && h->phi_J < 1) || !(h->c_phi > 0) || !(h->x_phi > 0) || !(h->mu_J >= 0) || !(h->c_mu > 0) ||
+        !(h->x_mu > 0) || !(h->c_Theta > 0) || !isfinite(h->x_Theta))
+        return sf_err_set(SF_ERR_USAGE, "law: the homogeneous laws need 0 < phi_J < 1, c_phi, x_phi, c_mu, x_mu, "
+                                        "c_Theta > 0 and mu_J >= 0 (phi_power, mu_J, Theta_power)");
+    if (!(phi_hi > 0)) phi_hi = h->phi_J - 1e-4;
+    if (!(phi_lo > 0)) phi_lo = h->phi_J - h->c_phi; /* J = 1 */
+    if (!(phi_lo < phi_hi) || !(phi_hi < h->phi_J))
+        return sf_err_set(SF_ERR_USAGE, "law: the branch [%.6g, %.6g] is empty or beyond phi_J = %.6g", phi_lo, phi_hi,
+                          h->phi_J);
+    return law_finish(pl, phi_lo, phi_hi);
+}
+
 /* phi on the branch with mu(phi) = m, mu_min <= m <= mu_max: safeguarded
  * Newton on ln mu, which falls strictly */
 static double invert(const struct sf_predict_law *pl, double m, struct sf_closure_point *pt)
 {
-    const struct sf_closure *c = pl->closure;
     double target = log(m), a = pl->phi_lo, b = pl->phi_hi;
     double la = log(pl->mu_max), lb = log(pl->mu_min);
     double x = la > lb ? a + (b - a) * (la - target) / (la - lb) : 0.5 * (a + b);
     for (int it = 0; it < 100; it++) {
-        double f = lnmu_at(c, x, pt) - target;
+        double f = lnmu_at(pl, x, pt) - target;
         if (f > 0) a = x; else b = x;       /* ln mu above the target: phi too small */
         if (f == 0 || b - a < 1e-15) break;
         double step = pt->dlnmu != 0 ? f / pt->dlnmu : 0;
@@ -99,7 +186,7 @@ static double invert(const struct sf_predict_law *pl, double m, struct sf_closur
         if (fabs(nx - x) < 1e-16) { x = nx; break; }
         x = nx;
     }
-    lnmu_at(c, x, pt);
+    lnmu_at(pl, x, pt);
     return x;
 }
 
@@ -641,7 +728,7 @@ enum sf_err sf_predict_guess(const struct sf_predict_problem *p, double eta_fact
                                         "where mu(phi) can be inverted: no admissible solution", p->phibar,
                           pl->phi_lo, pl->phi_hi);
     struct sf_closure_point pt;
-    sf_closure_eval(pl->closure, p->phibar, &pt);
+    sf_predict_law_point(pl, p->phibar, &pt);
     double eta = pt.mu / pt.J * eta_factor, h = p->dy, D = p->drag * p->phibar;
     /* the linear problem for Lambda = 1 (same rows, mirror rules and banded
      * ordering as the Newton solve): (u_k - u_{k-1})/h - tau_k/eta = 0,

@@ -48,8 +48,23 @@ enum {
 };
 enum { SF_PREDICT_BRANCH_CORE = 4 }; /* beside enum sf_closure_branch */
 
+/* The homogeneous laws as a closure (sf-fit's phi_power, mu_J, Theta_power):
+ *   phi = phi_J - c_phi J^x_phi,  mu = mu_J + c_mu J^x_mu,  Theta = c_Theta J^x_Theta,
+ * i.e. J(phi) = ((phi_J - phi)/c_phi)^(1/x_phi): the local mu(J) rheology,
+ * with mu falling monotonically to mu_J as phi -> phi_J. */
+struct sf_hom_law {
+    double phi_J, c_phi, x_phi, mu_J, c_mu, x_mu, c_Theta, x_Theta;
+};
+
+/* The homogeneous laws of a law file (sf-fit --fit hom: the keys phi_power.*,
+ * mu_J.*, Theta_power.*), with their covariance (8 x 8, block diagonal over
+ * the three fits, in the order of struct sf_hom_law; 0 where unknown). */
+#include "sf_law.h"
+enum sf_err sf_hom_law_from_law(const struct sf_law *law, struct sf_hom_law *h, double cov[8][8]);
+
 struct sf_predict_law {
-    const struct sf_closure *closure;
+    const struct sf_closure *closure;   /* the law's relations (1)-(3); NULL with hom */
+    const struct sf_hom_law *hom;       /* or the homogeneous laws */
     double phi_lo, phi_hi;     /* the monotone branch */
     double mu_min, mu_max;     /* mu(phi_hi), mu(phi_lo) */
     double J_hi, Theta_hi;     /* at phi_hi */
@@ -62,6 +77,11 @@ struct sf_predict_law {
  * (phi of the branch-1 maximum, phi clamp), phi_lo the maximum of mu below it).
  * Given bounds must enclose a stretch on which mu falls strictly. */
 enum sf_err sf_predict_law_init(struct sf_predict_law *pl, const struct sf_closure *c, double phi_lo, double phi_hi);
+/* The same from the homogeneous laws: phi_hi <= 0 takes phi_J - 1e-4, phi_lo
+ * <= 0 the phi where J = 1 (beyond every homogeneous datum). */
+enum sf_err sf_predict_law_init_hom(struct sf_predict_law *pl, const struct sf_hom_law *h, double phi_lo, double phi_hi);
+/* The closure's state at phi (either form), as sf_closure_eval gives it. */
+void sf_predict_law_point(const struct sf_predict_law *pl, double phi, struct sf_closure_point *pt);
 
 struct sf_predict_state {
     double phi, G, J, mu, Theta;   /* G = J* (signed); mu = |tau| */

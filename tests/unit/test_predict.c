@@ -282,6 +282,49 @@ static void test_odd_even(void)
     sf_predict_problem_free(&p);
 }
 
+/* The homogeneous laws as the closure: closed forms and their inversion */
+static void test_hom(void)
+{
+    struct sf_hom_law h = {0.6566, 0.372, 0.377, 0.115, 2.66, 0.401, 0.280, 0.745};
+    struct sf_predict_law hl;
+    CHECK(sf_predict_law_init_hom(&hl, &h, 0, 0) == SF_OK);
+    CHECK_CLOSE(hl.phi_hi, h.phi_J - 1e-4, 1e-14, 0);
+    CHECK_CLOSE(hl.phi_lo, h.phi_J - h.c_phi, 1e-14, 0); /* where J = 1 */
+    CHECK_CLOSE(hl.mu_max, h.mu_J + h.c_mu, 1e-12, 0);
+    for (int i = 1; i < 30; i++) {
+        double tau = hl.mu_min + (hl.mu_max - hl.mu_min) * i / 30.0;
+        struct sf_predict_state s, a, b;
+        sf_predict_law_eval(&hl, tau, &s);
+        /* mu = mu_J + c J^x and phi = phi_J - c J^x: exact */
+        double J = pow((tau - h.mu_J) / h.c_mu, 1 / h.x_mu);
+        CHECK_CLOSE(s.J, J, 1e-10, 0);
+        CHECK_CLOSE(s.phi, h.phi_J - h.c_phi * pow(J, h.x_phi), 0, 1e-12);
+        CHECK_CLOSE(s.Theta, h.c_Theta * pow(J, h.x_Theta), 1e-10, 0);
+        double d = 1e-7;
+        sf_predict_law_eval(&hl, tau + d, &a);
+        sf_predict_law_eval(&hl, tau - d, &b);
+        CHECK_CLOSE(s.dphi, (a.phi - b.phi) / (2 * d), 1e-5, 1e-9);
+        CHECK_CLOSE(s.dG, (a.G - b.G) / (2 * d), 1e-5, 1e-9);
+    }
+    /* and a flow solves with it (sin, mean phi 0.60, Ly 100a) */
+    struct sf_flow f;
+    sf_flow_init(&f, SF_FLOW_KOLMOGOROV, 1.0, 100);
+    struct sf_predict_problem p;
+    CHECK(sf_predict_problem_init(&p, &hl, &f, 100, 1.0, 1.2 / 1.872, 0.60, 0) == SF_OK);
+    check_jacobian(&p, 21);
+    struct sf_predict_solution s;
+    CHECK(sf_predict_solution_alloc(&s, p.n) == SF_OK);
+    int n_all;
+    solve_case(&p, &s, &n_all);
+    CHECK(s.converged && n_all == 1 && sf_predict_admissible(&p, &s));
+    sf_predict_solution_free(&s);
+    sf_predict_problem_free(&p);
+    /* bad laws */
+    struct sf_hom_law bad = h;
+    bad.c_phi = -1;
+    CHECK(sf_predict_law_init_hom(&hl, &bad, 0, 0) == SF_ERR_USAGE);
+}
+
 int main(void)
 {
     gsl_set_error_handler_off();
@@ -293,5 +336,6 @@ int main(void)
     test_manufactured();
     test_no_solution();
     test_odd_even();
+    test_hom();
     CHECK_DONE();
 }

@@ -2,6 +2,11 @@
  * common/sf_predict.h, in which the momentum balance sets the stress and the
  * flow decides where it vanishes. */
 #include "predict.h"
+
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
 #include "sf_err.h"
 #include "sf_predict.h"
 #include "sf_tool.h"
@@ -43,28 +48,87 @@ static void expand(const struct sf_predict_problem *p, const struct sf_predict_s
     }
 }
 
-static enum sf_err flow_problem(const struct opts *o, const struct sf_closure *cl, const struct sf_flow *shape,
-                                struct sf_predict_law *pl, struct sf_predict_problem *p)
+/* hom != NULL: the homogeneous laws, else the relations' closure cl */
+static enum sf_err flow_problem(const struct opts *o, const struct sf_closure *cl, const struct sf_hom_law *hom,
+                                const struct sf_flow *shape, struct sf_predict_law *pl, struct sf_predict_problem *p)
 {
-    enum sf_err e = sf_predict_law_init(pl, cl, o->have_phi_lo ? o->phi_lo : 0, o->have_phi_hi ? o->phi_hi : 0);
+    double lo = o->have_phi_lo ? o->phi_lo : 0, hi = o->have_phi_hi ? o->phi_hi : 0;
+    enum sf_err e = hom ? sf_predict_law_init_hom(pl, hom, lo, hi) : sf_predict_law_init(pl, cl, lo, hi);
     if (e) return e;
     return sf_predict_problem_init(p, pl, shape, o->Ly, o->dy, o->drag, o->phibar, o->quarter);
 }
 
 /* --bands: every sample solved from the nominal solution */
+/* samples of the homogeneous laws from their covariance */
+struct hom_sampler {
+    struct sf_hom_law h;
+    gsl_matrix *L;
+    int idx[8], np;
+    gsl_rng *rng;
+};
+
+static enum sf_err hom_sampler_init(struct hom_sampler *hs, const struct sf_hom_law *h, double cov[8][8],
+                                    unsigned long seed)
+{
+    memset(hs, 0, sizeof *hs);
+    hs->h = *h;
+    for (int i = 0; i < 8; i++)
+        if (cov[i][i] > 0) hs->idx[hs->np++] = i;
+    if (!hs->np) return sf_err_set(SF_ERR_USAGE, "--bands: the homogeneous laws have no uncertainties");
+    hs->L = gsl_matrix_alloc(hs->np, hs->np);
+    hs->rng = gsl_rng_alloc(gsl_rng_mt19937);
+    if (!hs->L || !hs->rng) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    for (int a = 0; a < hs->np; a++)
+        for (int b = 0; b < hs->np; b++) gsl_matrix_set(hs->L, a, b, cov[hs->idx[a]][hs->idx[b]]);
+    if (gsl_linalg_cholesky_decomp1(hs->L)) {
+        /* not positive definite: the diagonal alone */
+        for (int a = 0; a < hs->np; a++)
+            for (int b = 0; b < hs->np; b++)
+                gsl_matrix_set(hs->L, a, b, a == b ? sqrt(cov[hs->idx[a]][hs->idx[a]]) : 0);
+        sf_log_warn("--bands: the homogeneous laws' covariance is not positive definite; sampling their sigmas alone");
+    }
+    gsl_rng_set(hs->rng, seed);
+    return SF_OK;
+}
+
+static void hom_sampler_next(struct hom_sampler *hs, struct sf_hom_law *out)
+{
+    double xi[8], v[8] = {hs->h.phi_J, hs->h.c_phi, hs->h.x_phi, hs->h.mu_J, hs->h.c_mu, hs->h.x_mu, hs->h.c_Theta,
+                          hs->h.x_Theta};
+    for (int a = 0; a < hs->np; a++) xi[a] = gsl_ran_gaussian(hs->rng, 1.0);
+    for (int a = 0; a < hs->np; a++) {
+        double d = 0;
+        for (int c = 0; c <= a; c++) d += gsl_matrix_get(hs->L, a, c) * xi[c];
+        v[hs->idx[a]] += d;
+    }
+    *out = (struct sf_hom_law){v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]};
+}
+
+static void hom_sampler_free(struct hom_sampler *hs)
+{
+    if (hs->L) gsl_matrix_free(hs->L);
+    if (hs->rng) gsl_rng_free(hs->rng);
+}
+
 static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *shape,
                               const struct sf_predict_options *po, const struct sf_predict_solution *nominal,
-                              struct pr_out *out, struct meta_list *meta)
+                              const struct sf_hom_law *hom, double hcov[8][8], struct pr_out *out,
+                              struct meta_list *meta)
 {
     const int n = out->n, nq = 5;
-    struct law_sampler *ls;
-    enum sf_err e = law_sampler_create(&ls, law, o->seed);
-    if (e) return e;
+    struct law_sampler *ls = NULL;
+    struct hom_sampler hs;
+    memset(&hs, 0, sizeof hs);
+    enum sf_err e = hom ? hom_sampler_init(&hs, hom, hcov, o->seed) : law_sampler_create(&ls, law, o->seed);
+    if (e) {
+        hom_sampler_free(&hs);
+        return e;
+    }
     double *samples = malloc(sizeof(double) * ((size_t)o->bands * (nq * n + 1)));
     double *lo = malloc(sizeof(double) * (2 * ((size_t)nq * n + 1)));
     double *tmp = malloc(sizeof(double) * 6 * (size_t)n);
     if (!samples || !lo || !tmp) {
-        free(samples), free(lo), free(tmp), law_sampler_free(ls);
+        free(samples), free(lo), free(tmp), law_sampler_free(ls), hom_sampler_free(&hs);
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
     double *hi = lo + nq * n + 1;
@@ -74,13 +138,16 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
     double t_bands = sf_tool_now();
     for (int s = 0; s < o->bands && !sf_tool_interrupted(); s++) {
         struct sf_law sl;
-        law_sampler_next(ls, &sl);
+        struct sf_hom_law hl;
         struct sf_closure cl;
+        if (hom) hom_sampler_next(&hs, &hl);
+        else law_sampler_next(ls, &sl);
         struct sf_predict_law pl;
         struct sf_predict_problem p;
         struct sf_predict_solution r;
         int ok = 0;
-        if (sf_closure_init(&cl, &sl, o->closure) == SF_OK && flow_problem(o, &cl, shape, &pl, &p) == SF_OK) {
+        if ((hom || sf_closure_init(&cl, &sl, o->closure) == SF_OK) &&
+            flow_problem(o, &cl, hom ? &hl : NULL, shape, &pl, &p) == SF_OK) {
             if (p.n == nominal->n && sf_predict_solution_alloc(&r, p.n) == SF_OK) {
                 if (sf_predict_solve_from(&p, &bo, nominal->x, &r) == SF_OK && !r.converged && bo.continuation) {
                     struct sf_predict_solution all[1];
@@ -128,6 +195,7 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
     free(lo);
     free(tmp);
     law_sampler_free(ls);
+    hom_sampler_free(&hs);
     return SF_OK;
 }
 
@@ -139,8 +207,11 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
 {
     struct sf_predict_law pl;
     struct sf_predict_problem p;
+    struct sf_hom_law hom;
+    double hcov[8][8];
     enum sf_err e;
-    if ((e = flow_problem(o, cl, shape, &pl, &p))) return sf_log_fail(e);
+    if (o->hom_form && (e = sf_hom_law_from_law(law, &hom, hcov))) return sf_log_fail(sf_err_wrap(e, "--closure-form homogeneous"));
+    if ((e = flow_problem(o, cl, o->hom_form ? &hom : NULL, shape, &pl, &p))) return sf_log_fail(e);
     struct sf_predict_options po;
     sf_predict_options_defaults(&po);
     po.tol = o->tol;
@@ -203,6 +274,11 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
         sf_log_verbose("Jacobian singular values: smallest %.4g, largest %.4g", smin, smax);
     }
     meta_add(meta, "formulation", "flow (the momentum balance sets the stress; staggered: tau, phi in blocks, u on faces)");
+    if (o->hom_form)
+        meta_add(meta, "closure_form", "homogeneous (phi = %.9g - %.9g J^%.9g, mu = %.9g + %.9g J^%.9g, Theta = %.9g J^%.9g)",
+                 hom.phi_J, hom.c_phi, hom.x_phi, hom.mu_J, hom.c_mu, hom.x_mu, hom.c_Theta, hom.x_Theta);
+    else
+        meta_add(meta, "closure_form", "relations (1)-(3)");
     meta_add(meta, "domain", "%s", p.quarter ? "quarter (y in [0, Ly/4], mirror conditions; written over the period)"
                                              : "full (periodic)");
     meta_add(meta, "solve_path", "%s", path);
@@ -241,7 +317,8 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
     meta_num(meta, "n_beyond_blocks", s.n_beyond);
     meta_add(meta, "flags", "1 = gap (J pinned), 2 = below the closure's mu maximum, 4 = clamped, 8 = core, 16 = beyond mu_max");
     meta_add(meta, "branch_codes", "1, 2, 3 = gap: the closure's; 4 = core");
-    if (o->bands && (e = flow_bands(o, law, shape, &po, &s, out, meta))) return sf_log_fail(e);
+    if (o->bands && (e = flow_bands(o, law, shape, &po, &s, o->hom_form ? &hom : NULL, hcov, out, meta)))
+        return sf_log_fail(e);
     sf_predict_solution_free(&s);
     for (int i = 0; i < n_alloc; i++) sf_predict_solution_free(&all[i]);
     sf_predict_problem_free(&p);

@@ -47,6 +47,9 @@ static void usage(FILE *fp)
             "                           0.641 (radii 1 and 1.4 in equal numbers, each with its own\n"
             "                           drag, as sf-run by default) or a number (default bidisperse)\n"
             "  -c, --closure paper|continuous|law  relation (2) switch rule (default law: the law file's)\n"
+            "      --closure-form relations|homogeneous  flow: the local state phi -> (J, mu, Theta) from\n"
+            "                           relations (1)-(3) (default) or from the law file's homogeneous\n"
+            "                           laws phi(J), mu(J), Theta(J) (sf-fit --fit hom)\n"
             "  -s, --solver fv|lorentzian  paper: finite volume (default) or the Lorentzian ansatz\n"
             "      --phi-lo X, --phi-hi X  the monotone branch of mu(phi) (flow: found from the law;\n"
             "                           paper: the transform's bounds, default 0.47, 0.6104)\n"
@@ -236,7 +239,7 @@ char *history_line(void)
 static enum sf_err parse_args(int argc, char **argv, struct opts *o)
 {
     enum { O_CENTRING = 0x2000, O_PHILO, O_PHIHI, O_MASSTOL, O_MAXIT, O_NOCONT, O_LSQ, O_BANDS, O_SEED,
-           O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON };
+           O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON, O_CFORM };
     static const struct option longs[] = {
         {"law", required_argument, 0, 'l'},         {"forcing", required_argument, 0, 'f'},
         {"Ly", required_argument, 0, 'L'},          {"phi", required_argument, 0, 'p'},
@@ -252,6 +255,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         {"formulation", required_argument, 0, O_FORMULATION}, {"domain", required_argument, 0, O_DOMAIN},
         {"starts", required_argument, 0, O_STARTS}, {"all-solutions", required_argument, 0, O_ALL},
         {"conditioning", no_argument, 0, O_COND},   {"comparison", required_argument, 0, O_COMPARISON},
+        {"closure-form", required_argument, 0, O_CFORM},
         {"output", required_argument, 0, 'o'},      SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     int bad = 0, c, fin, have_tol = 0;
@@ -308,6 +312,11 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
             else if (!strcmp(optarg, "paper")) o->formulation = FORM_PAPER;
             else CHOICE("--formulation", "flow or paper, got '%s'\n", optarg);
             break;
+        case O_CFORM:
+            if (!strcmp(optarg, "relations")) o->hom_form = 0;
+            else if (!strcmp(optarg, "homogeneous")) o->hom_form = 1;
+            else CHOICE("--closure-form", "relations or homogeneous, got '%s'\n", optarg);
+            break;
         case O_DOMAIN:
             if (!strcmp(optarg, "full")) o->quarter = 0;
             else if (!strcmp(optarg, "quarter")) o->quarter = 1;
@@ -355,6 +364,10 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         }
         if (o->quarter) {
             fprintf(stderr, PROG ": error: --domain quarter: only with --formulation flow\n");
+            bad = 1;
+        }
+        if (o->hom_form) {
+            fprintf(stderr, PROG ": error: --closure-form homogeneous: only with --formulation flow\n");
             bad = 1;
         }
     } else {

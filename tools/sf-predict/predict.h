@@ -80,6 +80,7 @@ struct opts {
     const char *drag_name;
     int formulation, quarter, centring, closure, solver, max_iter, continuation, least_squares, bands, starts;
     int conditioning;
+    int hom_form;   /* --closure-form homogeneous: the homogeneous laws, not relations (1)-(3) */
     int have_Ly, have_phi, have_dy, have_drag, have_forcing, have_phi_lo, have_phi_hi;
     unsigned long seed;
 };
