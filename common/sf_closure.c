@@ -227,7 +227,9 @@ int sf_closure_mu_extrema(const struct sf_closure *c, double lo, double hi, int 
     return n;
 }
 
-enum sf_err sf_closure_init(struct sf_closure *c, const struct sf_law *law, int continuous)
+/* The constants, the exponent checks and the clamp; F2_lo gets the rising
+ * root of F2 below the clamp (0 if none). */
+static enum sf_err init_common(struct sf_closure *c, const struct sf_law *law, int continuous, double *F2_lo_out)
 {
     memset(c, 0, sizeof *c);
     memcpy(c->value, law->value, sizeof c->value);
@@ -260,6 +262,21 @@ enum sf_err sf_closure_init(struct sf_closure *c, const struct sf_law *law, int 
     }
     if (!(c->phi_clamp > F2_lo))
         return sf_err_set(SF_ERR_USAGE, "law: no admissible volume fraction (F2 > 0 and phi < phi_J)");
+    *F2_lo_out = F2_lo;
+    return SF_OK;
+}
+
+enum sf_err sf_closure_init_point(struct sf_closure *c, const struct sf_law *law, int continuous)
+{
+    double F2_lo;
+    return init_common(c, law, continuous, &F2_lo);
+}
+
+enum sf_err sf_closure_init(struct sf_closure *c, const struct sf_law *law, int continuous)
+{
+    double F2_lo = 0.0;
+    enum sf_err e = init_common(c, law, continuous, &F2_lo);
+    if (e) return e;
     if (!c->continuous) {
         double lo = F2_lo + 1e-6, hi = c->phi_clamp;
         c->gap_lo = last_down_crossing(c, branch1_excess, lo, hi);

@@ -48,6 +48,11 @@ struct sf_closure_point {
 /* continuous < 0: take the law's own setting. Fails (SF_ERR_USAGE) on a law
  * for which the closure is not defined (p = 0, E <= n, alpha <= 0, ...). */
 enum sf_err sf_closure_init(struct sf_closure *c, const struct sf_law *law, int continuous);
+/* As sf_closure_init without the searches for the gap edges and the branch-1
+ * maximum of mu (gap_lo = gap_hi = phi_mu_max = 0, so SF_CLOSURE_FLAG_LOW is
+ * never set): sf_closure_eval then gives the same state, bit for bit, at a
+ * fraction of the cost (for fits that evaluate the closure many times). */
+enum sf_err sf_closure_init_point(struct sf_closure *c, const struct sf_law *law, int continuous);
 void sf_closure_eval(const struct sf_closure *c, double phi, struct sf_closure_point *pt);
 double sf_closure_F2(const struct sf_closure *c, double phi);
 double sf_closure_dF2(const struct sf_closure *c, double phi);

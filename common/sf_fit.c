@@ -1,4 +1,5 @@
 #include "sf_fit.h"
+#include "sf_closure.h"
 
 #include <float.h>
 #include <math.h>
@@ -18,29 +19,30 @@
 /* ---- relation tables ---- */
 
 static const struct relation_info {
-    const char *name, *formula;
+    const char *name, *formula, *space;
     int log_space, n_params;
     const char *params[SF_FIT_MAX_PARAMS];
     int law[SF_FIT_MAX_PARAMS];
     int log_param[SF_FIT_MAX_PARAMS]; /* fitted as ln(value) */
 } relations[SF_FIT_N_RELATIONS] = {
-    {"1", "ln(J/mu) = ln alpha + 2 ln(phi_J - phi)", 1, 2, {"alpha", "phi_J"},
+    {"1", "sqrt(J/mu) = sqrt(alpha) (phi_J - phi)", "sqrt", 0, 2, {"alpha", "phi_J"},
      {SF_LAW_ALPHA, SF_LAW_PHI_J}, {1, 0}},
-    {"2", "a ln Theta + b ln mu = ln beta + n1 ln J (J > J_switch), ln vartheta + n2 ln J (J <= J_switch)", 1, 6,
+    {"2", "a ln Theta + b ln mu = ln beta + n1 ln J (J > J_switch), ln vartheta + n2 ln J (J <= J_switch)", "log", 1, 6,
      {"beta", "vartheta", "a", "b", "n1", "n2"},
      {SF_LAW_BETA, SF_LAW_VARTHETA, SF_LAW_A, SF_LAW_B, SF_LAW_N1, SF_LAW_N2}, {1, 1, 0, 0, 0, 0}},
-    {"3", "ln J - p ln Theta - q ln mu = ln F2(phi; epsilon, phi_m, zeta, lambda)", 1, 6,
+    {"3", "ln J - p ln Theta - q ln mu = ln F2(phi; epsilon, phi_m, zeta, lambda)", "log", 1, 6,
      {"epsilon", "phi_m", "zeta", "lambda", "p", "q"},
      {SF_LAW_EPSILON, SF_LAW_PHI_M, SF_LAW_ZETA, SF_LAW_LAMBDA, SF_LAW_P, SF_LAW_Q}, {0, 0, 0, 0, 0, 0}},
-    {"mu_power", "ln mu = ln c + x ln J", 1, 2, {"c", "x"}, {-1, -1}, {1, 0}},
-    {"mu_J", "mu = mu_J + c J^x", 0, 3, {"mu_J", "c", "x"}, {-1, -1, -1}, {0, 0, 0}},
-    {"phi_power", "phi = phi_J - c J^x", 0, 3, {"phi_J", "c", "x"}, {-1, -1, -1}, {0, 0, 0}},
-    {"Theta_power", "ln Theta = ln c + x ln J", 1, 2, {"c", "x"}, {-1, -1}, {1, 0}},
+    {"mu_power", "ln mu = ln c + x ln J", "log", 1, 2, {"c", "x"}, {-1, -1}, {1, 0}},
+    {"mu_J", "mu = mu_J + c J^x", "linear", 0, 3, {"mu_J", "c", "x"}, {-1, -1, -1}, {0, 0, 0}},
+    {"phi_power", "phi = phi_J - c J^x", "linear", 0, 3, {"phi_J", "c", "x"}, {-1, -1, -1}, {0, 0, 0}},
+    {"Theta_power", "ln Theta = ln c + x ln J", "log", 1, 2, {"c", "x"}, {-1, -1}, {1, 0}},
 };
 
 const char *sf_fit_relation_name(enum sf_fit_relation rel) { return relations[rel].name; }
 const char *sf_fit_relation_formula(enum sf_fit_relation rel) { return relations[rel].formula; }
 int sf_fit_relation_log_space(enum sf_fit_relation rel) { return relations[rel].log_space; }
+const char *sf_fit_relation_space(enum sf_fit_relation rel) { return relations[rel].space; }
 int sf_fit_relation_n_params(enum sf_fit_relation rel) { return relations[rel].n_params; }
 const char *sf_fit_param_name(enum sf_fit_relation rel, int k) { return relations[rel].params[k]; }
 int sf_fit_param_law_index(enum sf_fit_relation rel, int k) { return relations[rel].law[k]; }
@@ -70,7 +72,10 @@ double sf_fit_F2(double phi, double epsilon, double phi_m, double zeta, double l
 static double sq(double x) { return x * x; }
 
 /* Fills ln lhs, ln rhs, log-space sigma s; for the linear-space relations
- * also lhs, rhs, sigma in linear space. Returns 0 if rhs is not positive. */
+ * also lhs, rhs, sigma in linear space. Returns MODEL_LOG when the log sides
+ * are defined (rhs > 0), | MODEL_LINEAR when the linear residual is. */
+enum { MODEL_LOG = 1, MODEL_LINEAR = 2 };
+
 static int model(enum sf_fit_relation rel, const double *v, double J_switch, int continuous,
                  const struct sf_fit_block *b, int unit, double *ll, double *lr, double *s,
                  double *lin_lhs, double *lin_rhs, double *lin_sigma)
@@ -82,12 +87,26 @@ static int model(enum sf_fit_relation rel, const double *v, double J_switch, int
     *ll = NAN;
     switch (rel) {
     case SF_FIT_REL1: {
-        double g = v[1] - b->phi;
+        /* fitted as sqrt(J/mu) = sqrt(alpha) (phi_J - phi): defined for every
+         * block, so a block at or above a trial phi_J only adds residual
+         * (its rhs is <= 0) and cannot pin phi_J; to first order in the
+         * residual the same weights as ln(J/mu) = ln alpha + 2 ln(phi_J - phi) */
+        double g = v[1] - b->phi, y = sqrt(b->J / b->mu);
+        if (!(v[0] > 0)) return 0;
+        double sig = unit ? 0.5 * y : sqrt(sq(0.5 * y) * (sq(sJ) + sq(smu)) + v[0] * sq(sphi));
+        if (!(sig > 0)) sig = 1e-15 * y;
         *ll = lJ - lmu;
-        if (!(v[0] > 0) || !(g > 0)) return 0;
-        *lr = log(v[0]) + 2.0 * log(g);
-        s2 = sq(sJ) + sq(smu) + sq(2.0 * sphi / g);
-        break;
+        *lin_lhs = y;
+        *lin_rhs = sqrt(v[0]) * g;
+        *lin_sigma = sig;
+        *s = unit ? 1.0 : sqrt(sq(sJ) + sq(smu) + (g > 0 ? sq(2.0 * sphi / g) : 0.0));
+        if (!(*s > 0)) *s = 1e-15;
+        int ok = isfinite(*lin_rhs) && isfinite(y) ? MODEL_LINEAR : 0;
+        if (g > 0) {
+            *lr = log(v[0]) + 2.0 * log(g);
+            if (isfinite(*lr)) ok |= MODEL_LOG;
+        }
+        return ok;
     }
     case SF_FIT_REL2: {
         double a = v[2], bb = v[3], n1 = v[4], n2 = v[5];
@@ -135,20 +154,20 @@ static int model(enum sf_fit_relation rel, const double *v, double J_switch, int
         *s = sig / y;
         if (!(rhs > 0)) return 0;
         *lr = log(rhs);
-        return isfinite(*lr);
+        return isfinite(*lr) ? MODEL_LOG | MODEL_LINEAR : 0;
     }
     default: return 0;
     }
     *s = unit ? 1.0 : sqrt(s2);
     if (!(*s > 0)) *s = 1e-15;
-    return isfinite(*lr) && isfinite(*ll);
+    return isfinite(*lr) && isfinite(*ll) ? MODEL_LOG : 0;
 }
 
 int sf_fit_sides(enum sf_fit_relation rel, const double *value, double J_switch, int continuous,
                  const struct sf_fit_block *b, int unit_weights, double *ln_lhs, double *ln_rhs, double *s)
 {
     double a, c, d;
-    int ok = model(rel, value, J_switch, continuous, b, unit_weights, ln_lhs, ln_rhs, s, &a, &c, &d);
+    int ok = model(rel, value, J_switch, continuous, b, unit_weights, ln_lhs, ln_rhs, s, &a, &c, &d) & MODEL_LOG;
     if (!ok) *ln_rhs = NAN;
     return ok;
 }
@@ -200,20 +219,19 @@ static void unpack(struct problem *pb, const double *x, double *v)
 static double residual_one(struct problem *pb, const double *v, const struct sf_fit_block *b)
 {
     double ll, lr, s, lhs = 0, rhs = 0, sig = 1;
+    int log_space = relations[pb->rel].log_space;
     int ok = model(pb->rel, v, pb->J_switch, pb->o->continuous, b, pb->o->unit_weights, &ll, &lr, &s, &lhs, &rhs, &sig);
-    if (!ok) return PENALTY;
-    double r = relations[pb->rel].log_space ? (ll - lr) / s : (lhs - rhs) / sig;
+    if (!(ok & (log_space ? MODEL_LOG : MODEL_LINEAR))) return PENALTY;
+    double r = log_space ? (ll - lr) / s : (lhs - rhs) / sig;
     return isfinite(r) ? r : PENALTY;
 }
 
-static int gsl_residuals(const gsl_vector *x, void *params, gsl_vector *f)
+static void problem_residuals(const double *x, double *f, void *ctx)
 {
-    struct problem *pb = params;
+    struct problem *pb = ctx;
     double v[SF_FIT_MAX_PARAMS];
-    unpack(pb, x->data, v);
-    for (size_t i = 0; i < pb->n; i++)
-        gsl_vector_set(f, i, residual_one(pb, v, &pb->blocks[pb->index[i]]));
-    return GSL_SUCCESS;
+    unpack(pb, x, v);
+    for (size_t i = 0; i < pb->n; i++) f[i] = residual_one(pb, v, &pb->blocks[pb->index[i]]);
 }
 
 static double chi2_at(struct problem *pb, const double *v)
@@ -258,8 +276,86 @@ static int full_rank(const gsl_matrix *J, int *worst)
     return ok;
 }
 
-/* Run the trust-region solver from the reported values v0 (full vector).
- * quiet: bootstrap replicates (no precise message needed). */
+/* ---- the least-squares driver shared by the relation and closure fits ---- */
+
+enum lm_status { LM_OK = 0, LM_NOMEM, LM_FAILED, LM_MAXITER, LM_RANK };
+
+struct lm {
+    size_t n, p;                                        /* residuals, free parameters */
+    void (*residuals)(const double *x, double *f, void *ctx);
+    void *ctx;
+    int max_iterations;
+    double *buffer; /* n residuals */
+    /* out */
+    size_t iterations;
+    int gsl_status, info, worst; /* worst: the free parameter of a rank-deficient Jacobian */
+};
+
+static int lm_gsl_f(const gsl_vector *x, void *params, gsl_vector *f)
+{
+    struct lm *lm = params;
+    double xs[SF_LAW_N_PARAMS];
+    for (size_t j = 0; j < lm->p; j++) xs[j] = gsl_vector_get(x, j);
+    /* the finite-difference Jacobian evaluates into a matrix column (stride p) */
+    if (f->stride == 1) {
+        lm->residuals(xs, f->data, lm->ctx);
+        return GSL_SUCCESS;
+    }
+    lm->residuals(xs, lm->buffer, lm->ctx);
+    for (size_t i = 0; i < lm->n; i++) gsl_vector_set(f, i, lm->buffer[i]);
+    return GSL_SUCCESS;
+}
+
+/* Trust-region Levenberg-Marquardt from x (p values), central-difference
+ * Jacobian. On return x holds the last position (whatever the status) and,
+ * for LM_OK, cov (p x p) holds (J^T J)^-1 at the solution. */
+static enum lm_status lm_solve(struct lm *lm, double *x, double *cov)
+{
+    size_t n = lm->n, p = lm->p;
+    gsl_multifit_nlinear_parameters params = gsl_multifit_nlinear_default_parameters();
+    params.fdtype = GSL_MULTIFIT_NLINEAR_CTRDIFF;
+    params.trs = gsl_multifit_nlinear_trs_lm;
+    gsl_multifit_nlinear_fdf fdf;
+    memset(&fdf, 0, sizeof fdf);
+    fdf.f = lm_gsl_f;
+    fdf.n = n;
+    fdf.p = p;
+    fdf.params = lm;
+    gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, p);
+    gsl_vector *xv = gsl_vector_alloc(p);
+    gsl_matrix *cv = gsl_matrix_alloc(p, p);
+    enum lm_status st = LM_OK;
+    lm->buffer = malloc(n * sizeof *lm->buffer);
+    if (!w || !xv || !cv || !lm->buffer) { st = LM_NOMEM; goto done; }
+    for (size_t j = 0; j < p; j++) gsl_vector_set(xv, j, x[j]);
+    gsl_multifit_nlinear_init(xv, &fdf, w);
+    lm->info = 0;
+    int status = gsl_multifit_nlinear_driver((size_t)(lm->max_iterations > 0 ? lm->max_iterations : 500), 1e-12, 1e-12,
+                                             0.0, NULL, NULL, &lm->info, w);
+    const gsl_vector *xf = gsl_multifit_nlinear_position(w);
+    for (size_t j = 0; j < p; j++) x[j] = gsl_vector_get(xf, j);
+    lm->iterations = gsl_multifit_nlinear_niter(w);
+    /* the driver reports "no progress on the first iteration" as EMAXITER
+     * with info ENOPROG: the start is already a minimum (e.g. exact data) */
+    if (status == GSL_EMAXITER && lm->info == GSL_ENOPROG) status = GSL_ENOPROG;
+    lm->gsl_status = status;
+    if (status != GSL_SUCCESS && status != GSL_ENOPROG && status != GSL_EMAXITER) { st = LM_FAILED; goto done; }
+    if (status == GSL_EMAXITER) { st = LM_MAXITER; goto done; }
+    gsl_matrix *Jm = gsl_multifit_nlinear_jac(w);
+    if (!full_rank(Jm, &lm->worst)) { st = LM_RANK; goto done; }
+    gsl_multifit_nlinear_covar(Jm, 0.0, cv);
+    for (size_t i = 0; i < p; i++)
+        for (size_t j = 0; j < p; j++) cov[i * p + j] = gsl_matrix_get(cv, i, j);
+done:
+    free(lm->buffer);
+    lm->buffer = NULL;
+    if (w) gsl_multifit_nlinear_free(w);
+    if (xv) gsl_vector_free(xv);
+    if (cv) gsl_matrix_free(cv);
+    return st;
+}
+
+/* Run the trust-region solver from the reported values v0 (full vector). */
 static enum sf_err solve(struct problem *pb, const double *v0, struct sf_fit_result *res)
 {
     const struct relation_info *ri = &relations[pb->rel];
@@ -279,73 +375,41 @@ static enum sf_err solve(struct problem *pb, const double *v0, struct sf_fit_res
         return SF_OK;
     }
     if (n < p)
-        return sf_err_set(SF_ERR_USAGE, "relation (%s): %zu blocks cannot constrain %zu free parameters", ri->name, n, p);
-    gsl_multifit_nlinear_parameters params = gsl_multifit_nlinear_default_parameters();
-    params.fdtype = GSL_MULTIFIT_NLINEAR_CTRDIFF;
-    params.trs = gsl_multifit_nlinear_trs_lm;
-    gsl_multifit_nlinear_fdf fdf;
-    memset(&fdf, 0, sizeof fdf);
-    fdf.f = gsl_residuals;
-    fdf.df = NULL;
-    fdf.fvv = NULL;
-    fdf.n = n;
-    fdf.p = p;
-    fdf.params = pb;
-    gsl_multifit_nlinear_workspace *w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &params, n, p);
-    gsl_vector *x = gsl_vector_alloc(p);
-    gsl_matrix *cov = gsl_matrix_alloc(p, p);
-    if (!w || !x || !cov) {
-        if (w) gsl_multifit_nlinear_free(w);
-        if (x) gsl_vector_free(x);
-        if (cov) gsl_matrix_free(cov);
-        return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    }
+        return sf_err_set(SF_ERR_USAGE, "relation (%s): %zu blocks cannot constrain %zu free parameters: fix some "
+                          "(--fix) or add blocks", ri->name, n, p);
+    double x[SF_FIT_MAX_PARAMS], cov[SF_FIT_MAX_PARAMS * SF_FIT_MAX_PARAMS];
     for (size_t j = 0; j < p; j++) {
         int k = pb->free_k[j];
-        gsl_vector_set(x, j, ri->log_param[k] ? log(v0[k]) : v0[k]);
+        x[j] = ri->log_param[k] ? log(v0[k]) : v0[k];
     }
-    enum sf_err e = SF_OK;
-    gsl_multifit_nlinear_init(x, &fdf, w);
-    int info = 0;
-    int status = gsl_multifit_nlinear_driver((size_t)(pb->o->max_iterations > 0 ? pb->o->max_iterations : 500),
-                                             1e-12, 1e-12, 0.0, NULL, NULL, &info, w);
-    const gsl_vector *xf = gsl_multifit_nlinear_position(w);
+    struct lm lm = {n, p, problem_residuals, pb, pb->o->max_iterations, NULL, 0, 0, 0, -1};
+    enum lm_status st = lm_solve(&lm, x, cov);
     double v[SF_FIT_MAX_PARAMS];
-    unpack(pb, xf->data, v);
+    unpack(pb, x, v);
     double chi2 = chi2_at(pb, v);
-    res->iterations = gsl_multifit_nlinear_niter(w);
-    /* the driver reports "no progress on the first iteration" as EMAXITER
-     * with info ENOPROG: the start is already a minimum (e.g. exact data) */
-    if (status == GSL_EMAXITER && info == GSL_ENOPROG) status = GSL_ENOPROG;
-    if (status != GSL_SUCCESS && status != GSL_ENOPROG && status != GSL_EMAXITER) {
-        e = sf_err_set(SF_ERR_NUMERIC, "relation (%s): the solver failed: %s", ri->name, gsl_strerror(status));
-        goto done;
+    res->iterations = lm.iterations;
+    if (st == LM_NOMEM) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    if (st == LM_FAILED)
+        return sf_err_set(SF_ERR_NUMERIC, "relation (%s): the solver failed: %s", ri->name, gsl_strerror(lm.gsl_status));
+    if (!isfinite(chi2) || chi2 >= PENALTY * PENALTY * 0.5)
+        return sf_err_set(SF_ERR_NUMERIC, "relation (%s): no parameters make the right-hand side positive on all blocks",
+                          ri->name);
+    if (st == LM_MAXITER)
+        return sf_err_set(SF_ERR_NUMERIC, "relation (%s): no convergence after %zu iterations (%s, info %d): try other "
+                          "starting values (--set) or fix a parameter (--fix)", ri->name, res->iterations,
+                          gsl_strerror(lm.gsl_status), lm.info);
+    if (st == LM_RANK) {
+        const char *pn = ri->params[pb->free_k[lm.worst < 0 ? 0 : lm.worst]];
+        return sf_err_set(SF_ERR_USAGE,
+                          "relation (%s): the data cannot constrain '%s' (it trades off exactly against the other free "
+                          "parameters): give --fix %s (with --set %s=VALUE), or add blocks that vary it",
+                          ri->name, pn, pn, pn);
     }
-    if (!isfinite(chi2) || chi2 >= PENALTY * PENALTY * 0.5) {
-        e = sf_err_set(SF_ERR_NUMERIC, "relation (%s): no parameters make the right-hand side positive on all blocks", ri->name);
-        goto done;
-    }
-    if (status == GSL_EMAXITER) {
-        e = sf_err_set(SF_ERR_NUMERIC, "relation (%s): no convergence after %zu iterations (%s, info %d)", ri->name, res->iterations, gsl_strerror(status), info);
-        goto done;
-    }
-    gsl_matrix *Jm = gsl_multifit_nlinear_jac(w);
-    int worst;
-    if (!full_rank(Jm, &worst)) {
-        e = sf_err_set(SF_ERR_USAGE,
-                       "relation (%s): the data cannot constrain '%s' (it trades off exactly against the other free "
-                       "parameters); fix it or add blocks that vary it",
-                       ri->name, ri->params[pb->free_k[worst < 0 ? 0 : worst]]);
-        goto done;
-    }
-    gsl_multifit_nlinear_covar(Jm, 0.0, cov);
     double scale = 1.0;
     if (pb->o->unit_weights || pb->o->scale_covariance) {
-        if (res->dof <= 0) {
-            e = sf_err_set(SF_ERR_USAGE, "relation (%s): %zu blocks for %zu free parameters leave no degree of freedom to "
-                           "estimate the scatter", ri->name, n, p);
-            goto done;
-        }
+        if (res->dof <= 0)
+            return sf_err_set(SF_ERR_USAGE, "relation (%s): %zu blocks for %zu free parameters leave no degree of freedom "
+                              "to estimate the scatter: fix one (--fix) or add blocks", ri->name, n, p);
         scale = chi2 / res->dof;
     }
     memcpy(res->value, v, sizeof v);
@@ -356,16 +420,36 @@ static enum sf_err solve(struct problem *pb, const double *v0, struct sf_fit_res
         for (size_t j = 0; j < p; j++) {
             int kj = pb->free_k[j];
             double dj = ri->log_param[kj] ? v[kj] : 1.0;
-            res->covariance[ki][kj] = scale * di * dj * gsl_matrix_get(cov, i, j);
+            res->covariance[ki][kj] = scale * di * dj * cov[i * p + j];
         }
         res->sigma[ki] = sqrt(res->covariance[ki][ki]);
     }
     res->chi2 = chi2;
-done:
-    gsl_multifit_nlinear_free(w);
-    gsl_vector_free(x);
-    gsl_matrix_free(cov);
-    return e;
+    return SF_OK;
+}
+
+double sf_fit_relation_chi2(enum sf_fit_relation rel, const double *value, double J_switch, int continuous,
+                            const struct sf_fit_block *blocks, size_t n, int unit_weights, size_t *count)
+{
+    struct sf_fit_options o;
+    memset(&o, 0, sizeof o);
+    o.continuous = continuous;
+    o.unit_weights = unit_weights;
+    struct problem pb;
+    memset(&pb, 0, sizeof pb);
+    pb.rel = rel;
+    pb.o = &o;
+    pb.J_switch = J_switch;
+    double c = 0;
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) {
+        double r = residual_one(&pb, value, &blocks[i]);
+        if (r == PENALTY) continue;
+        c += r * r;
+        k++;
+    }
+    if (count) *count = k;
+    return c;
 }
 
 /* ---- starting values from the data ---- */
@@ -401,11 +485,7 @@ static void start_values(struct problem *pb, double *v)
             const struct sf_fit_block *b = &B[pb->index[i]];
             x[i] = b->phi; y[i] = sqrt(b->J / b->mu); w[i] = 1;
         }
-        if (line_fit(n, x, y, w, &c0, &c1) && c1 < 0) {
-            double phiJ = -c0 / c1, phimax = -INFINITY;
-            for (size_t i = 0; i < n; i++) phimax = fmax(phimax, x[i]);
-            if (phiJ > phimax) { v[0] = c1 * c1; v[1] = phiJ; }
-        }
+        if (line_fit(n, x, y, w, &c0, &c1) && c1 < 0) { v[0] = c1 * c1; v[1] = -c0 / c1; }
         break;
     case SF_FIT_REL2:
         /* prefactors: mean offset per branch with the (starting) exponents */
@@ -524,27 +604,41 @@ static enum sf_err precheck(struct problem *pb)
                 else down++;
             }
             size_t need_up = (size_t)(fr[0] + fr[4]), need_down = (size_t)(fr[1] + fr[5]);
+            /* the extreme blocks, to say which data would help */
+            const struct sf_fit_block *lo = &pb->blocks[pb->index[0]], *hi = lo;
+            for (size_t i = 1; i < n; i++) {
+                const struct sf_fit_block *b = &pb->blocks[pb->index[i]];
+                if (b->J < lo->J) lo = b;
+                if (b->J > hi->J) hi = b;
+            }
             if (up < need_up)
-                return sf_err_set(SF_ERR_USAGE, "relation (2): %zu blocks with J > J_switch = %g cannot constrain %s", up,
-                                  pb->J_switch, fr[4] ? "beta and n1" : "beta");
+                return sf_err_set(SF_ERR_USAGE, "relation (2) has %zu block%s with J > J_switch = %g (the largest J is %g, "
+                                  "at phi = %g), too few to fit %s: give --fix %s (held at the paper's value or at --set %s=VALUE), lower the switch "
+                                  "(--set J_switch=VALUE) or add less dense homogeneous data (phi below %g)", up,
+                                  up == 1 ? "" : "s", pb->J_switch, hi->J, hi->phi, fr[4] ? "beta and n1" : "beta",
+                                  fr[4] ? "beta (and drop n1 from --free)" : "beta", "beta", hi->phi);
             if (down < need_down)
-                return sf_err_set(SF_ERR_USAGE, "relation (2): %zu blocks with J <= J_switch = %g cannot constrain %s", down,
-                                  pb->J_switch, fr[5] ? "vartheta and n2" : "vartheta");
+                return sf_err_set(SF_ERR_USAGE, "relation (2) has %zu block%s with J <= J_switch = %g (the smallest J is %g, "
+                                  "at phi = %g), too few to fit %s: give --fix %s (held at the paper's value or at --set %s=VALUE), raise the switch "
+                                  "(--set J_switch=VALUE) or add denser homogeneous data (phi above %g)", down,
+                                  down == 1 ? "" : "s", pb->J_switch, lo->J, lo->phi, fr[5] ? "vartheta and n2" : "vartheta",
+                                  fr[5] ? "vartheta (and drop n2 from --free)" : "vartheta", "vartheta", lo->phi);
         }
         break;
     case SF_FIT_REL3: {
         size_t d = distinct(n, pb->index, pb->blocks, 0), nf = (size_t)(fr[0] + fr[1] + fr[2] + fr[3]);
         if (d < nf)
             return sf_err_set(SF_ERR_USAGE, "relation (3): %zu distinct phi values cannot constrain the %zu free parameters "
-                              "of F2 (epsilon, phi_m, zeta, lambda)", d, nf);
+                              "of F2 (epsilon, phi_m, zeta, lambda): fix %zu of them (e.g. --fix zeta,phi_m) or add runs "
+                              "at other phi", d, nf, nf - d);
         break;
     }
     default: {
         size_t d = distinct(n, pb->index, pb->blocks, 1), nf = 0;
         for (int k = 0; k < ri->n_params; k++) nf += (size_t)fr[k];
         if (d < nf)
-            return sf_err_set(SF_ERR_USAGE, "%s law: %zu distinct J values cannot constrain its %zu free parameters", ri->name,
-                              d, nf);
+            return sf_err_set(SF_ERR_USAGE, "%s law: %zu distinct J values cannot constrain its %zu free parameters: leave it "
+                              "out of --fit or add homogeneous runs at other phi", ri->name, d, nf);
     }
     }
     return SF_OK;
@@ -629,19 +723,19 @@ enum sf_err sf_fit_relation_fit(enum sf_fit_relation rel, const struct sf_fit_bl
     struct problem pb;
     setup(&pb, rel, blocks, index, n, o);
     enum sf_err e = fit_problem(&pb, pb.full, res, 1);
-    if (!e && rel == SF_FIT_REL1 && res->is_free[1]) {
-        /* relation (1) needs phi < phi_J in every block: a fit that ends on
-         * that edge is pinned by the densest block, not determined by the
-         * data, and its covariance (sigma ~ 1e-16) means nothing */
-        double phimax = -INFINITY;
-        for (size_t i = 0; i < n; i++) phimax = fmax(phimax, blocks[i].phi);
-        if (res->value[1] - phimax <= 1e-6 * fabs(phimax))
-            e = sf_err_set(SF_ERR_USAGE, "relation (1): phi_J = %.9g is pinned just above the densest block "
-                           "(phi = %.9g), not fitted: the blocks include states the law cannot describe; "
-                           "restrict the input (e.g. --use) or fix phi_J with --set", res->value[1], phimax);
+    if (!e) {
+        size_t used;
+        res->score = sf_fit_score(rel, res->value, res->J_switch, o->continuous, blocks, n, -1, o->unit_weights, &used);
+        /* blocks whose ln rhs is undefined at the solution (relation (1):
+         * phi >= phi_J; they entered the fit in its sqrt form) */
+        res->n_undefined = n - used;
+        res->phi_min = INFINITY;
+        res->phi_max = -INFINITY;
+        for (size_t i = 0; i < n; i++) {
+            res->phi_min = fmin(res->phi_min, blocks[i].phi);
+            res->phi_max = fmax(res->phi_max, blocks[i].phi);
+        }
     }
-    if (!e)
-        res->score = sf_fit_score(rel, res->value, res->J_switch, o->continuous, blocks, n, -1, o->unit_weights, NULL);
     free(index);
     return e;
 }
@@ -660,16 +754,22 @@ static int cmp_idx(const void *a, const void *b)
     return (i > j) - (i < j);
 }
 
-enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_block *blocks, size_t n,
-                                 const struct sf_fit_options *o, const struct sf_fit_result *base,
-                                 size_t n_boot, uint64_t seed, struct sf_fit_bootstrap *out)
+/* refit on the rows index[0..m); fill row[0..nstat); 1 on success */
+typedef int (*boot_fit_fn)(void *ctx, const size_t *index, size_t m, double *row);
+
+struct boot_run {
+    size_t n_ok, n_failed, n_clusters;
+    int pooled;
+    double *samples; /* n_ok rows of nstat, caller frees */
+};
+
+/* Resample clusters (runs of equal group and cluster id) with replacement,
+ * stratified by group (each group keeps its number of clusters), or across
+ * all groups when pool_single is set and every group has a single cluster. */
+static enum sf_err bootstrap_core(const struct sf_fit_block *blocks, size_t n, size_t n_boot, uint64_t seed, int nstat,
+                                  int pool_single, boot_fit_fn fit, void *ctx, struct boot_run *out)
 {
     memset(out, 0, sizeof *out);
-    int np = relations[rel].n_params;
-    int nstat = np + (base->J_switch_fitted ? 1 : 0);
-    out->n_stats = nstat;
-    gsl_set_error_handler_off();
-    if (n == 0 || n_boot == 0) return SF_OK;
     size_t *order = malloc(n * sizeof *order), *index = NULL;
     struct cluster *cl = malloc(n * sizeof *cl);
     double *samples = malloc(n_boot * (size_t)nstat * sizeof *samples);
@@ -677,7 +777,6 @@ enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_b
     enum sf_err e = SF_OK;
     if (!order || !cl || !samples || !rng) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto done; }
     gsl_rng_set(rng, (unsigned long)seed);
-    /* clusters: runs of equal (group, cluster) in sorted order */
     for (size_t i = 0; i < n; i++) order[i] = i;
     sort_blocks = blocks;
     qsort(order, n, sizeof *order, cmp_idx);
@@ -689,18 +788,22 @@ enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_b
         ncl++;
     }
     out->n_clusters = ncl;
+    if (pool_single) {
+        int single = 1;
+        for (size_t c = 1; c < ncl; c++)
+            if (cl[c].group == cl[c - 1].group) single = 0;
+        out->pooled = single && ncl > 1;
+    }
     size_t biggest = 1;
     for (size_t c = 0; c < ncl; c++) biggest = cl[c].count > biggest ? cl[c].count : biggest;
     size_t cap = ncl * biggest; /* a replicate draws as many clusters as there are */
     index = malloc(cap * sizeof *index);
     if (!index) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto done; }
-    struct sf_fit_options ob = *o;
     for (size_t r = 0; r < n_boot; r++) {
-        /* stratified by group: each group keeps its number of clusters */
         size_t m = 0;
         for (size_t g0 = 0; g0 < ncl;) {
             size_t g1 = g0;
-            while (g1 < ncl && cl[g1].group == cl[g0].group) g1++;
+            while (g1 < ncl && (out->pooled || cl[g1].group == cl[g0].group)) g1++;
             size_t k = g1 - g0;
             for (size_t t = 0; t < k; t++) {
                 const struct cluster *c = &cl[g0 + gsl_rng_uniform_int(rng, k)];
@@ -708,35 +811,442 @@ enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_b
             }
             g0 = g1;
         }
-        struct problem pb;
-        setup(&pb, rel, blocks, index, m, &ob);
-        pb.J_switch = base->J_switch;
-        struct sf_fit_result rr;
-        memset(&rr, 0, sizeof rr);
-        if (fit_problem(&pb, base->value, &rr, 0) != SF_OK) { out->n_failed++; continue; }
-        double *row = samples + out->n_ok * (size_t)nstat;
-        for (int k = 0; k < np; k++) row[k] = rr.value[k];
-        if (nstat > np) row[np] = rr.J_switch;
-        out->n_ok++;
-    }
-    if (out->n_ok) {
-        double *col = malloc(out->n_ok * sizeof *col);
-        if (!col) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto done; }
-        for (int k = 0; k < nstat; k++) {
-            for (size_t r = 0; r < out->n_ok; r++) col[r] = samples[r * (size_t)nstat + (size_t)k];
-            gsl_sort(col, 1, out->n_ok);
-            out->median[k] = gsl_stats_median_from_sorted_data(col, 1, out->n_ok);
-            out->p16[k] = gsl_stats_quantile_from_sorted_data(col, 1, out->n_ok, 0.15865525393145707);
-            out->p84[k] = gsl_stats_quantile_from_sorted_data(col, 1, out->n_ok, 0.84134474606854293);
-            out->sd[k] = out->n_ok > 1 ? gsl_stats_sd(col, 1, out->n_ok) : 0.0;
-        }
-        free(col);
+        if (fit(ctx, index, m, samples + out->n_ok * (size_t)nstat)) out->n_ok++;
+        else out->n_failed++;
     }
 done:
     free(order);
     free(index);
     free(cl);
-    free(samples);
     if (rng) gsl_rng_free(rng);
+    if (e) free(samples);
+    else out->samples = samples;
     return e;
+}
+
+/* median, sd and the 16th/84th percentiles of column k of the samples */
+static enum sf_err boot_column_stats(const double *samples, size_t n_ok, int nstat, int k, double *median, double *sd,
+                                     double *p16, double *p84)
+{
+    double *col = malloc((n_ok ? n_ok : 1) * sizeof *col);
+    if (!col) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    for (size_t r = 0; r < n_ok; r++) col[r] = samples[r * (size_t)nstat + (size_t)k];
+    gsl_sort(col, 1, n_ok);
+    *median = gsl_stats_median_from_sorted_data(col, 1, n_ok);
+    *p16 = gsl_stats_quantile_from_sorted_data(col, 1, n_ok, 0.15865525393145707);
+    *p84 = gsl_stats_quantile_from_sorted_data(col, 1, n_ok, 0.84134474606854293);
+    *sd = n_ok > 1 ? gsl_stats_sd(col, 1, n_ok) : 0.0;
+    free(col);
+    return SF_OK;
+}
+
+struct relation_boot {
+    enum sf_fit_relation rel;
+    const struct sf_fit_block *blocks;
+    const struct sf_fit_options *o;
+    const struct sf_fit_result *base;
+    int np, nstat;
+};
+
+static int relation_boot_fit(void *ctx, const size_t *index, size_t m, double *row)
+{
+    struct relation_boot *rb = ctx;
+    struct problem pb;
+    setup(&pb, rb->rel, rb->blocks, index, m, rb->o);
+    pb.J_switch = rb->base->J_switch;
+    struct sf_fit_result rr;
+    memset(&rr, 0, sizeof rr);
+    if (fit_problem(&pb, rb->base->value, &rr, 0) != SF_OK) return 0;
+    for (int k = 0; k < rb->np; k++) row[k] = rr.value[k];
+    if (rb->nstat > rb->np) row[rb->np] = rr.J_switch;
+    return 1;
+}
+
+enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_block *blocks, size_t n,
+                                 const struct sf_fit_options *o, const struct sf_fit_result *base,
+                                 size_t n_boot, uint64_t seed, struct sf_fit_bootstrap *out)
+{
+    memset(out, 0, sizeof *out);
+    int np = relations[rel].n_params;
+    int nstat = np + (base->J_switch_fitted ? 1 : 0);
+    out->n_stats = nstat;
+    gsl_set_error_handler_off();
+    if (n == 0 || n_boot == 0) return SF_OK;
+    struct relation_boot rb = {rel, blocks, o, base, np, nstat};
+    struct boot_run run;
+    enum sf_err e = bootstrap_core(blocks, n, n_boot, seed, nstat, 0, relation_boot_fit, &rb, &run);
+    if (e) return e;
+    out->n_ok = run.n_ok;
+    out->n_failed = run.n_failed;
+    out->n_clusters = run.n_clusters;
+    for (int k = 0; k < nstat && out->n_ok && !e; k++)
+        e = boot_column_stats(run.samples, run.n_ok, nstat, k, &out->median[k], &out->sd[k], &out->p16[k], &out->p84[k]);
+    free(run.samples);
+    return e;
+}
+
+/* ---- the closure fit ---- */
+
+/* fitted as logarithms: the positive prefactors and the switch */
+static int closure_log_param(int k)
+{
+    return k == SF_LAW_ALPHA || k == SF_LAW_BETA || k == SF_LAW_VARTHETA || k == SF_LAW_J_SWITCH;
+}
+
+void sf_fit_closure_options_default(struct sf_fit_closure_options *o)
+{
+    memset(o, 0, sizeof *o);
+    struct sf_law paper;
+    sf_law_paper(&paper);
+    memcpy(o->start, paper.value, sizeof o->start);
+    static const int free_default[] = {SF_LAW_ALPHA, SF_LAW_PHI_J, SF_LAW_BETA, SF_LAW_VARTHETA,
+                                       SF_LAW_EPSILON, SF_LAW_PHI_M, SF_LAW_LAMBDA};
+    for (size_t i = 0; i < sizeof free_default / sizeof *free_default; i++) o->free_param[free_default[i]] = 1;
+    o->max_iterations = 500;
+}
+
+struct cproblem {
+    const struct sf_fit_block *blocks;
+    const size_t *index; /* data rows (bootstrap: with repeats) */
+    size_t n;
+    const struct sf_fit_closure_options *o;
+    double full[SF_LAW_N_PARAMS];
+    int free_k[SF_LAW_N_PARAMS];
+    int n_free;
+};
+
+static void cunpack(const struct cproblem *pb, const double *x, double *v)
+{
+    memcpy(v, pb->full, sizeof pb->full);
+    for (int j = 0; j < pb->n_free; j++) {
+        int k = pb->free_k[j];
+        v[k] = closure_log_param(k) ? exp(x[j]) : x[j];
+    }
+}
+
+/* the three residuals of every block under the law values v; PENALTY where
+ * the law has no closure */
+static void closure_residuals_at(const struct cproblem *pb, const double *v, double *f)
+{
+    struct sf_law law;
+    sf_law_init(&law);
+    memcpy(law.value, v, sizeof law.value);
+    struct sf_closure c;
+    if (sf_closure_init_point(&c, &law, pb->o->continuous) != SF_OK) {
+        for (size_t i = 0; i < 3 * pb->n; i++) f[i] = PENALTY;
+        return;
+    }
+    double fl2 = sq(pb->o->rel_floor);
+    for (size_t i = 0; i < pb->n; i++) {
+        const struct sf_fit_block *b = &pb->blocks[pb->index[i]];
+        struct sf_closure_point pt, edge;
+        sf_closure_eval(&c, b->phi, &pt);
+        /* beyond the clamp the closure is flat in phi; its phi error then
+         * enters with the slope at the clamp, where the state changes fast */
+        if (pt.flags & SF_CLOSURE_FLAG_CLAMPED) sf_closure_eval(&c, c.phi_clamp, &edge);
+        else edge = pt;
+        const double data[3] = {log(b->J), log(b->mu), log(b->Theta)};
+        const double model_ln[3] = {pt.lnJ, pt.lnmu, pt.lnTheta};
+        const double slope[3] = {edge.dlnJ, edge.dlnmu, edge.dlnTheta};
+        const double rel[3] = {b->J_err / b->J, b->mu_err / b->mu, b->Theta_err / b->Theta};
+        for (int k = 0; k < 3; k++) {
+            double s = pb->o->unit_weights ? 1.0 : sqrt(sq(rel[k]) + sq(slope[k] * b->phi_err) + fl2);
+            if (!(s > 0)) s = 1e-15;
+            double r = (data[k] - model_ln[k]) / s;
+            f[3 * i + (size_t)k] = isfinite(r) ? r : PENALTY;
+        }
+    }
+}
+
+static void closure_residuals(const double *x, double *f, void *ctx)
+{
+    const struct cproblem *pb = ctx;
+    double v[SF_LAW_N_PARAMS];
+    cunpack(pb, x, v);
+    closure_residuals_at(pb, v, f);
+}
+
+static void csetup(struct cproblem *pb, const struct sf_fit_block *blocks, const size_t *index, size_t n,
+                   const struct sf_fit_closure_options *o)
+{
+    memset(pb, 0, sizeof *pb);
+    pb->blocks = blocks;
+    pb->index = index;
+    pb->n = n;
+    pb->o = o;
+    memcpy(pb->full, o->start, sizeof pb->full);
+    for (int k = 0; k < SF_LAW_N_PARAMS; k++)
+        if (o->free_param[k]) pb->free_k[pb->n_free++] = k;
+}
+
+/* What the data lack when the closure cannot constrain parameter k. */
+static const char *closure_remedy(const struct cproblem *pb, int k, const double *v, char *buf, size_t cap)
+{
+    struct sf_law law;
+    sf_law_init(&law);
+    memcpy(law.value, v, sizeof law.value);
+    struct sf_closure c;
+    size_t count[4] = {0};
+    double phi_max = -INFINITY;
+    if (sf_closure_init_point(&c, &law, pb->o->continuous) == SF_OK)
+        for (size_t i = 0; i < pb->n; i++) {
+            struct sf_closure_point pt;
+            sf_closure_eval(&c, pb->blocks[pb->index[i]].phi, &pt);
+            count[pt.branch & 3]++;
+            phi_max = fmax(phi_max, pb->blocks[pb->index[i]].phi);
+        }
+    if (k == SF_LAW_VARTHETA && count[SF_BRANCH_2] == 0)
+        snprintf(buf, cap, "no block falls on branch 2 of the closure (J <= J_switch = %g; %zu in the gap, densest block "
+                 "phi = %g): give --fix vartheta or add denser homogeneous data (phi above %g)", v[SF_LAW_J_SWITCH],
+                 count[SF_BRANCH_GAP], phi_max, phi_max);
+    else if (k == SF_LAW_BETA && count[SF_BRANCH_1] == 0)
+        snprintf(buf, cap, "no block falls on branch 1 of the closure (J > J_switch = %g): give --fix beta or add less "
+                 "dense data", v[SF_LAW_J_SWITCH]);
+    else
+        snprintf(buf, cap, "it trades off exactly against the other free parameters: give --fix %s (held at the paper's "
+                 "value or at --set %s=VALUE), or add blocks at other phi", sf_law_param_name(k), sf_law_param_name(k));
+    return buf;
+}
+
+static double closure_chi2(const struct cproblem *pb, const double *v, double *f)
+{
+    closure_residuals_at(pb, v, f);
+    double c = 0;
+    for (size_t i = 0; i < 3 * pb->n; i++) c += sq(f[i]);
+    return c;
+}
+
+/* One solve from the full vector v0. quiet: no message on failure (bootstrap). */
+static enum sf_err closure_solve(struct cproblem *pb, const double *v0, struct sf_fit_closure_result *res, double *f)
+{
+    size_t p = (size_t)pb->n_free, n3 = 3 * pb->n;
+    memset(res, 0, sizeof *res);
+    memcpy(pb->full, v0, sizeof pb->full);
+    memcpy(res->value, v0, sizeof res->value);
+    res->n_free = pb->n_free;
+    res->n_blocks = pb->n;
+    res->dof = (int)n3 - (int)p;
+    if (p == 0) {
+        res->chi2 = closure_chi2(pb, v0, f);
+        return SF_OK;
+    }
+    double x[SF_LAW_N_PARAMS], cov[SF_LAW_N_PARAMS * SF_LAW_N_PARAMS];
+    for (size_t j = 0; j < p; j++) {
+        int k = pb->free_k[j];
+        if (closure_log_param(k) && !(v0[k] > 0))
+            return sf_err_set(SF_ERR_USAGE, "closure fit: the start of %s must be positive (got %g)", sf_law_param_name(k), v0[k]);
+        x[j] = closure_log_param(k) ? log(v0[k]) : v0[k];
+    }
+    struct lm lm = {n3, p, closure_residuals, pb, pb->o->max_iterations, NULL, 0, 0, 0, -1};
+    enum lm_status st = lm_solve(&lm, x, cov);
+    double v[SF_LAW_N_PARAMS];
+    cunpack(pb, x, v);
+    double chi2 = closure_chi2(pb, v, f);
+    res->iterations = lm.iterations;
+    if (st == LM_NOMEM) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    if (st == LM_FAILED)
+        return sf_err_set(SF_ERR_NUMERIC, "closure fit: the solver failed: %s", gsl_strerror(lm.gsl_status));
+    if (!isfinite(chi2) || chi2 >= PENALTY * PENALTY * 0.5)
+        return sf_err_set(SF_ERR_NUMERIC, "closure fit: the law has no closure near the start (e.g. F2 <= 0 on the "
+                          "blocks): give other starting values with --set");
+    if (st == LM_MAXITER)
+        return sf_err_set(SF_ERR_NUMERIC, "closure fit: no convergence after %zu iterations: give other starting values "
+                          "(--set) or fix a parameter (--fix)", res->iterations);
+    if (st == LM_RANK) {
+        int k = pb->free_k[lm.worst < 0 ? 0 : lm.worst];
+        char buf[512];
+        return sf_err_set(SF_ERR_USAGE, "closure fit: the data cannot constrain '%s': %s", sf_law_param_name(k),
+                          closure_remedy(pb, k, v, buf, sizeof buf));
+    }
+    double scale = 1.0;
+    if (pb->o->unit_weights || pb->o->scale_covariance) {
+        if (res->dof <= 0)
+            return sf_err_set(SF_ERR_USAGE, "closure fit: %zu blocks (3 residuals each) for %zu free parameters leave no "
+                              "degree of freedom to estimate the scatter: fix some (--fix) or add blocks", pb->n, p);
+        scale = chi2 / res->dof;
+    }
+    memcpy(res->value, v, sizeof v);
+    for (size_t i = 0; i < p; i++) {
+        int ki = pb->free_k[i];
+        res->is_free[ki] = 1;
+        double di = closure_log_param(ki) ? v[ki] : 1.0;
+        for (size_t j = 0; j < p; j++) {
+            int kj = pb->free_k[j];
+            double dj = closure_log_param(kj) ? v[kj] : 1.0;
+            res->covariance[ki][kj] = scale * di * dj * cov[i * p + j];
+        }
+        res->sigma[ki] = sqrt(res->covariance[ki][ki]);
+    }
+    res->chi2 = chi2;
+    return SF_OK;
+}
+
+static void closure_window(const struct sf_fit_block *blocks, const size_t *index, size_t n, double *lo, double *hi)
+{
+    *lo = INFINITY;
+    *hi = -INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        *lo = fmin(*lo, blocks[index ? index[i] : i].phi);
+        *hi = fmax(*hi, blocks[index ? index[i] : i].phi);
+    }
+}
+
+/* fit from each start; the smallest chi2 wins; the first start's error if none succeeds */
+static enum sf_err closure_fit_index(const struct sf_fit_block *blocks, const size_t *index, size_t n,
+                                     const struct sf_fit_closure_options *o, size_t n_starts,
+                                     const double (*starts)[SF_LAW_N_PARAMS], struct sf_fit_closure_result *res)
+{
+    struct cproblem pb;
+    csetup(&pb, blocks, index, n, o);
+    if (n == 0) return sf_err_set(SF_ERR_USAGE, "closure fit: no usable blocks");
+    if (3 * n < (size_t)pb.n_free)
+        return sf_err_set(SF_ERR_USAGE, "closure fit: %zu blocks (3 residuals each) cannot constrain %d free parameters: "
+                          "fix some (--fix) or add blocks", n, pb.n_free);
+    double *f = malloc(3 * n * sizeof *f);
+    if (!f) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    enum sf_err first = SF_OK;
+    char first_msg[1024] = "";
+    int have = 0;
+    struct sf_fit_closure_result trial;
+    for (size_t s = 0; s < n_starts; s++) {
+        double v0[SF_LAW_N_PARAMS];
+        memcpy(v0, o->start, sizeof v0);
+        for (int k = 0; k < SF_LAW_N_PARAMS; k++)
+            if (o->free_param[k] && isfinite(starts[s][k])) v0[k] = starts[s][k];
+        enum sf_err e = closure_solve(&pb, v0, &trial, f);
+        if (e) {
+            if (s == 0) { first = e; snprintf(first_msg, sizeof first_msg, "%s", sf_err_message()); }
+            continue;
+        }
+        trial.start = (int)s;
+        if (!have || trial.chi2 < res->chi2) { *res = trial; have = 1; }
+    }
+    free(f);
+    if (!have) {
+        if (first == SF_OK) first = SF_ERR_NUMERIC, snprintf(first_msg, sizeof first_msg, "closure fit: no start converged");
+        return sf_err_set(first, "%s", first_msg);
+    }
+    closure_window(blocks, index, n, &res->phi_min, &res->phi_max);
+    return SF_OK;
+}
+
+enum sf_err sf_fit_closure_fit(const struct sf_fit_block *blocks, size_t n, const struct sf_fit_closure_options *o,
+                               size_t n_extra, const double (*extra)[SF_LAW_N_PARAMS],
+                               struct sf_fit_closure_result *res)
+{
+    memset(res, 0, sizeof *res);
+    gsl_set_error_handler_off();
+    if (!(o->rel_floor >= 0) || !isfinite(o->rel_floor))
+        return sf_err_set(SF_ERR_USAGE, "closure fit: the relative error floor must be >= 0 (got %g)", o->rel_floor);
+    size_t *index = malloc((n ? n : 1) * sizeof *index);
+    double (*starts)[SF_LAW_N_PARAMS] = malloc((n_extra + 1) * sizeof *starts);
+    enum sf_err e = SF_OK;
+    if (!index || !starts) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto done; }
+    for (size_t i = 0; i < n; i++) index[i] = i;
+    memcpy(starts[0], o->start, sizeof starts[0]);
+    for (size_t s = 0; s < n_extra; s++) memcpy(starts[s + 1], extra[s], sizeof starts[0]);
+    e = closure_fit_index(blocks, index, n, o, n_extra + 1, (const double(*)[SF_LAW_N_PARAMS])starts, res);
+done:
+    free(index);
+    free(starts);
+    return e;
+}
+
+struct closure_boot {
+    const struct sf_fit_block *blocks;
+    const struct sf_fit_closure_options *o;
+    const struct sf_fit_closure_result *base;
+};
+
+static int closure_boot_fit(void *ctx, const size_t *index, size_t m, double *row)
+{
+    struct closure_boot *cb = ctx;
+    struct sf_fit_closure_result rr;
+    const double(*start)[SF_LAW_N_PARAMS] = (const double(*)[SF_LAW_N_PARAMS])cb->base->value;
+    if (closure_fit_index(cb->blocks, index, m, cb->o, 1, start, &rr) != SF_OK) return 0;
+    memcpy(row, rr.value, sizeof rr.value);
+    return 1;
+}
+
+enum sf_err sf_fit_closure_bootstrap_run(const struct sf_fit_block *blocks, size_t n,
+                                         const struct sf_fit_closure_options *o, const struct sf_fit_closure_result *base,
+                                         size_t n_boot, uint64_t seed, struct sf_fit_closure_bootstrap *out)
+{
+    memset(out, 0, sizeof *out);
+    gsl_set_error_handler_off();
+    if (n == 0 || n_boot == 0) return SF_OK;
+    struct closure_boot cb = {blocks, o, base};
+    struct boot_run run;
+    enum sf_err e = bootstrap_core(blocks, n, n_boot, seed, SF_LAW_N_PARAMS, 1, closure_boot_fit, &cb, &run);
+    if (e) return e;
+    out->n_ok = run.n_ok;
+    out->n_failed = run.n_failed;
+    out->n_clusters = run.n_clusters;
+    out->pooled = run.pooled;
+    const size_t N = SF_LAW_N_PARAMS;
+    for (size_t k = 0; k < N && out->n_ok && !e; k++) {
+        if (!base->is_free[k]) {
+            out->median[k] = out->p16[k] = out->p84[k] = base->value[k];
+            continue;
+        }
+        e = boot_column_stats(run.samples, run.n_ok, (int)N, (int)k, &out->median[k], &out->sd[k], &out->p16[k],
+                              &out->p84[k]);
+    }
+    /* sample covariance of the free parameters */
+    if (!e && out->n_ok > 1) {
+        double mean[SF_LAW_N_PARAMS] = {0};
+        for (size_t r = 0; r < out->n_ok; r++)
+            for (size_t k = 0; k < N; k++) mean[k] += run.samples[r * N + k] / (double)out->n_ok;
+        for (size_t i = 0; i < N; i++)
+            for (size_t j = 0; j < N; j++) {
+                if (!base->is_free[i] || !base->is_free[j]) continue;
+                double c = 0;
+                for (size_t r = 0; r < out->n_ok; r++)
+                    c += (run.samples[r * N + i] - mean[i]) * (run.samples[r * N + j] - mean[j]);
+                out->covariance[i][j] = c / (double)(out->n_ok - 1);
+            }
+    }
+    free(run.samples);
+    return e;
+}
+
+/* ---- the closure's error ---- */
+
+enum sf_err sf_fit_closure_error_eval(const struct sf_law *law, const struct sf_fit_block *blocks, size_t n, int group,
+                                      struct sf_fit_closure_error *out)
+{
+    memset(out, 0, sizeof *out);
+    out->phi_min = out->phi_max = NAN;
+    for (int k = 0; k < 3; k++) out->rms[k] = out->mean[k] = out->max[k] = out->phi_at_max[k] = NAN;
+    struct sf_closure c;
+    enum sf_err e = sf_closure_init_point(&c, law, law->continuous);
+    if (e) return e;
+    double ss[3] = {0}, sm[3] = {0}, mx[3] = {-1, -1, -1}, lo = INFINITY, hi = -INFINITY;
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_fit_block *b = &blocks[i];
+        if (group >= 0 && b->group != group) continue;
+        struct sf_closure_point pt;
+        sf_closure_eval(&c, b->phi, &pt);
+        const double d[3] = {log10(b->J) - pt.lnJ / M_LN10, log10(b->mu) - pt.lnmu / M_LN10,
+                             log10(b->Theta) - pt.lnTheta / M_LN10};
+        for (int k = 0; k < 3; k++) {
+            ss[k] += d[k] * d[k];
+            sm[k] += d[k];
+            if (fabs(d[k]) > mx[k]) { mx[k] = fabs(d[k]); out->phi_at_max[k] = b->phi; }
+        }
+        if (pt.flags & SF_CLOSURE_FLAG_CLAMPED) out->n_clamped++;
+        if (pt.flags & SF_CLOSURE_FLAG_GAP) out->n_gap++;
+        lo = fmin(lo, b->phi);
+        hi = fmax(hi, b->phi);
+        out->n++;
+    }
+    if (!out->n) return SF_OK;
+    for (int k = 0; k < 3; k++) {
+        out->rms[k] = sqrt(ss[k] / (double)out->n);
+        out->mean[k] = sm[k] / (double)out->n;
+        out->max[k] = mx[k];
+    }
+    out->phi_min = lo;
+    out->phi_max = hi;
+    return SF_OK;
 }

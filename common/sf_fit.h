@@ -2,12 +2,15 @@
  * relations (SPEC §5.1) and of the homogeneous laws, on coarse-grained blocks.
  *
  * Every relation is written as lhs(block) = rhs(block; parameters). The
- * power-law relations (1), (2), (3), mu(J) and Theta(J) are fitted in log
+ * power-law relations (2), (3), mu(J) and Theta(J) are fitted in log
  * space, r = ln(lhs/rhs)/s, with the effective variance
  *   s^2 = sum_k (d ln(lhs/rhs)/d ln x_k)^2 (sigma_k/x_k)^2
  * over the block's measured quantities x_k (phi enters with its absolute
  * error). The two forms with an additive constant, mu = mu_J + c J^x and
- * phi = phi_J - c J^x, are fitted in linear space, r = (lhs - rhs)/sigma.
+ * phi = phi_J - c J^x, are fitted in linear space, r = (lhs - rhs)/sigma;
+ * relation (1) as sqrt(J/mu) = sqrt(alpha) (phi_J - phi), also linear, so
+ * that a block at or above a trial phi_J stays defined (it only adds
+ * residual) instead of making ln(phi_J - phi) undefined.
  * Uses gsl_multifit_nlinear (trust region, central-difference Jacobian);
  * covariance (J^T J)^-1 from the Jacobian at the solution. */
 #ifndef SF_FIT_H
@@ -43,8 +46,10 @@ enum sf_fit_relation {
  * "Theta_power"), and a one-line description of the fitted form. */
 const char *sf_fit_relation_name(enum sf_fit_relation rel);
 const char *sf_fit_relation_formula(enum sf_fit_relation rel);
-/* 1 when fitted in log space, 0 in linear space. */
+/* 1 when fitted in log space, 0 in linear space (relation (1): its sqrt
+ * form). sf_fit_relation_space: "log", "linear" or "sqrt". */
 int sf_fit_relation_log_space(enum sf_fit_relation rel);
+const char *sf_fit_relation_space(enum sf_fit_relation rel);
 /* Number of parameters of a relation and the name of each (relations 1-3:
  * the sf_law names; homogeneous laws: "c", "x", "mu_J", "phi_J"). */
 int sf_fit_relation_n_params(enum sf_fit_relation rel);
@@ -82,7 +87,9 @@ struct sf_fit_result {
     double chi2;                       /* sum of squared weighted residuals */
     size_t n_blocks;
     int dof;
-    double score;                      /* weighted RMS of ln(lhs/rhs) */
+    double score;                      /* weighted RMS of ln(lhs/rhs) over the blocks where it is defined */
+    size_t n_undefined;                /* blocks where ln rhs is undefined (relation (1): phi >= phi_J) */
+    double phi_min, phi_max;           /* the phi window of the blocks */
     size_t iterations;
 };
 
@@ -104,6 +111,11 @@ int sf_fit_sides(enum sf_fit_relation rel, const double *value, double J_switch,
 double sf_fit_score(enum sf_fit_relation rel, const double *value, double J_switch, int continuous,
                     const struct sf_fit_block *blocks, size_t n, int group, int unit_weights, size_t *count);
 
+/* chi2 of a relation under parameters `value` with the fit's own residuals
+ * (its space and weights); *count gets the blocks where it is defined. */
+double sf_fit_relation_chi2(enum sf_fit_relation rel, const double *value, double J_switch, int continuous,
+                            const struct sf_fit_block *blocks, size_t n, int unit_weights, size_t *count);
+
 /* Bootstrap: resample clusters with replacement within each group, refit
  * from the full-data solution `base`, n_boot times (gsl mt19937, seed).
  * Outputs per parameter (and the switch as index n_params when fitted):
@@ -118,6 +130,79 @@ struct sf_fit_bootstrap {
 enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_block *blocks, size_t n,
                                  const struct sf_fit_options *o, const struct sf_fit_result *base,
                                  size_t n_boot, uint64_t seed, struct sf_fit_bootstrap *out);
+
+/* ---- the closure fit (SPEC §5.2, §5.5) ----
+ *
+ * The three relations make the local state a function of phi alone, the
+ * closure phi -> (J_c, mu_c, Theta_c) of sf_closure. The closure fit chooses
+ * the law's constants to minimise the closure's own error: for every block
+ * the three residuals
+ *   (ln x - ln x_c(phi)) / s_x,   s_x^2 = (x_err/x)^2 + (d ln x_c/dphi phi_err)^2 + floor^2,
+ * x = J, mu, Theta (unit weights: s_x = 1). The relative floor keeps a few
+ * ultra-precise blocks from dominating. Blocks at or above phi_J are
+ * evaluated at the closure's clamp (sf_closure): finite residuals. */
+struct sf_fit_closure_options {
+    double start[SF_LAW_N_PARAMS];   /* starting (or fixed) values */
+    int free_param[SF_LAW_N_PARAMS]; /* 1 = fitted */
+    int continuous;                  /* relation (2) as max of both branches */
+    double rel_floor;                /* relative error floor, >= 0 [-] */
+    int unit_weights;
+    int scale_covariance;            /* multiply the covariance by chi2/dof */
+    int max_iterations;
+};
+
+/* Paper's constants as start; alpha, phi_J, beta, vartheta, epsilon, phi_m
+ * and lambda free; zeta, the exponents and J_switch fixed; floor 0. */
+void sf_fit_closure_options_default(struct sf_fit_closure_options *o);
+
+struct sf_fit_closure_result {
+    double value[SF_LAW_N_PARAMS];
+    double sigma[SF_LAW_N_PARAMS];                        /* 0 for fixed parameters */
+    double covariance[SF_LAW_N_PARAMS][SF_LAW_N_PARAMS];
+    int is_free[SF_LAW_N_PARAMS];
+    int n_free;
+    double chi2;
+    int dof;                       /* 3 n_blocks - n_free */
+    size_t n_blocks, iterations;
+    int start;                     /* which start gave the solution (0 = options' start) */
+    double phi_min, phi_max;       /* phi window of the blocks */
+};
+
+/* Fit from o->start and from each of the n_extra extra starts (full law
+ * vectors; only their free entries are used); the smallest chi2 wins.
+ * SF_ERR_USAGE with a message naming the parameter (and what to do) when the
+ * data cannot constrain a free one; SF_ERR_NUMERIC when no start converges. */
+enum sf_err sf_fit_closure_fit(const struct sf_fit_block *blocks, size_t n, const struct sf_fit_closure_options *o,
+                               size_t n_extra, const double (*extra)[SF_LAW_N_PARAMS],
+                               struct sf_fit_closure_result *res);
+
+/* Closure bootstrap (as sf_fit_bootstrap_run): statistics for every law
+ * parameter, index as enum sf_law_param. When every group holds a single
+ * unit (e.g. one row per homogeneous table) the units are resampled across
+ * groups instead (*pooled = 1). */
+struct sf_fit_closure_bootstrap {
+    double median[SF_LAW_N_PARAMS], sd[SF_LAW_N_PARAMS], p16[SF_LAW_N_PARAMS], p84[SF_LAW_N_PARAMS];
+    double covariance[SF_LAW_N_PARAMS][SF_LAW_N_PARAMS];
+    size_t n_ok, n_failed, n_clusters;
+    int pooled;
+};
+enum sf_err sf_fit_closure_bootstrap_run(const struct sf_fit_block *blocks, size_t n,
+                                         const struct sf_fit_closure_options *o, const struct sf_fit_closure_result *base,
+                                         size_t n_boot, uint64_t seed, struct sf_fit_closure_bootstrap *out);
+
+/* The closure's error on blocks (of `group`, or all when group < 0):
+ * d = log10 x - log10 x_c(phi) for x = J, mu, Theta (index 0, 1, 2),
+ * unweighted rms, mean and max |d| (with the phi of the max), the phi
+ * window, and how many blocks the closure evaluated at its clamp (phi at or
+ * above phi_J - 1e-4, or F2 <= 0) or in the gap. Every block counts: the
+ * clamp keeps the error finite. SF_ERR_USAGE when the law has no closure. */
+struct sf_fit_closure_error {
+    size_t n, n_clamped, n_gap;
+    double rms[3], mean[3], max[3], phi_at_max[3];
+    double phi_min, phi_max;
+};
+enum sf_err sf_fit_closure_error_eval(const struct sf_law *law, const struct sf_fit_block *blocks, size_t n, int group,
+                                      struct sf_fit_closure_error *out);
 
 /* F2(phi) = eps[(phi - phi_m) + sqrt((phi - phi_m)^2 + zeta)] + lambda phi */
 double sf_fit_F2(double phi, double epsilon, double phi_m, double zeta, double lambda);

@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sf_closure.h"
 #include "sf_err.h"
 #include "sf_fit.h"
 #include "sf_frame.h"
@@ -35,7 +36,14 @@ static void usage(FILE *fp)
             "  -f, --fit LIST           what to fit, comma-separated: 1, 2, 3, mu_power, mu_J, phi_power,\n"
             "                           Theta_power, hom (the four homogeneous laws), none\n"
             "                           (default 1,2,3,hom; hom only when a homogeneous table is given)\n"
-            "      --free LIST          also fit these (fixed by default): a, b, n1, n2, J_switch, p, q\n"
+            "      --objective O        what the law's constants minimise: closure (the closure's error,\n"
+            "                           ln J, ln mu, ln Theta against J_c, mu_c, Theta_c(phi); the default\n"
+            "                           when --fit includes 1, 2 and 3) or relations (each relation's own\n"
+            "                           residual, one by one)\n"
+            "      --error-floor F      closure objective: relative error floor added in quadrature to the\n"
+            "                           errors of J, mu and Theta (default 0.05; 0: none)\n"
+            "      --free LIST          also fit these (fixed by default): a, b, n1, n2, J_switch, p, q,\n"
+            "                           zeta (closure objective; the relation fit frees zeta anyway)\n"
             "      --fix LIST           hold these at their starting value: alpha, phi_J, beta, vartheta,\n"
             "                           epsilon, phi_m, zeta, lambda\n"
             "      --set NAME=VALUE     starting (or fixed) value of a law parameter (repeatable;\n"
@@ -59,8 +67,11 @@ static void usage(FILE *fp)
 
 enum {
     OPT_LAW = 0x2000, OPT_FREE, OPT_FIX, OPT_SET, OPT_CONTINUOUS, OPT_MU, OPT_USE, OPT_SHEAR_SNR,
-    OPT_UNWEIGHTED, OPT_SCALE, OPT_BOOT_UNIT, OPT_SIGMA
+    OPT_UNWEIGHTED, OPT_SCALE, OPT_BOOT_UNIT, OPT_SIGMA, OPT_OBJECTIVE, OPT_ERROR_FLOOR
 };
+
+enum objective { OBJ_CLOSURE = 0, OBJ_RELATIONS };
+static const char *const objective_names[] = {"closure", "relations"};
 
 enum use_kind { USE_ALL = 0, USE_HOMOGENEOUS, USE_INHOMOGENEOUS };
 enum boot_unit { BOOT_AUTO = 0, BOOT_REALIZATION, BOOT_BLOCK };
@@ -72,6 +83,8 @@ struct options {
     int fit[SF_FIT_N_RELATIONS]; /* 1 requested, 2 = hom by default (only with homogeneous data) */
     char fit_text[256], free_text[256], fix_text[256];
     struct sf_fit_options fo;
+    enum objective objective;
+    struct sf_fit_closure_options co; /* closure objective: free parameters, floor */
     double set_value[SF_LAW_N_PARAMS];
     int set_given[SF_LAW_N_PARAMS];
     const char *mu_column;
@@ -128,18 +141,25 @@ static int add_fit(const char *item, struct options *o)
     return 1;
 }
 
+static int law_index(const char *name)
+{
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+        if (!strcmp(name, sf_law_param_name(i))) return i;
+    return -1;
+}
+
 static int add_free(const char *item, struct options *o)
 {
-    static const char *const freeable[] = {"a", "b", "n1", "n2", "p", "q"};
-    if (!strcmp(item, "J_switch")) { o->fo.free_J_switch = 1; return 0; }
+    static const char *const freeable[] = {"a", "b", "n1", "n2", "p", "q", "zeta", "J_switch"};
     for (size_t i = 0; i < sizeof freeable / sizeof *freeable; i++)
         if (!strcmp(item, freeable[i])) {
             int r = 0, k = 0;
-            if (find_rel_param(item, &r, &k)) break; /* cannot happen: every name in the list is a parameter */
-            o->fo.free_param[r][k] = 1;
+            o->co.free_param[law_index(item)] = 1;
+            if (!strcmp(item, "J_switch")) o->fo.free_J_switch = 1;
+            else if (!find_rel_param(item, &r, &k)) o->fo.free_param[r][k] = 1;
             return 0;
         }
-    sf_log_error("--free: expected a, b, n1, n2, J_switch, p or q, got '%s'", item);
+    sf_log_error("--free: expected a, b, n1, n2, J_switch, p, q or zeta, got '%s'", item);
     return 1;
 }
 
@@ -151,6 +171,7 @@ static int add_fix(const char *item, struct options *o)
             int r = 0, k = 0;
             if (find_rel_param(item, &r, &k)) break; /* cannot happen: every name in the list is a parameter */
             o->fo.free_param[r][k] = 0;
+            o->co.free_param[law_index(item)] = 0;
             return 0;
         }
     sf_log_error("--fix: expected alpha, phi_J, beta, vartheta, epsilon, phi_m, zeta or lambda, got '%s'", item);
@@ -183,14 +204,18 @@ static int parse(int argc, char **argv, struct options *o)
         {"bootstrap-unit", required_argument, 0, OPT_BOOT_UNIT},
         {"seed", required_argument, 0, 's'},
         {"sigma", required_argument, 0, OPT_SIGMA},
+        {"objective", required_argument, 0, OPT_OBJECTIVE},
+        {"error-floor", required_argument, 0, OPT_ERROR_FLOOR},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     sf_fit_options_default(&o->fo);
+    sf_fit_closure_options_default(&o->co);
+    o->co.rel_floor = 0.05;
     o->mu_column = "mu";
     o->shear_snr = 1.0;
     o->seed = 1;
-    int default_fit = 1, n_errors = 0, finished = 0, opt;
+    int default_fit = 1, n_errors = 0, finished = 0, objective_given = 0, opt;
     opterr = 0;
     while ((opt = getopt_long(argc, argv, ":o:c:f:b:s:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
         if (sf_tool_common_option(opt, &finished)) {
@@ -277,6 +302,13 @@ static int parse(int argc, char **argv, struct options *o)
             else if (!strcmp(optarg, "bootstrap")) o->sigma_bootstrap = 1;
             else { sf_log_error("--sigma: expected jacobian or bootstrap, got '%s'", optarg); n_errors++; }
             break;
+        case OPT_OBJECTIVE:
+            objective_given = 1;
+            if (!strcmp(optarg, "closure")) o->objective = OBJ_CLOSURE;
+            else if (!strcmp(optarg, "relations")) o->objective = OBJ_RELATIONS;
+            else { sf_log_error("--objective: expected closure or relations, got '%s'", optarg); n_errors++; }
+            break;
+        case OPT_ERROR_FLOOR: note(sf_parse_double(optarg, 0, 10, "--error-floor", &o->co.rel_floor), &n_errors); break;
         default:
             sf_tool_option_error(opt, argv, longs);
             n_errors++;
@@ -292,6 +324,19 @@ static int parse(int argc, char **argv, struct options *o)
         sf_log_error("--free J_switch: not with --continuous (the branches then meet where they cross)");
         n_errors++;
     }
+    if (o->objective == OBJ_CLOSURE) {
+        /* the closure is a function of the three relations: all of them; by
+         * default the objective is the closure only when they are all fitted */
+        int all3 = o->fit[SF_FIT_REL1] && o->fit[SF_FIT_REL2] && o->fit[SF_FIT_REL3];
+        if (!all3 && !objective_given) o->objective = OBJ_RELATIONS;
+        else if (!all3) {
+            sf_log_error("--objective closure: fits the law's three relations together; --fit must include 1, 2 and 3 "
+                         "(or give --objective relations)");
+            n_errors++;
+        }
+    }
+    o->co.continuous = o->fo.continuous;
+    o->co.max_iterations = o->fo.max_iterations;
     if (o->sigma_bootstrap && o->n_boot < 2) {
         sf_log_error("--sigma bootstrap: needs --bootstrap N with N >= 2");
         n_errors++;
@@ -299,6 +344,7 @@ static int parse(int argc, char **argv, struct options *o)
     /* starting values from --set */
     for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
         if (!o->set_given[i]) continue;
+        o->co.start[i] = o->set_value[i];
         int r, k;
         if (i == SF_LAW_J_SWITCH) o->fo.J_switch = o->set_value[i];
         else if (!find_rel_param(sf_law_param_name(i), &r, &k)) o->fo.start[r][k] = o->set_value[i];
@@ -506,6 +552,192 @@ struct fitted {
     struct blocks *set; /* the blocks it was fitted to */
 };
 
+struct closure_fit {
+    int done, have_bs, start_relations; /* start_relations: the relation fits' constants were a start */
+    struct sf_fit_closure_result r;
+    struct sf_fit_closure_bootstrap bs;
+    size_t n_residuals;
+};
+
+static void list_free(char *buf, size_t cap, const int *is_free)
+{
+    buf[0] = '\0';
+    for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+        if (is_free[i]) cat_list(buf, cap, sf_law_param_name(i));
+}
+
+/* The closure objective: start from the paper's (or --set) values and from
+ * the relation fits' constants when all three were fitted; report. */
+static enum sf_err run_closure_fit(const struct options *o, const struct fitted *fr, const struct blocks *set, int ng,
+                                   int by_real, struct closure_fit *cf)
+{
+    double extra[1][SF_LAW_N_PARAMS];
+    size_t n_extra = 0;
+    if (fr[SF_FIT_REL1].done && fr[SF_FIT_REL2].done && fr[SF_FIT_REL3].done) {
+        memcpy(extra[0], o->co.start, sizeof extra[0]);
+        for (int rel = SF_FIT_REL1; rel <= SF_FIT_REL3; rel++)
+            for (int k = 0; k < fr[rel].r.n_params; k++) extra[0][sf_fit_param_law_index(rel, k)] = fr[rel].r.value[k];
+        n_extra = 1;
+    }
+    enum sf_err e = sf_fit_closure_fit(set->b, set->n, &o->co, n_extra, (const double(*)[SF_LAW_N_PARAMS])extra, &cf->r);
+    if (e) return e;
+    cf->done = 1;
+    cf->start_relations = cf->r.start == 1;
+    cf->n_residuals = 3 * set->n;
+    if (o->n_boot > 0) {
+        e = sf_fit_closure_bootstrap_run(set->b, set->n, &o->co, &cf->r, (size_t)o->n_boot, o->seed + 100, &cf->bs);
+        if (e) return e;
+        cf->have_bs = 1;
+        if (cf->bs.pooled)
+            sf_log_info("closure bootstrap: every group holds one unit: the %zu units are resampled across groups",
+                        cf->bs.n_clusters);
+        else if (cf->bs.n_clusters < 10 * (size_t)ng)
+            sf_log_warn("closure fit: only %zu bootstrap units (%s) in %d group%s: the bootstrap spread is coarse "
+                        "(try --bootstrap-unit block)", cf->bs.n_clusters, by_real ? "realizations" : "blocks", ng,
+                        ng == 1 ? "" : "s");
+        if (cf->bs.n_failed)
+            sf_log_warn("closure fit: %zu of %ld bootstrap replicates failed to fit and were dropped", cf->bs.n_failed,
+                        o->n_boot);
+    }
+    char line[2048];
+    size_t len = (size_t)snprintf(line, sizeof line, "closure fit (%zu blocks, phi %.4g-%.4g, error floor %g):",
+                                  cf->r.n_blocks, cf->r.phi_min, cf->r.phi_max, o->co.rel_floor);
+    for (int i = 0; i < SF_LAW_N_PARAMS && len < sizeof line; i++)
+        if (cf->r.is_free[i])
+            len += (size_t)snprintf(line + len, sizeof line - len, " %s = %.6g +- %.2g", sf_law_param_name(i),
+                                    cf->r.value[i], cf->have_bs && o->sigma_bootstrap ? cf->bs.sd[i] : cf->r.sigma[i]);
+    if (len < sizeof line)
+        snprintf(line + len, sizeof line - len, "; chi2/dof %.4g (%d dof), start %s",
+                 cf->r.dof > 0 ? cf->r.chi2 / cf->r.dof : NAN, cf->r.dof, cf->start_relations ? "relations" : "paper/--set");
+    sf_log_info("%s", line);
+    return SF_OK;
+}
+
+static enum sf_err closure_fit_extras(const struct options *o, const struct closure_fit *cf, struct sf_law *law)
+{
+    char buf[512];
+    enum sf_err e = extra_num(law, "fit.closure.chi2", cf->r.chi2);
+    if (!e) e = extra_num(law, "fit.closure.dof", cf->r.dof);
+    if (!e) e = extra_num(law, "fit.closure.chi2_dof", cf->r.dof > 0 ? cf->r.chi2 / cf->r.dof : NAN);
+    if (!e) e = extra_num(law, "fit.closure.blocks", (double)cf->r.n_blocks);
+    if (!e) e = extra_num(law, "fit.closure.residuals", (double)cf->n_residuals);
+    if (!e) e = extra_num(law, "fit.closure.phi_min", cf->r.phi_min);
+    if (!e) e = extra_num(law, "fit.closure.phi_max", cf->r.phi_max);
+    if (!e) e = extra_num(law, "fit.closure.error_floor", o->co.rel_floor);
+    if (!e) e = extra_num(law, "fit.closure.iterations", (double)cf->r.iterations);
+    if (!e) e = sf_law_set_extra(law, "fit.closure.start", cf->start_relations ? "relations" : "paper/--set");
+    list_free(buf, sizeof buf, cf->r.is_free);
+    if (!e) e = sf_law_set_extra(law, "fit.closure.free", buf[0] ? buf : "-");
+    for (int i = 0; i < SF_LAW_N_PARAMS && !e; i++)
+        for (int j = i + 1; j < SF_LAW_N_PARAMS && !e; j++)
+            if (cf->r.is_free[i] && cf->r.is_free[j] && cf->r.sigma[i] > 0 && cf->r.sigma[j] > 0)
+                e = extra_numf(law, cf->r.covariance[i][j] / (cf->r.sigma[i] * cf->r.sigma[j]), "correlation.closure.%s.%s",
+                               sf_law_param_name(i), sf_law_param_name(j));
+    if (cf->have_bs && !e) {
+        e = extra_num(law, "bootstrap.closure.replicates", (double)cf->bs.n_ok);
+        if (!e) e = extra_num(law, "bootstrap.closure.failed", (double)cf->bs.n_failed);
+        if (!e) e = extra_num(law, "bootstrap.closure.units", (double)cf->bs.n_clusters);
+        if (!e) e = sf_law_set_extra(law, "bootstrap.closure.strata", cf->bs.pooled ? "pooled" : "group");
+        for (int i = 0; i < SF_LAW_N_PARAMS && !e; i++) {
+            if (!cf->r.is_free[i]) continue;
+            const char *pn = sf_law_param_name(i);
+            e = extra_numf(law, cf->bs.median[i], "bootstrap.closure.%s.median", pn);
+            if (!e) e = extra_numf(law, cf->bs.sd[i], "bootstrap.closure.%s.sd", pn);
+            if (!e) e = extra_numf(law, cf->bs.p16[i], "bootstrap.closure.%s.p16", pn);
+            if (!e) e = extra_numf(law, cf->bs.p84[i], "bootstrap.closure.%s.p84", pn);
+        }
+    }
+    return e;
+}
+
+static enum sf_err closure_error_extras(struct sf_law *law, const struct sf_fit_closure_error *ce, const char *prefix)
+{
+    static const char *const q[3] = {"J", "mu", "Theta"};
+    enum sf_err e = extra_numf(law, (double)ce->n, "%s.blocks", prefix);
+    if (!e) e = extra_numf(law, ce->phi_min, "%s.phi_min", prefix);
+    if (!e) e = extra_numf(law, ce->phi_max, "%s.phi_max", prefix);
+    for (int k = 0; k < 3 && !e; k++) {
+        e = extra_numf(law, ce->rms[k], "%s.rms_log10_%s", prefix, q[k]);
+        if (!e) e = extra_numf(law, ce->max[k], "%s.max_log10_%s", prefix, q[k]);
+        if (!e) e = extra_numf(law, ce->mean[k], "%s.mean_log10_%s", prefix, q[k]);
+    }
+    if (!e) e = extra_numf(law, (double)ce->n_clamped, "%s.clamped", prefix);
+    if (!e) e = extra_numf(law, (double)ce->n_gap, "%s.gap", prefix);
+    return e;
+}
+
+static void closure_error_line(const char *what, const struct sf_fit_closure_error *ce)
+{
+    sf_log_info("%s: closure error on %zu blocks (phi %.4g-%.4g): rms log10 J %.3g (max %.3g at phi %.4g), mu %.3g (max "
+                "%.3g at %.4g), Theta %.3g (max %.3g at %.4g)%s%s", what, ce->n, ce->phi_min, ce->phi_max, ce->rms[0],
+                ce->max[0], ce->phi_at_max[0], ce->rms[1], ce->max[1], ce->phi_at_max[1], ce->rms[2], ce->max[2],
+                ce->phi_at_max[2], ce->n_clamped ? "; clamped (phi >= phi_J - 1e-4 or F2 <= 0): " : "",
+                ce->n_clamped ? "yes" : "");
+}
+
+/* Whatever the objective: the written law's closure error (overall and per
+ * group), each relation's own residual under the written law, and the shape
+ * of the closure's mu(phi) over the data window; to the law file and stderr. */
+static enum sf_err closure_report(const struct options *o, const struct group *gs, int ng, const struct fitted *fr,
+                                  const struct blocks *set, int unit, struct sf_law *law)
+{
+    (void)fr;
+    struct sf_fit_closure_error ce;
+    enum sf_err e = sf_fit_closure_error_eval(law, set->b, set->n, -1, &ce);
+    if (e) {
+        sf_log_warn("the written law has no closure (%s): no closure error reported", sf_err_message());
+        return sf_law_set_extra(law, "closure_error", "undefined: the law has no closure");
+    }
+    if (!ce.n) return SF_OK;
+    e = closure_error_extras(law, &ce, "closure_error");
+    closure_error_line("law", &ce);
+    if (ce.n_clamped)
+        sf_log_warn("%zu block%s at or above the law's phi_J - 1e-4 = %.6g (or where F2 <= 0): the closure is evaluated "
+                    "at its clamp there; their error is finite and counted", ce.n_clamped, ce.n_clamped == 1 ? "" : "s",
+                    law->value[SF_LAW_PHI_J] - 1e-4);
+    for (int g = 0; g < ng && !e; g++) {
+        struct sf_fit_closure_error cg;
+        e = sf_fit_closure_error_eval(law, set->b, set->n, g, &cg);
+        if (e || !cg.n) continue;
+        char prefix[64], what[512];
+        snprintf(prefix, sizeof prefix, "closure_error.group.%d", g + 1);
+        e = closure_error_extras(law, &cg, prefix);
+        snprintf(what, sizeof what, "group %d (%s)", g + 1, gs[g].file);
+        if (ng > 1) closure_error_line(what, &cg);
+    }
+    /* each relation's own residual under the written law */
+    for (int rel = SF_FIT_REL1; rel <= SF_FIT_REL3 && !e; rel++) {
+        double v[SF_FIT_MAX_PARAMS];
+        for (int k = 0; k < sf_fit_relation_n_params(rel); k++) v[k] = law->value[sf_fit_param_law_index(rel, k)];
+        size_t cnt = 0;
+        double Js = law->value[SF_LAW_J_SWITCH];
+        double chi2 = sf_fit_relation_chi2(rel, v, Js, law->continuous, set->b, set->n, unit, &cnt);
+        double sc = sf_fit_score(rel, v, Js, law->continuous, set->b, set->n, -1, unit, NULL);
+        const char *rn = sf_fit_relation_name(rel);
+        e = extra_numf(law, cnt ? chi2 / (double)cnt : NAN, "residual.%s.chi2_per_block", rn);
+        if (!e) e = extra_numf(law, sc, "residual.%s.collapse", rn);
+        sf_log_verbose("law: relation (%s)'s own residual: chi2/block %.4g, collapse %.4g", rn, cnt ? chi2 / (double)cnt : NAN, sc);
+    }
+    /* mu(phi) of the closure over the data window */
+    struct sf_closure c;
+    if (!e && sf_closure_init(&c, law, law->continuous) == SF_OK) {
+        double ephi[16], emu[16];
+        int emax[16];
+        int ne = sf_closure_mu_extrema(&c, ce.phi_min, ce.phi_max, 16, ephi, emu, emax);
+        char buf[512] = "";
+        size_t len = 0;
+        for (int i = 0; i < ne && len < sizeof buf; i++)
+            len += (size_t)snprintf(buf + len, sizeof buf - len, "%s%s %.6g %.6g", i ? "," : "", emax[i] ? "max" : "min",
+                                    ephi[i], emu[i]);
+        e = sf_law_set_extra(law, "closure.mu_monotone_on_data", ne ? "0" : "1");
+        if (!e) e = sf_law_set_extra(law, "closure.mu_extrema_on_data", ne ? buf : "-");
+        if (ne) sf_log_info("law: the closure's mu(phi) is not monotone on the data's phi %.4g-%.4g: %s", ce.phi_min, ce.phi_max, buf);
+        else sf_log_info("law: the closure's mu(phi) is monotone on the data's phi %.4g-%.4g", ce.phi_min, ce.phi_max);
+    }
+    (void)o;
+    return e;
+}
+
 static enum sf_err write_law(const struct options *o, struct sf_law *law)
 {
     struct sf_outfile of;
@@ -516,11 +748,11 @@ static enum sf_err write_law(const struct options *o, struct sf_law *law)
     return sf_outfile_commit(&of);
 }
 
-static const char *space_name(enum sf_fit_relation r) { return sf_fit_relation_log_space(r) ? "log" : "linear"; }
+static const char *space_name(enum sf_fit_relation r) { return sf_fit_relation_space(r); }
 
 static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, const struct fitted *fr,
-                            const size_t excluded[EX_N], size_t n_used, int unit, const char *boot_unit,
-                            struct sf_law *law)
+                            const struct closure_fit *cf, const size_t excluded[EX_N], size_t n_used, int unit,
+                            const char *boot_unit, struct sf_law *law)
 {
     enum sf_err e = SF_OK;
     /* parameter values: paper, then --set, then the fits */
@@ -528,7 +760,7 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
         if (o->set_given[i]) law->value[i] = o->set_value[i];
     law->value[SF_LAW_J_SWITCH] = o->fo.J_switch;
     law->continuous = o->fo.continuous;
-    for (int rel = SF_FIT_REL1; rel <= SF_FIT_REL3; rel++) {
+    for (int rel = SF_FIT_REL1; rel <= SF_FIT_REL3 && !cf->done; rel++) {
         const struct fitted *f = &fr[rel];
         if (!f->done) continue;
         int np = f->r.n_params;
@@ -549,8 +781,21 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
             if (f->r.J_switch_fitted && f->have_bs) law->sigma[SF_LAW_J_SWITCH] = f->bs.sd[np];
         }
     }
+    if (cf->done) {
+        /* the closure fit's constants, with its (or its bootstrap's) covariance */
+        int bs = o->sigma_bootstrap && cf->have_bs;
+        for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
+            law->value[i] = cf->r.value[i];
+            law->sigma[i] = cf->r.is_free[i] ? (bs ? cf->bs.sd[i] : cf->r.sigma[i]) : 0.0;
+            for (int j = 0; j < SF_LAW_N_PARAMS; j++)
+                law->covariance[i][j] = cf->r.is_free[i] && cf->r.is_free[j] ? (bs ? cf->bs.covariance[i][j]
+                                                                                  : cf->r.covariance[i][j]) : 0.0;
+        }
+    }
     /* knobs */
     char buf[512];
+    if (!e) e = sf_law_set_extra(law, "objective", objective_names[o->objective]);
+    if (!e && o->objective == OBJ_CLOSURE) e = extra_num(law, "option.error_floor", o->co.rel_floor);
     if (!e) e = sf_law_set_extra(law, "option.fit", o->fit_text);
     if (!e) e = sf_law_set_extra(law, "option.free", o->free_text[0] ? o->free_text : "-");
     if (!e) e = sf_law_set_extra(law, "option.fix", o->fix_text[0] ? o->fix_text : "-");
@@ -588,6 +833,7 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
         if (!e) e = extra_numf(law, gs[g].Ly, "group.%d.Ly", g + 1);
         if (!e) e = extra_numf(law, (double)gs[g].n_used, "group.%d.blocks", g + 1);
     }
+    if (cf->done && !e) e = closure_fit_extras(o, cf, law);
     /* per relation */
     for (int rel = 0; rel < SF_FIT_N_RELATIONS && !e; rel++) {
         const struct fitted *f = &fr[rel];
@@ -597,6 +843,10 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
         e = extra_fmt(law, space_name(rel), "fit.%s.space", rn);
         if (!e) e = extra_numf(law, f->r.chi2, "fit.%s.chi2", rn);
         if (!e) e = extra_numf(law, f->r.dof, "fit.%s.dof", rn);
+        if (!e) e = extra_numf(law, f->r.dof > 0 ? f->r.chi2 / f->r.dof : NAN, "fit.%s.chi2_dof", rn);
+        if (!e) e = extra_numf(law, f->r.phi_min, "fit.%s.phi_min", rn);
+        if (!e) e = extra_numf(law, f->r.phi_max, "fit.%s.phi_max", rn);
+        if (!e && f->r.n_undefined) e = extra_numf(law, (double)f->r.n_undefined, "fit.%s.blocks_rhs_undefined", rn);
         if (!e) e = extra_numf(law, (double)f->r.n_blocks, "fit.%s.blocks", rn);
         if (!e) e = extra_numf(law, (double)f->r.iterations, "fit.%s.iterations", rn);
         buf[0] = '\0';
@@ -708,9 +958,9 @@ static enum sf_err write_collapse(const struct options *o, struct group *gs, int
 static void report(const struct fitted *f, enum sf_fit_relation rel)
 {
     char line[1024];
-    size_t len = (size_t)snprintf(line, sizeof line, "%s %s (%s space, %zu blocks):", rel < SF_FIT_MU_POWER ? "relation" : "law",
-                                  sf_fit_relation_name(rel),
-                                  space_name(rel), f->r.n_blocks);
+    size_t len = (size_t)snprintf(line, sizeof line, "%s %s (%s space, %zu blocks, phi %.4g-%.4g):",
+                                  rel < SF_FIT_MU_POWER ? "relation" : "law", sf_fit_relation_name(rel), space_name(rel),
+                                  f->r.n_blocks, f->r.phi_min, f->r.phi_max);
     for (int k = 0; k < f->r.n_params && len < sizeof line; k++)
         if (f->r.is_free[k])
             len += (size_t)snprintf(line + len, sizeof line - len, " %s = %.6g +- %.2g", sf_fit_param_name(rel, k),
@@ -798,6 +1048,8 @@ int main(int argc, char **argv)
         goto out;
     }
     o.fo.unit_weights = unit;
+    o.co.unit_weights = unit;
+    o.co.scale_covariance = o.fo.scale_covariance;
     e = collect(gs, ng, &o, unit, by_real, &all, excluded);
     if (e) goto out;
     size_t n_ex = 0;
@@ -838,6 +1090,12 @@ int main(int argc, char **argv)
         struct blocks *set = rel >= SF_FIT_MU_POWER ? &hom_set : &rel_set;
         fr[rel].set = set;
         e = sf_fit_relation_fit(rel, set->b, set->n, &o.fo, &fr[rel].r);
+        if (e && o.objective == OBJ_CLOSURE && rel <= SF_FIT_REL3 && e != SF_ERR_NOMEM) {
+            /* the closure fit does not need it: it then starts from the paper's (or --set) values only */
+            sf_log_warn("%s (the closure fit goes on without this relation's constants as a start)", sf_err_message());
+            e = SF_OK;
+            continue;
+        }
         if (e) break;
         fr[rel].done = 1;
         if (o.n_boot > 0) {
@@ -854,10 +1112,21 @@ int main(int argc, char **argv)
                             sf_fit_relation_name(rel), fr[rel].bs.n_failed, o.n_boot);
         }
         report(&fr[rel], rel);
+        if (rel == SF_FIT_REL1 && fr[rel].r.n_undefined)
+            sf_log_warn("relation (1): %zu block%s at or above the fitted phi_J = %.6g (densest phi = %.6g): fitted in the "
+                        "sqrt form, they only add residual; left out of the collapse score",
+                        fr[rel].r.n_undefined, fr[rel].r.n_undefined == 1 ? "" : "s", fr[rel].r.value[1], fr[rel].r.phi_max);
     }
     if (e) goto out;
+    struct closure_fit cf;
+    memset(&cf, 0, sizeof cf);
+    if (o.objective == OBJ_CLOSURE) {
+        e = run_closure_fit(&o, fr, &rel_set, ng, by_real, &cf);
+        if (e) goto out;
+    }
     e = build_history(gs, ng, &law.history);
-    if (!e) e = fill_law(&o, gs, ng, fr, excluded, all.n, unit, boot_unit, &law);
+    if (!e) e = fill_law(&o, gs, ng, fr, &cf, excluded, all.n, unit, boot_unit, &law);
+    if (!e) e = closure_report(&o, gs, ng, fr, &rel_set, unit, &law);
     if (!e) e = write_law(&o, &law);
     if (!e && o.collapse) e = write_collapse(&o, gs, ng, &all, &law, unit);
     if (!e && !o.output) e = sf_io_close_stdout();
