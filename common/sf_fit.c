@@ -222,6 +222,21 @@ static double residual_one(struct problem *pb, const double *v, const struct sf_
     int log_space = relations[pb->rel].log_space;
     int ok = model(pb->rel, v, pb->J_switch, pb->o->continuous, b, pb->o->unit_weights, &ll, &lr, &s, &lhs, &rhs, &sig);
     if (!(ok & (log_space ? MODEL_LOG : MODEL_LINEAR))) return PENALTY;
+    double fl = pb->o->hom_floor;
+    if (!pb->o->unit_weights) {
+        /* floors on the homogeneous laws' errors, so that a few ultra-precise
+         * blocks do not decide a law that cannot fit them all: the phi of a
+         * homogeneous box is exact and its J known to ~1%, so without a floor
+         * phi(J) is decided by the densest boxes (phi_J 0.678 on sf's runs,
+         * where a uniform phi error gives 0.6566 and a 2.6x better prediction) */
+        switch (pb->rel) {
+        case SF_FIT_MU_POWER:
+        case SF_FIT_THETA_POWER: s = sqrt(s * s + fl * fl); break;
+        case SF_FIT_MU_J: sig = sqrt(sig * sig + sq(fl * lhs)); break;
+        case SF_FIT_PHI_POWER: sig = sqrt(sig * sig + sq(pb->o->phi_floor)); break;
+        default: break;
+        }
+    }
     double r = log_space ? (ll - lr) / s : (lhs - rhs) / sig;
     return isfinite(r) ? r : PENALTY;
 }

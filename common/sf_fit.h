@@ -67,6 +67,8 @@ struct sf_fit_options {
     int unit_weights;        /* ignore the errors: s = 1, covariance scaled by chi2/dof */
     int scale_covariance;    /* multiply the covariance by chi2/dof */
     int max_iterations;
+    double hom_floor;        /* homogeneous laws mu(J), Theta(J): relative error floor, in quadrature; 0 none */
+    double phi_floor;        /* phi(J): absolute error floor of phi, in quadrature; 0 none */
 };
 
 /* Defaults: the paper's constants as starting values; alpha, phi_J, beta,

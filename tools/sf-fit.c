@@ -40,8 +40,11 @@ static void usage(FILE *fp)
             "                           ln J, ln mu, ln Theta against J_c, mu_c, Theta_c(phi); the default\n"
             "                           when --fit includes 1, 2 and 3) or relations (each relation's own\n"
             "                           residual, one by one)\n"
-            "      --error-floor F      closure objective: relative error floor added in quadrature to the\n"
-            "                           errors of J, mu and Theta (default 0.05; 0: none)\n"
+            "      --error-floor F      relative error floor added in quadrature to the errors of J, mu\n"
+            "                           and Theta: in the closure objective and in the homogeneous laws\n"
+            "                           mu(J), Theta(J) (default 0.05; 0: none)\n"
+            "      --phi-floor F        the homogeneous law phi(J): absolute error floor of phi, in\n"
+            "                           quadrature (default 0.002; 0: none)\n"
             "      --free LIST          also fit these (fixed by default): a, b, n1, n2, J_switch, p, q,\n"
             "                           zeta (closure objective; the relation fit frees zeta anyway)\n"
             "      --fix LIST           hold these at their starting value: alpha, phi_J, beta, vartheta,\n"
@@ -67,7 +70,7 @@ static void usage(FILE *fp)
 
 enum {
     OPT_LAW = 0x2000, OPT_FREE, OPT_FIX, OPT_SET, OPT_CONTINUOUS, OPT_MU, OPT_USE, OPT_SHEAR_SNR,
-    OPT_UNWEIGHTED, OPT_SCALE, OPT_BOOT_UNIT, OPT_SIGMA, OPT_OBJECTIVE, OPT_ERROR_FLOOR
+    OPT_UNWEIGHTED, OPT_SCALE, OPT_BOOT_UNIT, OPT_SIGMA, OPT_OBJECTIVE, OPT_ERROR_FLOOR, OPT_PHI_FLOOR
 };
 
 enum objective { OBJ_CLOSURE = 0, OBJ_RELATIONS };
@@ -85,6 +88,7 @@ struct options {
     struct sf_fit_options fo;
     enum objective objective;
     struct sf_fit_closure_options co; /* closure objective: free parameters, floor */
+    double phi_floor;                 /* phi(J): absolute phi error floor */
     double set_value[SF_LAW_N_PARAMS];
     int set_given[SF_LAW_N_PARAMS];
     const char *mu_column;
@@ -206,12 +210,14 @@ static int parse(int argc, char **argv, struct options *o)
         {"sigma", required_argument, 0, OPT_SIGMA},
         {"objective", required_argument, 0, OPT_OBJECTIVE},
         {"error-floor", required_argument, 0, OPT_ERROR_FLOOR},
+        {"phi-floor", required_argument, 0, OPT_PHI_FLOOR},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     sf_fit_options_default(&o->fo);
     sf_fit_closure_options_default(&o->co);
     o->co.rel_floor = 0.05;
+    o->phi_floor = 0.002;
     o->mu_column = "mu";
     o->shear_snr = 1.0;
     o->seed = 1;
@@ -309,6 +315,7 @@ static int parse(int argc, char **argv, struct options *o)
             else { sf_log_error("--objective: expected closure or relations, got '%s'", optarg); n_errors++; }
             break;
         case OPT_ERROR_FLOOR: note(sf_parse_double(optarg, 0, 10, "--error-floor", &o->co.rel_floor), &n_errors); break;
+        case OPT_PHI_FLOOR: note(sf_parse_double(optarg, 0, 1, "--phi-floor", &o->phi_floor), &n_errors); break;
         default:
             sf_tool_option_error(opt, argv, longs);
             n_errors++;
@@ -796,6 +803,8 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
     char buf[512];
     if (!e) e = sf_law_set_extra(law, "objective", objective_names[o->objective]);
     if (!e && o->objective == OBJ_CLOSURE) e = extra_num(law, "option.error_floor", o->co.rel_floor);
+    if (!e) e = extra_num(law, "option.hom_error_floor", o->co.rel_floor);
+    if (!e) e = extra_num(law, "option.phi_floor", o->phi_floor);
     if (!e) e = sf_law_set_extra(law, "option.fit", o->fit_text);
     if (!e) e = sf_law_set_extra(law, "option.free", o->free_text[0] ? o->free_text : "-");
     if (!e) e = sf_law_set_extra(law, "option.fix", o->fix_text[0] ? o->fix_text : "-");
@@ -1048,6 +1057,8 @@ int main(int argc, char **argv)
         goto out;
     }
     o.fo.unit_weights = unit;
+    o.fo.hom_floor = o.co.rel_floor;
+    o.fo.phi_floor = o.phi_floor;
     o.co.unit_weights = unit;
     o.co.scale_covariance = o.fo.scale_covariance;
     e = collect(gs, ng, &o, unit, by_real, &all, excluded);
