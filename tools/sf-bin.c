@@ -35,6 +35,8 @@ static void usage(FILE *fp)
             "                         blocking), realizations, blocking or batch\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
+            "      --until-strain G   drop frames whose strain is above G (a sampling window\n"
+            "                         [--skip-strain, --until-strain] of the same runs)\n"
             "  -o, --output FILE      write the table to FILE instead of stdout (.h5: HDF5)\n"
             "      --h5 FILE          also write the profile as HDF5 in FILE\n"
             "      --scene FILE       scene to use instead of the one the frames carry\n"
@@ -97,12 +99,13 @@ int main(int argc, char **argv)
 {
     sf_tool_init("sf-bin", argc, argv);
     enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_DT, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT,
-           O_ERRORS };
+           O_ERRORS, O_UNTIL };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
         {"blocks", required_argument, 0, 'n'},
         {"skip", required_argument, 0, 's'},
         {"skip-strain", required_argument, 0, 'S'},
+        {"until-strain", required_argument, 0, O_UNTIL},
         {"output", required_argument, 0, 'o'},
         {"h5", required_argument, 0, O_H5},
         {"scene", required_argument, 0, O_SCENE},
@@ -122,7 +125,7 @@ int main(int argc, char **argv)
     sf_bin_config_defaults(&cfg);
     const char *output = NULL, *h5 = NULL, *scene_path = NULL;
     long skip = 0, batches = 32;
-    double skip_strain = 0, lammps_dt = 0;
+    double skip_strain = 0, until_strain = HUGE_VAL, lammps_dt = 0;
     int bad = 0, c, kernel_given = 0, batches_given = 0;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
@@ -140,6 +143,7 @@ int main(int argc, char **argv)
         case 'n': pe = sf_parse_long(optarg, 1, 100000000L, "--blocks", &cfg.n_blocks); break;
         case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &skip); break;
         case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &skip_strain); break;
+        case O_UNTIL: pe = sf_parse_positive(optarg, "--until-strain", &until_strain); break;
         case 'o': output = optarg; break;
         case O_H5: h5 = optarg; break;
         case O_SCENE: scene_path = optarg; break;
@@ -261,18 +265,20 @@ int main(int argc, char **argv)
             snprintf(what, sizeof what, "%s: frame %zu", sf_source_name(src), index);
             index++;
             if ((long)index <= skip) continue;
-            if (skip_strain > 0) {
+            if (skip_strain > 0 || until_strain < HUGE_VAL) {
+                const char *opt = skip_strain > 0 ? "--skip-strain" : "--until-strain";
                 if (!(lammps_dt > 0) && sf_frame_meta_get(&f, "sf.lammps_dt")) {
-                    e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: a LAMMPS dump without ITEM: TIME; give --dt (the "
-                                   "LAMMPS timestep) so that time = step x dt", what);
+                    e = sf_err_set(SF_ERR_USAGE, "%s: %s: a LAMMPS dump without ITEM: TIME; give --dt (the "
+                                   "LAMMPS timestep) so that time = step x dt", opt, what);
                     break;
                 }
                 if (!isfinite(rate)) rate = strain_rate(&f, scene_text);
                 if (!isfinite(rate)) {
-                    e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: no shear rate or scene to measure strain", what);
+                    e = sf_err_set(SF_ERR_USAGE, "%s: %s: no shear rate or scene to measure strain", opt, what);
                     break;
                 }
                 if (f.time * rate < skip_strain) continue;
+                if (f.time * rate > until_strain * (1 + 1e-12)) continue;
             }
             if (!history && f.history) history = strdup(f.history);
             if (!frame_scene && f.scene) frame_scene = strdup(f.scene);
@@ -285,7 +291,7 @@ int main(int argc, char **argv)
                                  (double)total / (sf_tool_now() - t_start + 1e-9), in + 1, n_inputs);
         }
         if (!e && !used && !interrupted)
-            sf_log_warn("%s: no frames left after --skip/--skip-strain", sf_source_name(src));
+            sf_log_warn("%s: no frames left after --skip/--skip-strain/--until-strain", sf_source_name(src));
         sf_source_close(src);
         if (used) realization++;
     }
@@ -300,6 +306,10 @@ int main(int argc, char **argv)
         e = sf_bin_table_meta(&t, "skip", buf);
         snprintf(buf, sizeof buf, "%.17g", skip_strain);
         if (!e) e = sf_bin_table_meta(&t, "skip_strain", buf);
+        if (!e && until_strain < HUGE_VAL) {
+            snprintf(buf, sizeof buf, "%.17g", until_strain);
+            e = sf_bin_table_meta(&t, "until_strain", buf);
+        }
         for (int in = 0; !e && in < n_inputs; in++) e = sf_bin_table_meta(&t, "input", inputs[in]);
         const char *sc = scene_text ? scene_text : frame_scene;
         if (!e && sc) e = sf_bin_table_meta(&t, "scene", sc);
