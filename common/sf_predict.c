@@ -574,7 +574,7 @@ static int newton(const struct sf_predict_problem *p, struct newton_ws *w, doubl
 
 void sf_predict_options_defaults(struct sf_predict_options *o)
 {
-    o->tol = 1e-10;
+    o->tol = 1e-9;
     o->max_iter = 500;
     o->starts = 3;
     o->continuation = 1;
@@ -932,6 +932,7 @@ static enum sf_err phibar_continuation(const struct sf_predict_problem *p, const
     double span = pl->phi_hi - pl->phi_lo, start = pl->phi_hi - 1e-3 * span;
     double dir = p->phibar < start ? -1 : 1, at = start, step = 0.01 * span;
     q.phibar = start;
+    s->rnorm = HUGE_VAL; /* nothing solved yet */
     if ((e = sf_predict_guess(&q, 1.0, x0)) || (e = sf_predict_solve_from(&q, o, x0, &cur))) goto done;
     if (!cur.converged) {
         appendf(path, cap, "; phibar continuation: no solution at its start %.6g", start);
@@ -1041,6 +1042,7 @@ enum sf_err sf_predict_solve(const struct sf_predict_problem *p, const struct sf
     remember(all, cap, n_all, s);
     if (!s->converged && o->continuation) {
         int ok;
+        t.rnorm = HUGE_VAL;
         if ((e = phibar_continuation(p, o, &t, &ok, path, path_cap))) goto done;
         if (t.converged || t.rnorm < s->rnorm) sf_predict_solution_copy(s, &t);
         remember(all, cap, n_all, &t);

@@ -115,7 +115,7 @@ static inline int sf_predict_unknowns(const struct sf_predict_problem *p) { retu
 void sf_predict_residual(const struct sf_predict_problem *p, const double *x, double *R, double *jac);
 
 struct sf_predict_options {
-    double tol;          /* on ||R||_2 (default 1e-10) */
+    double tol;          /* on ||R||_2 (default 1e-9) */
     int max_iter;        /* per solve (default 500) */
     int starts;          /* initial guesses tried for other solutions (default 3; 1 = only the first) */
     int continuation;    /* continue in phibar (and the forcing's shape from sin) when a direct solve fails */

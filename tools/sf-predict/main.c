@@ -53,7 +53,7 @@ static void usage(FILE *fp)
             "  -s, --solver fv|lorentzian  paper: finite volume (default) or the Lorentzian ansatz\n"
             "      --phi-lo X, --phi-hi X  the monotone branch of mu(phi) (flow: found from the law;\n"
             "                           paper: the transform's bounds, default 0.47, 0.6104)\n"
-            "  -t, --tolerance X        on the residual norm ||R||_2 (default flow 1e-10, paper 1e-9)\n"
+            "  -t, --tolerance X        on the residual norm ||R||_2 (default 1e-9)\n"
             "      --mass-tolerance X   paper: on |mean phi - MEAN| (default 1e-10)\n"
             "      --max-iter N         iterations per solve (default 500)\n"
             "      --starts N           flow: first guesses tried for other solutions (default 3)\n"
@@ -350,7 +350,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         fprintf(stderr, PROG ": error: %s: unexpected operand\n", argv[optind]);
         bad = 1;
     }
-    if (!have_tol) o->tol = o->formulation == FORM_PAPER ? 1e-9 : 1e-10;
+    if (!have_tol) o->tol = 1e-9;
     if (o->formulation == FORM_PAPER) {
         if (!o->have_phi_lo) o->phi_lo = 0.47;
         if (!o->have_phi_hi) o->phi_hi = 0.6104;
