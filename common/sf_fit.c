@@ -889,13 +889,28 @@ enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_b
     if (n == 0 || n_boot == 0) return SF_OK;
     struct relation_boot rb = {rel, blocks, o, base, np, nstat};
     struct boot_run run;
-    enum sf_err e = bootstrap_core(blocks, n, n_boot, seed, nstat, 0, relation_boot_fit, &rb, &run);
+    enum sf_err e = bootstrap_core(blocks, n, n_boot, seed, nstat, 1, relation_boot_fit, &rb, &run);
     if (e) return e;
     out->n_ok = run.n_ok;
     out->n_failed = run.n_failed;
     out->n_clusters = run.n_clusters;
+    out->pooled = run.pooled;
     for (int k = 0; k < nstat && out->n_ok && !e; k++)
         e = boot_column_stats(run.samples, run.n_ok, nstat, k, &out->median[k], &out->sd[k], &out->p16[k], &out->p84[k]);
+    if (!e && out->n_ok > 1) {
+        double mean[SF_FIT_MAX_PARAMS + 1] = {0};
+        for (size_t r = 0; r < out->n_ok; r++)
+            for (int k = 0; k < np; k++) mean[k] += run.samples[r * (size_t)nstat + (size_t)k] / (double)out->n_ok;
+        for (int i = 0; i < np; i++)
+            for (int j = 0; j < np; j++) {
+                if (!base->is_free[i] || !base->is_free[j]) continue;
+                double c = 0;
+                for (size_t r = 0; r < out->n_ok; r++)
+                    c += (run.samples[r * (size_t)nstat + (size_t)i] - mean[i]) *
+                         (run.samples[r * (size_t)nstat + (size_t)j] - mean[j]);
+                out->covariance[i][j] = c / (double)(out->n_ok - 1);
+            }
+    }
     free(run.samples);
     return e;
 }

@@ -120,14 +120,20 @@ double sf_fit_relation_chi2(enum sf_fit_relation rel, const double *value, doubl
 
 /* Bootstrap: resample clusters with replacement within each group, refit
  * from the full-data solution `base`, n_boot times (gsl mt19937, seed).
+ * When every group holds a single unit (one row per homogeneous table, as
+ * the homogeneous laws are fitted) the units are resampled across groups
+ * instead (pooled = 1): within a group there would be nothing to resample.
  * Outputs per parameter (and the switch as index n_params when fitted):
- * median, standard deviation, 16th and 84th percentiles. *n_failed counts
+ * median, standard deviation, 16th and 84th percentiles, and the sample
+ * covariance of the parameters (free ones; 0 elsewhere). n_failed counts
  * replicates whose fit failed (excluded from the statistics). */
 struct sf_fit_bootstrap {
     int n_stats;
     double median[SF_FIT_MAX_PARAMS + 1], sd[SF_FIT_MAX_PARAMS + 1];
     double p16[SF_FIT_MAX_PARAMS + 1], p84[SF_FIT_MAX_PARAMS + 1];
+    double covariance[SF_FIT_MAX_PARAMS][SF_FIT_MAX_PARAMS];
     size_t n_ok, n_failed, n_clusters;
+    int pooled;
 };
 enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_block *blocks, size_t n,
                                  const struct sf_fit_options *o, const struct sf_fit_result *base,

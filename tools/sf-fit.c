@@ -878,8 +878,8 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
             for (int k = 0; k < np && !e; k++)
                 for (int j = k + 1; j < np && !e; j++)
                     if (f->r.is_free[k] && f->r.is_free[j])
-                        e = extra_numf(law, f->r.covariance[k][j], "%s.covariance.%s.%s", rn, sf_fit_param_name(rel, k),
-                                       sf_fit_param_name(rel, j));
+                        e = extra_numf(law, o->sigma_bootstrap && f->have_bs ? f->bs.covariance[k][j] : f->r.covariance[k][j],
+                                       "%s.covariance.%s.%s", rn, sf_fit_param_name(rel, k), sf_fit_param_name(rel, j));
         if (!e) e = extra_numf(law, f->r.score, "collapse.%s", rn);
         for (int g = 0; g < ng && !e; g++) {
             size_t cnt;
@@ -890,6 +890,7 @@ static enum sf_err fill_law(const struct options *o, struct group *gs, int ng, c
             e = extra_numf(law, (double)f->bs.n_ok, "bootstrap.%s.replicates", rn);
             if (!e) e = extra_numf(law, (double)f->bs.n_failed, "bootstrap.%s.failed", rn);
             if (!e) e = extra_numf(law, (double)f->bs.n_clusters, "bootstrap.%s.units", rn);
+            if (!e) e = extra_fmt(law, f->bs.pooled ? "pooled" : "group", "bootstrap.%s.strata", rn);
             for (int k = 0; k < f->bs.n_stats && !e; k++) {
                 const char *pn = k < np ? sf_fit_param_name(rel, k) : "J_switch";
                 if (k < np && !f->r.is_free[k]) continue;
@@ -1114,7 +1115,10 @@ int main(int argc, char **argv)
                                      &fr[rel].bs);
             if (e) break;
             fr[rel].have_bs = 1;
-            if (fr[rel].bs.n_clusters < 10 * (size_t)ng)
+            if (fr[rel].bs.pooled)
+                sf_log_info("%s bootstrap: every table holds one unit: the %zu units are resampled across tables",
+                            sf_fit_relation_name(rel), fr[rel].bs.n_clusters);
+            else if (fr[rel].bs.n_clusters < 10 * (size_t)ng)
                 sf_log_warn("relation %s: only %zu bootstrap units (%s) in %d group%s: the bootstrap spread is coarse "
                             "(try --bootstrap-unit block)", sf_fit_relation_name(rel), fr[rel].bs.n_clusters,
                             by_real ? "realizations" : "blocks", ng, ng == 1 ? "" : "s");

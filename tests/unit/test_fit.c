@@ -362,6 +362,48 @@ static void test_bootstrap(void)
     gsl_rng_free(rng);
 }
 
+/* the homogeneous laws are fitted to one row per table (group): the
+ * bootstrap then resamples the rows across tables (pooled), so its sigma is
+ * not 0 and within 3x of the Jacobian sigma (unit weights on relative noise
+ * make the Jacobian one optimistic for mu_J: 2x here), and its covariance
+ * carries the sigmas on its diagonal */
+static void test_bootstrap_pooled(void)
+{
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 4242);
+    enum { N = 40 };
+    struct sf_fit_block b[N];
+    memset(b, 0, sizeof b);
+    for (int i = 0; i < N; i++) {
+        double J = pow(10, -4.0 + 3.0 * (double)i / (N - 1));
+        b[i].J = J;
+        b[i].mu = (0.12 + 2.7 * pow(J, 0.41)) * (1 + 0.02 * gsl_ran_gaussian(rng, 1.0));
+        b[i].phi = 0.657 - 0.37 * pow(J, 0.37) + 0.002 * gsl_ran_gaussian(rng, 1.0);
+        b[i].Theta = 0.28 * pow(J, 0.745);
+        b[i].J_err = 0.01 * J; b[i].mu_err = 0.02 * b[i].mu; b[i].phi_err = 0.002; b[i].Theta_err = 0.01 * b[i].Theta;
+        b[i].group = i;
+        b[i].cluster = 0;
+    }
+    struct sf_fit_options o;
+    sf_fit_options_default(&o);
+    o.unit_weights = 1;
+    struct sf_fit_result r;
+    struct sf_fit_bootstrap bs;
+    static const enum sf_fit_relation rels[] = {SF_FIT_MU_J, SF_FIT_PHI_POWER};
+    for (int q = 0; q < 2; q++) {
+        CHECK(sf_fit_relation_fit(rels[q], b, N, &o, &r) == SF_OK);
+        CHECK(sf_fit_bootstrap_run(rels[q], b, N, &o, &r, 400, 7, &bs) == SF_OK);
+        CHECK(bs.pooled == 1 && bs.n_clusters == N && bs.n_ok > 350);
+        for (int k = 0; k < sf_fit_relation_n_params(rels[q]); k++) {
+            fprintf(stderr, "pooled %s %s: sd %.4g (jacobian %.4g)\n", sf_fit_relation_name(rels[q]),
+                    sf_fit_param_name(rels[q], k), bs.sd[k], r.sigma[k]);
+            CHECK(bs.sd[k] > r.sigma[k] / 3 && bs.sd[k] < 3 * r.sigma[k]);
+            CHECK_CLOSE(bs.covariance[k][k], bs.sd[k] * bs.sd[k], 1e-9, 0);
+        }
+    }
+    gsl_rng_free(rng);
+}
+
 int main(void)
 {
     test_closed_form_table();
@@ -377,5 +419,6 @@ int main(void)
     test_coverage_hom(SF_FIT_MU_J, mu_j, 60, 80);
     test_coverage_hom(SF_FIT_PHI_POWER, phi_power, 60, 80);
     test_bootstrap();
+    test_bootstrap_pooled();
     CHECK_DONE();
 }
