@@ -148,6 +148,10 @@ LX              ?= 20
 SAMPLE_STRAIN   ?= 0.04
 EQ_SAMPLE_STRAIN ?= 1
 REALIZATIONS    ?= 4
+# 4 a volume blocks (5 a at Ly 50 a): width-a blocks alias the layering near
+# the low-shear planes (block phi 0.45/0.8); see pipelines/README.md
+BLOCK_WIDTH     ?= 4
+BLOCK_ASSIGN    ?= volume
 BANDS           ?= 200
 FIG1_LY         ?= 100
 FIG1_PHI        ?= 0.60
@@ -178,8 +182,14 @@ LZ           ?= $(LX)
 SEED0        ?= 1
 THREADS      ?= 1
 RUN_FLAGS    ?=
-# sampling and coarse-graining
+# sampling and coarse-graining: the blocks of the inhomogeneous profiles,
+# BLOCK_WIDTH a wide (or the next width that divides Ly: 4 a gives 5 a at
+# Ly 50 a), particles assigned by BLOCK_ASSIGN (centre: the paper's; volume:
+# the sphere-slab volume, which does not alias the particle layering)
 BLOCK_WIDTH  ?= 1
+BLOCK_ASSIGN ?= centre
+block_width   = $(shell awk -v w='$(BLOCK_WIDTH)' -v L='$(1)' 'BEGIN{for (; w <= L; w++) if (L % w == 0) break; print w}')
+block_geometry = --assign $(BLOCK_ASSIGN) -w $(call block_width,$(1))
 # delta_u window half-width [a]; empty: the paper's 0.1 a, widened in boxes
 # narrower than its 20 a x 20 a so that the window holds as many particles
 # (0.1 x 400 / (Lx Lz), about 6 at phi 0.6; sf-fluct warns below 3)
@@ -276,7 +286,8 @@ $(1)/r$(6).sf: $(1)/r$(6).eq.sf $(OUT)/scenes/$(2)-$(3).scene
 endef
 
 # profile_template TABLE DIR SKIP_STRAIN [GEOMETRY]: TABLE from DIR/r*.sf
-# (realizations); GEOMETRY is the sf-bin block choice (default -w BLOCK_WIDTH)
+# (realizations); GEOMETRY is the sf-bin block choice (default -w BLOCK_WIDTH;
+# the profiles pass $(call block_geometry,LY))
 define profile_template
 $(1): $(foreach s,$(SEEDS),$(2)/r$(s).sf)
 	@echo "bin     $$@"

@@ -11,7 +11,7 @@ KOL_TABLES := $(foreach L,$(KOL_LY_LIST),$(foreach p,$(KOL_PHI_LIST),$(KOL_DIR)/
 
 ifndef SF_TABLES_ONLY
 $(foreach L,$(KOL_LY_LIST),$(foreach p,$(KOL_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(KOL_DIR)/L$(L)-phi$(p),kolmogorov,$(call kol_amp,$(L)),$(LX)$(comma)$(L)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN),$(KOL_SKIP_STRAIN))))))
-$(foreach L,$(KOL_LY_LIST),$(foreach p,$(KOL_PHI_LIST),$(eval $(call profile_template,$(KOL_DIR)/L$(L)-phi$(p).tsv,$(KOL_DIR)/L$(L)-phi$(p),$(KOL_SKIP_STRAIN)))))
+$(foreach L,$(KOL_LY_LIST),$(foreach p,$(KOL_PHI_LIST),$(eval $(call profile_template,$(KOL_DIR)/L$(L)-phi$(p).tsv,$(KOL_DIR)/L$(L)-phi$(p),$(KOL_SKIP_STRAIN),$(call block_geometry,$(L))))))
 endif
 
 .PHONY: kolmogorov

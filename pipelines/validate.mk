@@ -19,9 +19,9 @@ HARM_TABLES := $(foreach p,$(HARM_PHI_LIST),$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).
 
 ifndef SF_TABLES_ONLY
 $(foreach p,$(VAL_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p),sin3,$(call sin3_amp,$(VAL_LY)),$(LX)$(comma)$(VAL_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN),$(KOL_SKIP_STRAIN)))))
-$(foreach p,$(VAL_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv,$(VAL_DIR)/L$(VAL_LY)-phi$(p),$(KOL_SKIP_STRAIN))))
+$(foreach p,$(VAL_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv,$(VAL_DIR)/L$(VAL_LY)-phi$(p),$(KOL_SKIP_STRAIN),$(call block_geometry,$(VAL_LY)))))
 $(foreach p,$(HARM_PHI_LIST),$(foreach s,$(SEEDS),$(eval $(call run_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),harmonics,$(call harm_amp,$(HARM_LY)),$(LX)$(comma)$(HARM_LY)$(comma)$(LZ),$(p),$(s),$(KOL_STRAIN),$(KOL_SKIP_STRAIN)))))
-$(foreach p,$(HARM_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),$(KOL_SKIP_STRAIN))))
+$(foreach p,$(HARM_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv,$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p),$(KOL_SKIP_STRAIN),$(call block_geometry,$(HARM_LY)))))
 
 # The prediction is for the simulated case: sf-predict --compare takes Ly, the
 # box's actual mean phi, the forcing, the drag and the block width from the
