@@ -5,16 +5,16 @@
 # one, and the errors against the simulated profile on its blocks, with the
 # targets of the loop (issue 16 item 7: rms phi <= 0.005, max phi <= 0.015,
 # rms log10 J <= 0.1, mu within 10% (normalised rms), the bands holding the
-# simulation in >= 90% of blocks) and which of them the case misses.
+# simulation in >= 90% of blocks, for phi, J and mu) and which of them the case misses.
 # Relative errors are (predicted - simulated)/simulated; nrms = rms of the
 # difference / rms of the simulated values.
 set -eu
 printf 'case\tforcing\tLy\tphi_mean\tblock_width\tassign\tlaw\tLambda\tP_predicted\tP_simulated\tP_rel_err\t'
 printf 'phi_rms\tphi_max\tlog10_J_rms\tlog10_J_max\tJ_rel_rms\tmu_nrms\tmu_rel_rms\tTheta_nrms\tTheta_rel_rms\tu_nrms\t'
-printf 'phi_in_band\tphi_in_band_with_err\ttargets\n'
+printf 'phi_in_band\tphi_in_band_with_err\tJ_in_band\tJ_in_band_with_err\tmu_in_band\tmu_in_band_with_err\ttargets\n'
 printf '# sf-table 2\n# kind comparison\n'
-printf '# units\t-\t-\ta\t-\ta\t-\t-\t-\teta/time\teta/time\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\n'
-printf '# targets phi_rms <= 0.005, phi_max <= 0.015, log10_J_rms <= 0.1, mu_nrms <= 0.1, phi_in_band >= 0.9\n'
+printf '# units\t-\t-\ta\t-\ta\t-\t-\t-\teta/time\teta/time\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\t-\n'
+printf '# targets phi_rms <= 0.005, phi_max <= 0.015, log10_J_rms <= 0.1, mu_nrms <= 0.1, phi_in_band, J_in_band, mu_in_band >= 0.9\n'
 for f in "$@"; do
     prof=$(awk '$1 == "#" && $2 == "compare" {print $3; exit}' "$f")
     assign=$( [ -n "$prof" ] && [ -f "$prof" ] && awk '$1 == "#" && $2 == "assign" {print $3; exit}' "$prof" || true)
@@ -42,10 +42,13 @@ for f in "$@"; do
         if (!(v["phi", "max"] <= 0.015)) miss = miss ",phi_max"
         if (!(v["log10_J", "rms"] <= 0.1)) miss = miss ",log10_J_rms"
         if (!(v["mu", "nrms"] <= 0.1)) miss = miss ",mu_nrms"
-        if (v["phi_in_band", "value"] == "" || !(v["phi_in_band", "value"] >= 0.9)) miss = miss ",phi_in_band"
+        split("phi J mu", bq, " ")
+        for (q = 1; q <= 3; q++)
+            if (v[bq[q] "_in_band", "value"] == "" || !(v[bq[q] "_in_band", "value"] >= 0.9)) miss = miss "," bq[q] "_in_band"
         printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t", case, forcing, Ly, pm, w, assign, (src != "" ? src : law), L, num(Pp), num(Pm), Pr
         printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t", num(v["phi", "rms"]), num(v["phi", "max"]), num(v["log10_J", "rms"]), num(v["log10_J", "max"]), \
             num(v["J_relative", "rms"]), num(v["mu", "nrms"]), num(v["mu_relative", "rms"]), num(v["Theta", "nrms"]), num(v["Theta_relative", "rms"]), num(v["u", "nrms"])
-        printf "%s\t%s\t%s\n", num(v["phi_in_band", "value"]), num(v["phi_in_band", "with_err"]), miss == "" ? "met" : "missed:" substr(miss, 2)
+        for (q = 1; q <= 3; q++) printf "%s\t%s\t", num(v[bq[q] "_in_band", "value"]), num(v[bq[q] "_in_band", "with_err"])
+        printf "%s\n", miss == "" ? "met" : "missed:" substr(miss, 2)
     }' "$f"
 done
