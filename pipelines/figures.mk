@@ -4,6 +4,7 @@
 # Fig. 1  profiles of one Kolmogorov run (FIG1_LY, FIG1_PHI)
 # Fig. 2  phi(J), mu(J), Theta(J) homogeneous vs inhomogeneous; the three collapses
 # Fig. 3  predicted vs simulated phi, J, mu, Theta for sin^3, with the band
+# Fig. 4  the same for the two-harmonic forcing (when HARM_PHI_LIST is set)
 # Included by paper.mk (SF_PAPER_MK set) the tables keep their rules, so
 # `paper` builds tables then figures in one make; alone, only the figures.
 ifndef SF_PAPER_MK
@@ -14,7 +15,7 @@ include $(PIPE)/validate.mk
 
 FIG_DIR    ?= $(OUT)/figures
 FIG1_TABLE ?= $(KOL_DIR)/L$(FIG1_LY)-phi$(FIG1_PHI).tsv
-FIGURES    := $(FIG_DIR)/fig1.png $(FIG_DIR)/fig2.png $(FIG_DIR)/fig3.png
+FIGURES    := $(FIG_DIR)/fig1.png $(FIG_DIR)/fig2.png $(FIG_DIR)/fig3.png $(if $(HARM_PHI_LIST),$(FIG_DIR)/fig4.png)
 PLOTS      := $(PIPE)/plots
 
 $(FIG_DIR)/fig1.png: $(FIG1_TABLE) $(PLOTS)/fig1.gp $(PLOTS)/common.gp
@@ -29,10 +30,17 @@ $(FIG_DIR)/fig2.png: $(HOM_TABLES) $(KOL_TABLES) $(COLLAPSE) $(LAW) $(PLOTS)/fig
 	@cd $(PLOTS) && $(GNUPLOT) -e "hom='$(abspath $(HOM_TABLES))'; inh='$(abspath $(KOL_TABLES))'; collapse='$(abspath $(COLLAPSE))'; law='$(abspath $(LAW))'; out='$(abspath $@).tmp'" fig2.gp
 	@mv $@.tmp $@
 
-$(FIG_DIR)/fig3.png: $(VAL_TABLES) $(VAL_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common.gp
+$(FIG_DIR)/fig3.png: $(VAL_TABLES) $(SIN3_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common.gp
 	@mkdir -p $(@D)
 	@echo "figure  $@"
-	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(VAL_TABLES))'; pred='$(abspath $(VAL_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
+	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(VAL_TABLES))'; pred='$(abspath $(SIN3_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
+	@mv $@.tmp $@
+
+# Fig. 4 (beyond the paper): the same for the two-harmonic forcing HARM_MODES
+$(FIG_DIR)/fig4.png: $(HARM_TABLES) $(HARM_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common.gp
+	@mkdir -p $(@D)
+	@echo "figure  $@"
+	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(HARM_TABLES))'; pred='$(abspath $(HARM_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
 	@mv $@.tmp $@
 
 # slice: a picture of the last configuration of that run (spheres cut by the

@@ -10,10 +10,14 @@ include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
 include $(PIPE)/fit.mk
 
 VAL_DIR    ?= $(OUT)/val
+# the predictions (and their comparison) go to PRED_DIR: another law or
+# PREDICT_FLAGS can predict the same simulations beside these
+PRED_DIR   ?= $(VAL_DIR)
 VAL_TABLES := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/L$(VAL_LY)-phi$(p).tsv)
-VAL_PREDS  := $(foreach p,$(VAL_PHI_LIST),$(VAL_DIR)/pred-L$(VAL_LY)-phi$(p).tsv) \
-              $(foreach p,$(HARM_PHI_LIST),$(VAL_DIR)/pred-harm-L$(HARM_LY)-phi$(p).tsv)
-VAL_COMPARISON := $(VAL_DIR)/comparison.tsv
+SIN3_PREDS := $(foreach p,$(VAL_PHI_LIST),$(PRED_DIR)/pred-L$(VAL_LY)-phi$(p).tsv)
+HARM_PREDS := $(foreach p,$(HARM_PHI_LIST),$(PRED_DIR)/pred-harm-L$(HARM_LY)-phi$(p).tsv)
+VAL_PREDS  := $(SIN3_PREDS) $(HARM_PREDS)
+VAL_COMPARISON := $(PRED_DIR)/comparison.tsv
 # the two-harmonic forcing (HARM_MODES) at HARM_PHI_LIST, box LX x HARM_LY x LZ
 HARM_TABLES := $(foreach p,$(HARM_PHI_LIST),$(VAL_DIR)/harm-L$(HARM_LY)-phi$(p).tsv)
 
@@ -27,11 +31,12 @@ $(foreach p,$(HARM_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/harm-L$(H
 # box's actual mean phi, the forcing, the drag and the block width from the
 # profile's header; bands only when the law carries uncertainties. The
 # block-by-block comparison goes to cmp-*.tsv.
-$(VAL_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW)
+$(PRED_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW)
+	@mkdir -p $(@D)
 	@echo "predict $@"
-	@bands=$$(awk '$$4=="+-" && $$5+0 > 0 {print "--bands $(BANDS)"; exit}' $(LAW)); \
+	@bands=$$(awk '($$4=="+-" && $$5+0 > 0) || ($$1 ~ /^(phi_power|mu_J)\.[a-zA-Z_]+\.sigma$$/ && $$3+0 > 0) {print "--bands $(BANDS)"; exit}' $(LAW)); \
 	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) $$bands $(PREDICT_FLAGS) \
-	  --compare $< --comparison $(VAL_DIR)/cmp-$*.tsv -o $@
+	  --compare $< --comparison $(PRED_DIR)/cmp-$*.tsv -o $@
 
 $(VAL_COMPARISON): $(VAL_PREDS) $(PIPE)/comparison.sh
 	@echo "compare $@"

@@ -286,7 +286,7 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
     meta_num(meta, "phi_hi", pl.phi_hi);
     meta_num(meta, "mu_min", pl.mu_min);
     meta_num(meta, "mu_max", pl.mu_max);
-    meta_add(meta, "core", "|tau| < mu_min: phi = phi_hi, J = %.17g |tau| (relation 1 at phi_hi), Theta = Theta(phi_hi)",
+    meta_add(meta, "core", "|tau| < mu_min: phi = phi_hi, J = %.17g |tau| (J(phi_hi)/mu_min), Theta = Theta(phi_hi)",
              pl.core_slope);
     meta_num(meta, "tolerance", o->tol);
     meta_num(meta, "max_iter", o->max_iter);

@@ -627,7 +627,10 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
     snprintf(fitted, sizeof fitted, "fitted by sf-fit to %s blocks", used ? used : "?");
     sf_table_write_meta(fp, "law_source", !strcmp(o->law, "paper") ? "Bhowmik & Ness, published constants"
                                           : src ? src : fitted);
-    for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
+    /* the constants of relations (1)-(3) and their closure, unless the
+     * homogeneous laws predict (closure_form then gives those, and nothing
+     * here may suggest relations the prediction never used) */
+    for (int i = 0; i < SF_LAW_N_PARAMS && !o->hom_form; i++) {
         snprintf(buf, sizeof buf, "law_%s", sf_law_param_name(i));
         if (isfinite(law->value[i])) {
             char v[64];
@@ -637,12 +640,14 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
             sf_table_write_meta(fp, buf, "nan");
         }
     }
-    sf_table_write_meta(fp, "closure", cl->continuous ? "continuous (max of both branches)"
-                                                      : "paper (switch at J_switch; gap pinned)");
     struct meta_list head = {0};
-    meta_num(&head, "gap_lo", cl->gap_lo);
-    meta_num(&head, "gap_hi", cl->gap_hi);
-    meta_num(&head, "phi_mu_max", cl->phi_mu_max);
+    if (!o->hom_form) {
+        sf_table_write_meta(fp, "closure", cl->continuous ? "continuous (max of both branches)"
+                                                          : "paper (switch at J_switch; gap pinned)");
+        meta_num(&head, "gap_lo", cl->gap_lo);
+        meta_num(&head, "gap_hi", cl->gap_hi);
+        meta_num(&head, "phi_mu_max", cl->phi_mu_max);
+    }
     meta_add(&head, "forcing", "%s", o->forcing);
     meta_num(&head, "Ly", o->Ly);
     meta_num(&head, "phi_mean", o->phibar);
