@@ -12,7 +12,22 @@ FIT_DIR  ?= $(OUT)/fit
 LAW      := $(FIT_DIR)/law.txt
 COLLAPSE := $(FIT_DIR)/collapse.tsv
 
+# FIT_LAW=FILE: a law fitted elsewhere (e.g. the committed production law,
+# pipelines/results/production/law.txt) stands for this fit; its source line
+# says where it was fitted, and the collapse table is computed with it.
+FIT_LAW ?=
+FIT_LAW_SOURCE ?= the law of $(FIT_LAW) (fitted elsewhere, not in this run)
+
 ifndef SF_TABLES_ONLY
+ifneq ($(FIT_LAW),)
+$(LAW): $(FIT_LAW) $(KOL_TABLES)
+	@mkdir -p $(@D)
+	@echo "fit     $@  (not fitted here: $(FIT_LAW))"
+	@rm -f $(FIT_DIR)/FALLBACK && grep -v '^source = ' $(FIT_LAW) > $@.tmp && echo 'source = $(FIT_LAW_SOURCE)' >> $@.tmp
+	@$(SF_FIT) $(QUIET) --law $@.tmp -o /dev/null
+	@sets=$$(awk '$$2 == "=" && $$4 == "+-" {printf " --set %s=%s", $$1, $$3}' $@.tmp); \
+	$(SF_FIT) $(QUIET) --fit none $$sets $(KOL_TABLES) -o /dev/null -c $(COLLAPSE) && mv $@.tmp $@
+else
 # sf-fit writes both files; the collapse table is a by-product of the law.
 $(LAW): $(HOM_TABLES) $(KOL_TABLES)
 	@mkdir -p $(@D)
@@ -34,6 +49,7 @@ $(LAW): $(HOM_TABLES) $(KOL_TABLES)
 	    $(SF_FIT) $(QUIET) --fit none $^ -o /dev/null -c $(COLLAPSE) && mv $@.tmp $@; \
 	  else cat $(FIT_DIR)/fit.log >&2; exit 1; fi; \
 	fi
+endif
 $(COLLAPSE): $(LAW)
 	@test -f $@ || { echo "fit: $@ missing after sf-fit" >&2; exit 1; }
 

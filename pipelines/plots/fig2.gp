@@ -22,6 +22,7 @@ label(f) = sprintf("L=%s {/Symbol f}=%.2f", hdr(f, "Ly"), real(hdr(f, "phi_mean"
 src = system(sprintf("awk '$1==\"source\" && $2==\"=\" {sub(/^source = /, \"\"); print; exit}' '%s'", law))
 used = system(sprintf("awk '$1==\"blocks.used\" {print $3; exit}' '%s'", law))
 lawtext = (strstrt(src, "published") > 0) ? "the paper's published law (not fitted here)" : \
+          (strstrt(src, "not in this run") > 0) ? src : \
           (strlen(used) > 0) ? sprintf("the law fitted here (sf-fit, %s blocks)", used) : "the law of ".law
 set multiplot layout 2,3 title "Homogeneous (black) and inhomogeneous blocks; collapses with ".lawtext." (red line)" font ",10"
 set grid; set key bottom right font ",7" spacing 0.8

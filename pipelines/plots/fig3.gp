@@ -17,9 +17,12 @@ s0 = word(sim, 1); p0 = word(pred, 1)
 sy = col(s0, "y"); py = col(p0, "y")
 hasband = col(p0, "phi_lo") > 0
 forcing = hdr(p0, "forcing")
-fname = (forcing eq "sin3") ? "sin^3" : (forcing eq "sin") ? "sin" : forcing
+fname = (forcing eq "sin3") ? "sin^3" : (forcing eq "sin") ? "sin" : (strstrt(forcing, ":") > 0 || forcing eq "harmonics") ? "harmonic (".forcing.")" : forcing
 src = hdrline(p0, "law_source")
-lawtext = (strstrt(src, "published") > 0) ? "the paper's published constants (not fitted here)" : "fitted here from sf's own simulations (".src.")"
+lawtext = (strstrt(src, "published") > 0) ? "the paper's published constants (not fitted here)" : \
+          (strstrt(src, "not in this run") > 0) ? src : "fitted here from sf's own simulations (".src.")"
+cform = hdrline(p0, "closure_form")
+lawtext = lawtext . ((strstrt(cform, "homogeneous") == 1) ? "; closure: the homogeneous laws" : "; closure: relations (1)-(3)")
 # each case: its mean phi and errors against its simulation (the compare_ header lines)
 cmpv(f, key, field) = system(sprintf("awk '$1==\"#\" && $2==\"compare_%s\" {for (i = 3; i < NF; i++) if ($i == \"%s\") {print $(i+1); exit}}' '%s'", key, field, f))
 label(i) = sprintf("{/Symbol f} = %.3f: rms {/Symbol Df} %s, rms {/Symbol D}log_{10}J %s, {/Symbol m} nrms %s", \
