@@ -180,6 +180,21 @@ void sf_compare_free(struct sf_compare_result *r)
     memset(r, 0, sizeof *r);
 }
 
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* the q-quantile of n sorted values, linear between order statistics (as GSL's) */
+static double quantile_sorted(const double *x, int n, double q)
+{
+    double h = (n - 1) * q;
+    int i = (int)floor(h);
+    if (i >= n - 1) return x[n - 1];
+    return x[i] + (h - i) * (x[i + 1] - x[i]);
+}
+
 static void block_mean(const double *v, int n_fine, int ratio, int j, double *out)
 {
     double s = 0;
@@ -229,6 +244,31 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
     free(tau);
     for (int j = 0; j < nb; j++)
         r->J[j] = fabs(r->u[(j + 1) % nb] - r->u[(j + nb - 1) % nb]) / (2 * p->width);
+    if (have_bands && v->u_samples && v->n_samples >= 2) {
+        /* J's band as J is compared: central differences of block velocities, per sample */
+        const int ns = v->n_samples;
+        double *ub = malloc(sizeof(double) * ((size_t)nb + (size_t)ns));
+        double *col = ub ? ub + nb : NULL;
+        double *Js = malloc(sizeof(double) * (size_t)ns * nb);
+        if (!ub || !Js) {
+            free(ub), free(Js);
+            return sf_err_set(SF_ERR_NOMEM, "out of memory");
+        }
+        for (int s = 0; s < ns; s++) {
+            const double *us = v->u_samples + (size_t)s * v->n;
+            for (int j = 0; j < nb; j++) block_mean(us, v->n, ratio, j, &ub[j]);
+            for (int j = 0; j < nb; j++)
+                Js[(size_t)j * ns + s] = fabs(ub[(j + 1) % nb] - ub[(j + nb - 1) % nb]) / (2 * p->width);
+        }
+        for (int j = 0; j < nb; j++) {
+            memcpy(col, Js + (size_t)j * ns, sizeof(double) * ns);
+            qsort(col, (size_t)ns, sizeof *col, cmp_double);
+            r->lo[SF_COMPARE_J][j] = quantile_sorted(col, ns, 0.15865525393145707);
+            r->hi[SF_COMPARE_J][j] = quantile_sorted(col, ns, 0.84134474606854293);
+        }
+        free(ub);
+        free(Js);
+    }
     for (int j = 0; j < nb; j++) r->u[j] /= v->Lambda; /* u/kappa with A = 1 */
     /* the measured columns */
     static const char *col[SF_COMPARE_NQ] = {"phi", "J", "mu", "Theta", "ux"};

@@ -45,6 +45,11 @@ struct sf_prediction_view {
     double dy, Lambda;
     const double *phi, *tau, *Theta, *u;
     const double *phi_lo, *phi_hi, *J_lo, *J_hi, *mu_lo, *mu_hi, *Theta_lo, *Theta_hi;
+    /* optional: the u profiles (n_samples rows of n) the bands came from; J's
+     * band is then the one-sigma quantiles of J measured from each sample's
+     * block velocities as the prediction's J is (J_lo, J_hi unused) */
+    const double *u_samples;
+    int n_samples;
 };
 
 enum { SF_COMPARE_PHI = 0, SF_COMPARE_J, SF_COMPARE_MU, SF_COMPARE_THETA, SF_COMPARE_U, SF_COMPARE_NQ };

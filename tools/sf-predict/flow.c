@@ -179,6 +179,13 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
     }
     if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
     band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
+    /* each sample's velocity, so that a comparison can band J the way it
+     * measures it (from block velocities), not by the local J's quantiles */
+    if (n_ok >= 2 && (out->band_u = malloc(sizeof(double) * (size_t)n_ok * n))) {
+        for (int s = 0; s < n_ok; s++)
+            memcpy(out->band_u + (size_t)s * n, samples + (size_t)s * (nq * n + 1) + 4 * n, sizeof(double) * n);
+        out->n_band = n_ok;
+    }
     for (int q = 0; q < nq; q++)
         for (int k = 0; k < n; k++) {
             out->lo[q][k] = lo[q * n + k];

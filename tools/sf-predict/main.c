@@ -133,6 +133,7 @@ enum sf_err pr_out_alloc(struct pr_out *o, int n, int bands)
 
 void pr_out_free(struct pr_out *o)
 {
+    free(o->band_u);
     free(o->y);
     free(o->branch);
     memset(o, 0, sizeof *o);
@@ -743,6 +744,7 @@ int main(int argc, char **argv)
         if (r.have_bands) {
             v.phi_lo = r.lo[0], v.phi_hi = r.hi[0], v.J_lo = r.lo[1], v.J_hi = r.hi[1];
             v.mu_lo = r.lo[2], v.mu_hi = r.hi[2], v.Theta_lo = r.lo[3], v.Theta_hi = r.hi[3];
+            v.u_samples = r.band_u, v.n_samples = r.n_band;
         }
         struct sf_compare_result c;
         if ((e = sf_compare(&prof, &v, &c))) return sf_log_fail(e);

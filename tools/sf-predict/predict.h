@@ -102,6 +102,8 @@ struct pr_out {
     int *branch, *flags;
     int have_bands;
     double *lo[5], *hi[5];      /* phi J mu Theta u */
+    double *band_u;             /* the bands' solved samples' u (n_band rows of n), or NULL */
+    int n_band;
     int converged;
     const char *status;
 };

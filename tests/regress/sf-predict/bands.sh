@@ -19,3 +19,11 @@ grep -q 'compare phi: rms' err
 # the paper's formulation makes bands too
 sf-predict --formulation paper --drag literal --law law.txt --phi 0.55 --bands 4 --seed 7 -o b3.tsv
 grep -q '^# bands_solved 4$' b3.tsv
+# compared, J's band is that of J as it is compared (central differences of
+# each sample's block velocities): it holds the predicted J it is drawn around
+# (the quantiles of the local J did not, where J falls steeply to a plane of
+# zero shear)
+sf-predict --law law.txt --phi 0.57 --bands 20 --seed 7 --compare p.tsv --comparison cmp.tsv -o b4.tsv 2>err
+awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; next} /^#/ {next}
+    {n++; j = $c["J_pred"]; if (j >= $c["J_pred_lo"] - 1e-12 && j <= $c["J_pred_hi"] + 1e-12) in_++}
+    END {print in_ "/" n " blocks hold the predicted J in its band"; if (n < 50 || in_ < 0.9 * n) exit 1}' cmp.tsv
