@@ -1,5 +1,5 @@
 # pipelines/accuracy-loop.mk — what accuracy costs, measured on what the loop
-# delivers at the production geometry (issue 16 item 8). The loop's law is the
+# delivers at the production geometry. The loop's law is the
 # homogeneous laws phi(J), mu(J), Theta(J) fitted to the homogeneous runs
 # (sf-fit --fit hom), used by sf-predict --closure-form homogeneous; every knob
 # changes that law (re-fitted) or how the simulations are measured, and its
@@ -9,7 +9,7 @@
 #   realizations   the homogeneous runs of 1, 2, 3 or 4 seeds (re-binned)
 #   window         their sampling window: strain 2-4, 2-7 or 2-12 (re-binned)
 #   integrator     the homogeneous sweep re-run with a 4x shorter step
-#                  (disp_max 0.01, dt_max 0.1: SPEC's advice near jamming)
+#                  (disp_max 0.01, dt_max 0.1: sf-run(1)'s advice near jamming)
 #   pump           the sweep re-run with the pump coupling off
 #   box            the sweep re-run in 12^3 and 10^3 boxes (20^3 in production)
 #   blocks         the predictions compared against the simulations binned

@@ -156,7 +156,7 @@ else
 $(error SIZE must be tiny, demo, small, paper or production, not '$(SIZE)')
 endif
 
-# ---- physics and numerics (SPEC 1-2; defaults = pipelines/ACCURACY.md) ----
+# ---- physics and numerics (sf-model(7); defaults = pipelines/ACCURACY.md) ----
 INTEGRATOR   ?= verlet
 DT_OVER_TAU  ?= 0.2
 # overdamped knobs; empty = the integrator's defaults (sf-effects(7): heun,
@@ -171,7 +171,7 @@ H_C          ?= 0.001
 H_MAX        ?= 0.05
 CUTOFF       ?= hard
 TANGENTIAL   ?= on
-# the pump (rotational Y^C) log term, on as in LAMMPS flaglog 1 (SPEC 1.2b)
+# the pump (rotational Y^C) log term, on as in LAMMPS flaglog 1 (sf-model(7), FORCES)
 PUMP         ?= on
 DRAG_RADIUS  ?= own
 LZ           ?= $(LX)
@@ -199,7 +199,7 @@ FIT_FLAGS    ?=
 FIT_FALLBACK ?= paper
 PREDICT_FLAGS ?= --least-squares
 
-# the two-harmonic validation forcing (issue 17): kappa sum A_m sin(2 pi n_m y/Ly + P_m)
+# the two-harmonic validation forcing: kappa sum A_m sin(2 pi n_m y/Ly + P_m)
 HARM_PHI_LIST ?=
 HARM_LY       ?= $(VAL_LY)
 HARM_MODES    ?= 1:1,2:0.3
@@ -215,7 +215,7 @@ DT := $(shell awk 'BEGIN{printf "%.10g", $(DT_OVER_TAU)*4/9*$(H_C)}')
 # frames every SAMPLE_STRAIN of strain (sf-run --every-strain: right for the
 # overdamped integrator's adaptive dt too)
 # Kolmogorov amplitude for a largest shear rate ST: 2 pi kappa/Ly (sin),
-# (2/sqrt 3) 2 pi kappa/Ly (sin3), SPEC 1.6
+# (2/sqrt 3) 2 pi kappa/Ly (sin3), sf-model(7), FLOWS
 kol_amp  = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)/(2*3.14159265358979)}')
 sin3_amp = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)*sqrt(3)/(4*3.14159265358979)}')
 # harmonics: kappa = ST / max|f'| with f = sum A sin(2 pi n y/Ly + P), sampled

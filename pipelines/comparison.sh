@@ -3,7 +3,7 @@
 # One row per prediction made with sf-predict --compare: the case, the law
 # (fitted here or the paper's), the pressure it implies against the measured
 # one, and the errors against the simulated profile on its blocks, with the
-# targets of the loop (issue 16 item 7: rms phi <= 0.005, max phi <= 0.015,
+# targets of the loop (rms phi <= 0.005, max phi <= 0.015,
 # rms log10 J <= 0.1, mu within 10% (normalised rms), the bands holding the
 # simulation in >= 90% of blocks) and which of them the case misses.
 # Relative errors are (predicted - simulated)/simulated; nrms = rms of the

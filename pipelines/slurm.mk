@@ -1,6 +1,6 @@
 # pipelines/slurm.mk — the paper's workflow on a Slurm cluster, every
 # simulation as one task of a single job array:
-#   make -f pipelines/slurm.mk SIZE=paper OUT=/shared/sf ARRAY_MAX=64 \
+#   make -f pipelines/slurm.mk SIZE=paper OUT=/scratch/$USER/sf ARRAY_MAX=64 \
 #        SLURM_FLAGS='--partition=normal --time=24:00:00'
 # 1. the scenes are written, and every run (sf-init | sf-run | sf-fluct, one
 #    realization of one case) not yet done is listed in $(OUT)/slurm/runs.txt;

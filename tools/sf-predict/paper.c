@@ -154,8 +154,8 @@ int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_cl
         out->branch[k] = r.branch[k];
         out->flags[k] = r.flags[k];
     }
-    meta_add(meta, "formulation", "paper (SPEC 5.4: face-averaged stress, tau = 0 at the forcing's sign changes, "
-                                  "u from y = 0)");
+    meta_add(meta, "formulation", "paper (the paper's discrete problem: face-averaged stress, "
+                                  "tau = 0 at the forcing's sign changes, u from y = 0)");
     meta_add(meta, "solver", "%s", o->solver ? "lorentzian (periodic Lorentzian ansatz)"
                                               : "fv (finite volume, Levenberg-Marquardt, logistic bounds)");
     if (o->solver) meta_num(meta, "lorentzian_peaks", n_peaks);
