@@ -12,8 +12,8 @@ FIT_DIR  ?= $(OUT)/fit
 LAW      := $(FIT_DIR)/law.txt
 COLLAPSE := $(FIT_DIR)/collapse.tsv
 
-# FIT_LAW=FILE: a law fitted elsewhere (e.g. the committed production law,
-# pipelines/results/production/law.txt) stands for this fit; its source line
+# FIT_LAW=FILE: a law fitted elsewhere (e.g. the law fitted on the
+# SIZE=production runs) stands for this fit; its source line
 # says where it was fitted, and the collapse table is computed with it.
 FIT_LAW ?=
 FIT_LAW_SOURCE ?= the law of $(FIT_LAW) (fitted elsewhere, not in this run)
