@@ -72,24 +72,34 @@ REALIZATIONS    ?= 2
 BANDS           ?= 10
 FIG1_LY         ?= 14
 FIG1_PHI        ?= 0.55
-else ifeq ($(SIZE),demo)       # make demo: a few minutes on a loaded laptop
-ST              ?= 0.1
+else ifeq ($(SIZE),demo)       # make demo: the loop closed in about a minute on 2 cores
+# the production study's sin^3 case (20 x 100 x 20 a, mean phi 0.57, the
+# overdamped integrator), two realizations started from its steady states
+# (pipelines/states) and sampled for 3 strain, predicted from the forcing
+# alone with the law committed from the production study (not fitted here)
+INTEGRATOR      ?= overdamped
+ST              ?= 0.01
 HOM_PHI_LIST    ?=
-HOM_BOX         ?= 8,8,8
-HOM_STRAIN      ?= 0.5
-HOM_SKIP_STRAIN ?= 0.1
-KOL_PHI_LIST    ?= 0.55
-KOL_LY_LIST     ?= 20
-KOL_STRAIN      ?= 4
-KOL_SKIP_STRAIN ?= 1.5
-VAL_PHI_LIST    ?= 0.55
-VAL_LY          ?= 20
-LX              ?= 10
-SAMPLE_STRAIN   ?= 0.02
-REALIZATIONS    ?= 1
+KOL_PHI_LIST    ?=
+KOL_LY_LIST     ?=
+KOL_STRAIN      ?= 3.25
+KOL_SKIP_STRAIN ?= 0.25
+VAL_PHI_LIST    ?= 0.57
+VAL_LY          ?= 100
+LX              ?= 20
+SAMPLE_STRAIN   ?= 0.04
+EQ_SAMPLE_STRAIN ?= 0.25
+REALIZATIONS    ?= 2
 BANDS           ?= 50
-FIG1_LY         ?= 20
-FIG1_PHI        ?= 0.55
+BLOCK_WIDTH     ?= 4
+BLOCK_ASSIGN    ?= volume
+INIT_DIR        ?= $(PIPE)/states
+FIT_LAW         ?= $(PIPE)/results/production/law.txt
+FIT_LAW_SOURCE  ?= the production study of sf (pipelines/results/production: fitted to its homogeneous runs; not in this run)
+PREDICT_FLAGS   ?= --closure-form homogeneous
+FIG1_TABLE      ?= $(OUT)/val/L100-phi0.57.tsv
+FIGURES         ?= $(OUT)/figures/fig1.png $(OUT)/figures/fig3.png
+SLICE_RUN       ?= $(OUT)/val/L100-phi0.57/r1.sf
 else ifeq ($(SIZE),small)      # minutes on 2 cores with the overdamped integrator (make -j2)
 INTEGRATOR      ?= overdamped
 ST              ?= 0.05
@@ -155,6 +165,7 @@ BLOCK_ASSIGN    ?= volume
 BANDS           ?= 200
 FIG1_LY         ?= 100
 FIG1_PHI        ?= 0.60
+FIT_FLAGS       ?= -b 200 --sigma bootstrap
 FIT_FALLBACK    ?= none
 else
 $(error SIZE must be tiny, demo, small, paper or production, not '$(SIZE)')
@@ -265,14 +276,21 @@ FORCE:
 #   DIR/rSEED.sf     the sampled run: strain STRAIN - SKIP_STRAIN more, a frame
 #                    every SAMPLE_STRAIN, with delta_u (sf stream)
 #   DIR/rSEED.sf.time  wall, user and sys seconds of both stages
+# INIT_DIR: start a run from a stored configuration instead of sf-init, when
+# INIT_DIR/CASE/rSEED.lammpstrj.gz exists (CASE as under OUT: val/L100-phi0.57;
+# a LAMMPS dump, gzipped, which sf-run reads as it is); pipelines/states holds
+# steady states of the production study (make demo starts from them)
+INIT_DIR ?=
+init_state = $(if $(INIT_DIR),$(wildcard $(INIT_DIR)/$(patsubst $(OUT)/%,%,$(1))/r$(2).lammpstrj.gz))
 init_flow = $(if $(filter shear,$(1)),--shear-rate $(2),--flow $(1) --amplitude $(2) $(if $(filter harmonics,$(1)),--modes $(HARM_MODES)))
 define run_template
 SF_RUNS   += $(1)/r$(6).sf
 SF_SCENES += $(OUT)/scenes/$(2)-$(3).scene
-$(1)/r$(6).eq.sf: $(OUT)/scenes/$(2)-$(3).scene
+$(1)/r$(6).eq.sf: $(OUT)/scenes/$(2)-$(3).scene $(call init_state,$(1),$(6))
 	@mkdir -p $(1)
 	@echo "equilibrate $$@  ($(2) $(3), phi $(5), box $(4), strain $(8))"
-	@$(NICE) $(RUN_LAUNCH) $(SF_INIT) $(QUIET) --phi $(5) --box $(4) --seed $(6) $(call init_flow,$(2),$(3)) -o $(1)/r$(6).init.sf
+	@$(if $(call init_state,$(1),$(6)),cp $(call init_state,$(1),$(6)) $(1)/r$(6).init.sf, \
+	  $(NICE) $(RUN_LAUNCH) $(SF_INIT) $(QUIET) --phi $(5) --box $(4) --seed $(6) $(call init_flow,$(2),$(3)) -o $(1)/r$(6).init.sf)
 	@$(NICE) $(TIME) -f '%e %U %S' -o $$@.time.tmp $(RUN_LAUNCH) $(SF_RUN) $(QUIET) -j $(THREADS) $(RUN_FLAGS) \
 	  --strain $(8) --every-strain $(EQ_SAMPLE_STRAIN) --initial -i $(1)/r$(6).init.sf $$< > $$@.tmp
 	@mv $$@.time.tmp $$@.time && mv $$@.tmp $$@

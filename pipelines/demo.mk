@@ -1,8 +1,12 @@
-# pipelines/demo.mk — `make demo`: the whole chain at a toy size, in a few
-# minutes: sf-init, sf-run (Kolmogorov sin and sin^3), sf-fluct, sf-bin,
-# sf-fit (the paper's law: the demo has no homogeneous data), sf-predict and the
-# three figures, with each tool's progress shown. Knobs as in common.mk, e.g.
-#   make -f pipelines/demo.mk OUT=/tmp/demo KOL_STRAIN=3 DEMO_JOBS=4
+# pipelines/demo.mk — `make demo`: the loop closed, in about a minute on two
+# cores: the production study's sin^3 flow (20 x 100 x 20 a, mean phi 0.57)
+# simulated (sf-run from two of its steady states, sf-fluct), measured
+# (sf-bin, 4 a volume blocks), predicted from the forcing alone with the law
+# committed from the production study (sf-predict; not fitted here, and the
+# figures say so), compared, and drawn (Figs. 1 and 3, a slice), with each
+# tool's progress shown. Knobs as in common.mk, e.g.
+#   make -f pipelines/demo.mk OUT=/tmp/demo KOL_STRAIN=6.25 DEMO_JOBS=4
+# SIZE=tiny runs the whole chain (sf-init and the fit included) in seconds.
 SIZE      ?= demo
 QUIET     ?=
 DEMO_JOBS ?= 2
@@ -19,4 +23,14 @@ demo:
 	@echo "sf demo: SIZE=$(SIZE), output in $(abspath $(OUT)) ($(DEMO_JOBS) jobs)"
 	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) paper slice
 	@echo "prediction vs simulation: $(abspath $(OUT))/val/comparison.tsv"
+	@for c in $(OUT)/val/cmp-*.tsv; do \
+	  awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$$i] = i; next} /^#/ {next} \
+	    {n++; d = $$c["phi_sim"] - $$c["phi_pred"]; e = $$c["phi_sim_err"]; s += d*d; se += e*e; k += (d*d <= e*e)} \
+	    END {printf "  %s: rms phi error %.4f, against the simulation'"'"'s own error %.4f (%d of %d blocks agree within it)\n", \
+	         FILENAME, sqrt(s/n), sqrt(se/n), k, n}' $$c; done
+	@awk -F'\t' 'NR == 1 {for (i = 1; i <= NF; i++) c[$$i] = i; next} /^#/ {next} \
+	  {printf "  %s: rms log10 J %.3f, mu %.1f%% (nrms), P %+.1f%%; targets: %s\n", $$c["case"], $$c["log10_J_rms"], \
+	   100*$$c["mu_nrms"], 100*$$c["P_rel_err"], $$c["targets"]}' $(OUT)/val/comparison.tsv
+	@$(if $(filter demo,$(SIZE)),echo "  (the demo samples 2 realizations x $$(awk 'BEGIN{print $(KOL_STRAIN) - $(KOL_SKIP_STRAIN)}') strain: its error bars are wide and"; \
+	  echo "  its bands are the law's alone; the production study, 4 x 20 strain, is in pipelines/results/production)")
 	@echo "the last configuration: $(abspath $(OUT))/figures/slice.png, $(abspath $(OUT))/figures/last.lammpstrj (OVITO)"

@@ -15,8 +15,10 @@ include $(PIPE)/validate.mk
 
 FIG_DIR    ?= $(OUT)/figures
 FIG1_TABLE ?= $(KOL_DIR)/L$(FIG1_LY)-phi$(FIG1_PHI).tsv
-FIGURES    := $(FIG_DIR)/fig1.png $(FIG_DIR)/fig2.png $(FIG_DIR)/fig3.png $(if $(HARM_PHI_LIST),$(FIG_DIR)/fig4.png)
+FIGURES    ?= $(FIG_DIR)/fig1.png $(FIG_DIR)/fig2.png $(FIG_DIR)/fig3.png $(if $(HARM_PHI_LIST),$(FIG_DIR)/fig4.png)
 PLOTS      := $(PIPE)/plots
+# a line under the titles of Figs. 3-4 (what the figure shows that is not a target, and why)
+FIG3_NOTE  ?= Theta is not a target: the local law gives a Theta that falls with J at planes of zero stress; in the simulation fluctuations spread there (nonlocal)
 
 $(FIG_DIR)/fig1.png: $(FIG1_TABLE) $(PLOTS)/fig1.gp $(PLOTS)/common.gp
 	@mkdir -p $(@D)
@@ -33,14 +35,14 @@ $(FIG_DIR)/fig2.png: $(HOM_TABLES) $(KOL_TABLES) $(COLLAPSE) $(LAW) $(PLOTS)/fig
 $(FIG_DIR)/fig3.png: $(VAL_TABLES) $(SIN3_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common.gp
 	@mkdir -p $(@D)
 	@echo "figure  $@"
-	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(VAL_TABLES))'; pred='$(abspath $(SIN3_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
+	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(VAL_TABLES))'; pred='$(abspath $(SIN3_PREDS))'; cmp='$(abspath $(subst /pred-,/cmp-,$(SIN3_PREDS)))'; note='$(FIG3_NOTE)'; out='$(abspath $@).tmp'" fig3.gp
 	@mv $@.tmp $@
 
 # Fig. 4 (beyond the paper): the same for the two-harmonic forcing HARM_MODES
 $(FIG_DIR)/fig4.png: $(HARM_TABLES) $(HARM_PREDS) $(PLOTS)/fig3.gp $(PLOTS)/common.gp
 	@mkdir -p $(@D)
 	@echo "figure  $@"
-	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(HARM_TABLES))'; pred='$(abspath $(HARM_PREDS))'; out='$(abspath $@).tmp'" fig3.gp
+	@cd $(PLOTS) && $(GNUPLOT) -e "sim='$(abspath $(HARM_TABLES))'; pred='$(abspath $(HARM_PREDS))'; cmp='$(abspath $(subst /pred-,/cmp-,$(HARM_PREDS)))'; note='$(FIG3_NOTE)'; out='$(abspath $@).tmp'" fig3.gp
 	@mv $@.tmp $@
 
 # slice: a picture of the last configuration of that run (spheres cut by the

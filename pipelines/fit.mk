@@ -26,7 +26,8 @@ $(LAW): $(FIT_LAW) $(KOL_TABLES)
 	@rm -f $(FIT_DIR)/FALLBACK && grep -v '^source = ' $(FIT_LAW) > $@.tmp && echo 'source = $(FIT_LAW_SOURCE)' >> $@.tmp
 	@$(SF_FIT) $(QUIET) --law $@.tmp -o /dev/null
 	@sets=$$(awk '$$2 == "=" && $$4 == "+-" {printf " --set %s=%s", $$1, $$3}' $@.tmp); \
-	$(SF_FIT) $(QUIET) --fit none $$sets $(KOL_TABLES) -o /dev/null -c $(COLLAPSE) && mv $@.tmp $@
+	if [ -n "$(strip $(KOL_TABLES))" ]; then $(SF_FIT) $(QUIET) --fit none $$sets $(KOL_TABLES) -o /dev/null -c $(COLLAPSE); fi \
+	  && mv $@.tmp $@
 else
 # sf-fit writes both files; the collapse table is a by-product of the law.
 $(LAW): $(HOM_TABLES) $(KOL_TABLES)
@@ -51,7 +52,7 @@ $(LAW): $(HOM_TABLES) $(KOL_TABLES)
 	fi
 endif
 $(COLLAPSE): $(LAW)
-	@test -f $@ || { echo "fit: $@ missing after sf-fit" >&2; exit 1; }
+	@test -f $@ || [ -z "$(strip $(HOM_TABLES)$(KOL_TABLES))" ] || { echo "fit: $@ missing after sf-fit" >&2; exit 1; }
 
 endif
 

@@ -2,7 +2,10 @@
 # from the law's uncertainties when present) against simulated (points with
 # error bars) phi, J, mu and Theta for forcings not used in the fit.
 #   gnuplot -e "sim='val1.tsv val2.tsv'; pred='pred1.tsv pred2.tsv'; out='fig3.png'" fig3.gp
-# sim and pred are matched by position. The title says which law predicts
+# sim and pred are matched by position. With cmp='cmp1.tsv cmp2.tsv' (the
+# block-by-block comparisons of sf-predict --comparison) the prediction is
+# drawn on the simulation's blocks as it is compared: coarse-grained to them,
+# J from block velocities as the simulation's, and its band the same way. The title says which law predicts
 # (fitted here, or the paper's constants) and the key gives each case's
 # errors against the simulation on its blocks (sf-predict --compare); note='...'
 # adds a line under the title (e.g. why a target is missed).
@@ -30,8 +33,9 @@ label(i) = sprintf("{/Symbol f} = %.3f: rms {/Symbol Df} %s, rms {/Symbol D}log_
                    cmpv(word(pred, i), "log10_J", "rms")[1:5], cmpv(word(pred, i), "mu", "nrms")[1:5])
 Ly = real(hdr(p0, "Ly"))
 
-title = sprintf("%s forcing, L_y = %g a: simulation (points, block width %s a) and prediction (lines%s)\nlaw: %s", \
-                fname, Ly, hdr(p0, "compare_block_width"), hasband ? ", one-sigma band" : "", lawtext)
+title = sprintf("%s forcing, L_y = %g a: simulation (points, block width %s a) and prediction (lines%s%s)\nlaw: %s", \
+                fname, Ly, hdr(p0, "compare_block_width"), exists("cmp") ? " on the same blocks, J from block velocities" : "", \
+                hasband ? ", one-sigma band" : "", lawtext)
 if (strlen(note) > 0) { title = title . "\n" . note }
 set multiplot layout 2,2 title title font ",10"
 set grid; set key top right font ",7" spacing 0.9 opaque; set xlabel "y / a"; set xrange [0:Ly]
@@ -48,13 +52,24 @@ do for [q in "phi J mu Theta"] {
   if (q eq "phi") { set format y "%g"; set ytics autofreq; set yrange [lo - 0.08*(hi-lo+1e-3):hi + 0.25*(hi-lo+1e-3)] } \
   else { lo = (lo > 0) ? lo : hi*1e-3; lo = lo/2; hi = hi*3; set logscale y; eval logtics("y", lo, hi); set yrange [lo:hi] }
   lt(i) = (q eq "phi") ? label(i) : sprintf("{/Symbol f} = %.3f", real(hdr(word(pred, i), "phi_mean")))
-  if (hasband && clo > 0) {
+  if (exists("cmp")) {
+    c0 = word(cmp, 1); cy = col(c0, "y"); cs2 = col(c0, q."_sim"); ce2 = col(c0, q."_sim_err")
+    cp2 = col(c0, q."_pred"); cl2 = col(c0, q."_pred_lo"); ch2 = col(c0, q."_pred_hi")
+    if (cl2 > 0) {
+      plot for [i=1:n] word(cmp, i) u cy:cl2:ch2 w filledcurves fs transparent solid 0.25 lc i t "", \
+           for [i=1:n] word(cmp, i) u cy:cp2 w lp lw 2 pt 6 ps 0.6 lc i t lt(i), \
+           for [i=1:n] word(cmp, i) u cy:cs2:ce2 w yerrorbars pt 7 ps 0.5 lc i t ""
+    } else {
+      plot for [i=1:n] word(cmp, i) u cy:cp2 w lp lw 2 pt 6 ps 0.6 lc i t lt(i), \
+           for [i=1:n] word(cmp, i) u cy:cs2:ce2 w yerrorbars pt 7 ps 0.5 lc i t ""
+    }
+  } else { if (hasband && clo > 0) {
     plot for [i=1:n] word(pred, i) u py:clo:chi w filledcurves fs transparent solid 0.25 lc i t "", \
          for [i=1:n] word(pred, i) u py:cp w l lw 2 lc i t lt(i), \
          for [i=1:n] word(sim, i) u sy:cs:cse w yerrorbars pt 7 ps 0.5 lc i t ""
   } else {
     plot for [i=1:n] word(pred, i) u py:cp w l lw 2 lc i t lt(i), \
          for [i=1:n] word(sim, i) u sy:cs:cse w yerrorbars pt 7 ps 0.5 lc i t ""
-  }
+  } }
 }
 unset multiplot

@@ -29,7 +29,10 @@ while IFS= read -r f; do
             continue
         fi
     else
-        cp "$f" "$t"
+        # the committed results' provenance lines ('# history', the commands
+        # that made them, and a law's group.N.file, with the paths they ran on)
+        # are data, not text
+        grep -vE '^# history |^group\.[0-9]+\.file = ' "$f" > "$t"
     fi
     n=$((n + 1))
 done < files.txt
