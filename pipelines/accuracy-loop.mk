@@ -51,8 +51,13 @@ $(foreach v,$(LOOP_REBIN),$(foreach p,$(HOM_PHI_LIST),$(eval $(call rebin_templa
 # re-run: the homogeneous sweep with one knob changed (2 seeds: their CPU is
 # compared per seed with the production's)
 LOOP_RERUN := fine pumpoff box12 box10
+# The smaller boxes stop at phi 0.63: sf-init jams before 0.64 there (0.6388
+# at 10^3, 0.6420 at 12^3, seed 2: no relaxed packing), so their laws are
+# compared with the base law fitted over the same window (upto0.63).
+BOX_PHI_LIST ?= $(filter-out 0.64 0.65,$(HOM_PHI_LIST))
+rerun_phis = $(if $(filter box%,$(1)),$(BOX_PHI_LIST),$(HOM_PHI_LIST))
 rerun_knobs = $(if $(filter fine,$(1)),DISP_MAX=0.01 OD_DT_MAX=0.1,$(if $(filter pumpoff,$(1)),PUMP=off, \
-	$(if $(filter box12,$(1)),HOM_BOX=12$(comma)12$(comma)12,HOM_BOX=10$(comma)10$(comma)10)))
+	$(if $(filter box12,$(1)),HOM_BOX=12$(comma)12$(comma)12,HOM_BOX=10$(comma)10$(comma)10) HOM_PHI_LIST='$(BOX_PHI_LIST)'))
 LOOP_RERUN_SEEDS ?= 2
 # the build the re-runs simulate with: the production's own, so that only the
 # knob differs (LOOP_RUN_BIN=/path/to/production/bin/)
@@ -64,7 +69,7 @@ $(LOOP)/runs/$(1)/done:
 	@$(MAKE) --no-print-directory -f $(PIPE)/homogeneous.mk SIZE=$(SIZE) OUT=$(LOOP)/runs/$(1) BIN=$(LOOP_RUN_BIN) \
 	  NICE='$(NICE)' QUIET=$(QUIET) REALIZATIONS=$(LOOP_RERUN_SEEDS) $(call rerun_knobs,$(1)) homogeneous
 	@touch $$@
-$(foreach p,$(HOM_PHI_LIST),$(LOOP)/hom/$(1)/phi$(p).tsv): $(LOOP)/runs/$(1)/done
+$(foreach p,$(call rerun_phis,$(1)),$(LOOP)/hom/$(1)/phi$(p).tsv): $(LOOP)/runs/$(1)/done
 	@mkdir -p $$(@D)
 	@cp $(LOOP)/runs/$(1)/hom/$$(notdir $$@) $$@
 endef
@@ -72,8 +77,10 @@ $(foreach v,$(LOOP_RERUN),$(eval $(call rerun_template,$(v))))
 
 # ---- the laws ----------------------------------------------------------------
 LOOP_FLOORS := floor0 floor0.001 floor0.005
-LOOP_LAWS := $(LOOP_REBIN) $(LOOP_RERUN) $(LOOP_FLOORS)
-law_tables = $(foreach p,$(HOM_PHI_LIST),$(LOOP)/hom/$(if $(filter floor%,$(1)),base,$(1))/phi$(p).tsv)
+LOOP_LAWS := $(LOOP_REBIN) $(LOOP_RERUN) $(LOOP_FLOORS) upto0.63
+law_dir = $(if $(filter floor% upto%,$(1)),base,$(1))
+law_phis = $(if $(filter box% upto%,$(1)),$(BOX_PHI_LIST),$(HOM_PHI_LIST))
+law_tables = $(foreach p,$(call law_phis,$(1)),$(LOOP)/hom/$(call law_dir,$(1))/phi$(p).tsv)
 law_flags = $(if $(filter floor%,$(1)),--phi-floor $(patsubst floor%,%,$(1)))
 define law_template
 $(LOOP)/law/$(1).law: $(call law_tables,$(1))

@@ -34,6 +34,7 @@ for v in $VARIANTS; do
         law-pumpoff) knob=pump; value=off;;
         law-box*) knob=box; value="${v#law-box}^3";;
         law-floor*) knob=phi_floor; value=${v#law-floor};;
+        law-upto*) knob=hom_phi_max; value=${v#law-upto};;
         bin-*) knob=blocks; value=${v#bin-};;
     esac
     case $v in law-*) law=$LOOP/law/${v#law-}.law;; esac
