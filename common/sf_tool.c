@@ -11,6 +11,9 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <zlib.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #ifndef SF_VERSION
 #define SF_VERSION "0.0.0"
@@ -82,6 +85,37 @@ void sf_tool_init(const char *program, int argc, char **argv)
     sf_log_set_hook(progress_clear);
     saved_argc = argc;
     saved_argv = argv;
+}
+
+void sf_tool_openmp_passive(char **argv)
+{
+#if defined(_OPENMP) && defined(__linux__)
+    if (getenv("OMP_WAIT_POLICY") || getenv("SF_OMP_REEXEC")) return;
+    if (setenv("OMP_WAIT_POLICY", "passive", 1) || setenv("SF_OMP_REEXEC", "1", 1)) return;
+    execv("/proc/self/exe", argv);
+    /* exec failed: go on with the policy libgomp already read */
+    unsetenv("OMP_WAIT_POLICY");
+#else
+    (void)argv;
+#endif
+}
+
+int sf_tool_threads(long requested)
+{
+#ifdef _OPENMP
+    if (requested > 0) return requested > 4096 ? 4096 : (int)requested;
+    if (getenv("OMP_NUM_THREADS")) return omp_get_max_threads();
+    int n = omp_get_num_procs();
+    double load[1];
+    if (n > 1 && getloadavg(load, 1) == 1) {
+        int idle = n - (int)floor(load[0] + 0.5);
+        n = idle < 1 ? 1 : idle < n ? idle : n;
+    }
+    return n;
+#else
+    (void)requested;
+    return 1;
+#endif
 }
 
 int sf_tool_argc(void) { return saved_argc; }

@@ -11,6 +11,17 @@
 
 /* Call first in main(). */
 void sf_tool_init(const char *program, int argc, char **argv);
+/* A tool that threads calls this first in main(), before sf_tool_init:
+ * libgomp reads OMP_WAIT_POLICY when it loads, so unless the user set a
+ * policy the tool runs itself again (Linux: /proc/self/exe) with
+ * OMP_WAIT_POLICY=passive. Spinning threads on a machine whose cores are
+ * busy made sf-run -j 2 13x slower than -j 1 (load 4 on 2 cores); passive,
+ * 1-2.6x. */
+void sf_tool_openmp_passive(char **argv);
+/* The OpenMP threads to use: `requested` when > 0, else OMP_NUM_THREADS
+ * when set, else the cores not busy by the 1-minute load average (at least 1,
+ * at most all cores). */
+int sf_tool_threads(long requested);
 /* Print "PROGRAM sf VERSION (GSL x, HDF5 x.y.z, zlib x)" to stdout. */
 void sf_tool_version(void);
 /* The argv given to sf_tool_init, for history lines. */

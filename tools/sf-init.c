@@ -1,6 +1,9 @@
 /* sf-init: build a periodic box of bidisperse spheres at a target volume
  * fraction (radius growth + FIRE overlap relaxation, common/sf_pack.c) and
  * write it as one frame. */
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
@@ -334,11 +337,15 @@ static void set_velocities(struct sf_frame *f, const struct options *o)
 
 int main(int argc, char **argv)
 {
+    sf_tool_openmp_passive(argv);
     sf_tool_init("sf-init", argc, argv);
     struct options o;
     int status = parse(argc, argv, &o);
     if (status < 0) return sf_io_close_stdout() ? sf_log_fail(SF_ERR_IO) : 0;
     if (status) return status;
+#ifdef _OPENMP
+    omp_set_num_threads(sf_tool_threads(0));
+#endif
     sf_tool_catch_signals();
 
     struct sf_sink *sink = NULL;

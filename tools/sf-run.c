@@ -31,7 +31,8 @@ static void usage(FILE *fp)
             "                     LAMMPS dump, extended XYZ for viewers, man sf-frame.5)\n"
             "      --dt DT        timestep (overrides the scene's dt and dt_over_tau_lub)\n"
             "      --force        run even when dt is above the stability limit\n"
-            "  -j, --threads N    OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
+            "  -j, --threads N    OpenMP threads (default: OMP_NUM_THREADS, else the cores the\n"
+            "                     load average leaves idle, at least 1)\n"
             "      --list-effects print the catalogue of flows, integrators and effects, then exit\n" SF_TOOL_COMMON_HELP);
 }
 
@@ -57,6 +58,7 @@ static void list_effects(void)
 
 int main(int argc, char **argv)
 {
+    sf_tool_openmp_passive(argv);
     sf_tool_init("sf-run", argc, argv);
     enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL, OPT_EVERY_TIME, OPT_EVERY_STRAIN };
     static const struct option longopts[] = {
@@ -111,7 +113,7 @@ int main(int argc, char **argv)
     }
     const char *scene_path = optind < argc ? argv[optind] : NULL;
 #ifdef _OPENMP
-    if (threads > 0) omp_set_num_threads((int)threads);
+    omp_set_num_threads(sf_tool_threads(threads));
 #endif
     sf_tool_catch_signals();
 
@@ -165,8 +167,10 @@ int main(int argc, char **argv)
                     eng->dt, eng->dt_limit, eng->limit_name, eng->dt / eng->tau_lub);
     if ((err = sf_engine_start(eng, &frame))) goto fail_early;
     if ((err = sf_frame_history_command(&frame, argc, argv))) goto fail_early;
-    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d, rotation %s", eng->n, eng->dt,
-                   eng->dt / eng->tau_lub, eng->dt_limit, eng->limit_name, eng->threads, eng->rotation ? "on" : "off");
+    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s), rotation %s",
+                   eng->n, eng->dt, eng->dt / eng->tau_lub, eng->dt_limit, eng->limit_name, eng->threads,
+                   getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "libgomp's default",
+                   eng->rotation ? "on" : "off");
 
     long long total = steps;
     double t_end = HUGE_VAL; /* adaptive-dt integrators run by time */
