@@ -261,6 +261,9 @@ static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const c
     double nbd = Ly / w, nbr = b->cfg.n_blocks > 0 ? (double)b->cfg.n_blocks : floor(nbd + 0.5);
     if (nbr < 1 || fabs(nbr * w - Ly) > 1e-9 * Ly)
         return sf_err_set(SF_ERR_USAGE, "%s: block width %g does not divide Ly = %g", what, w, Ly);
+    if (!(nbr <= SF_BIN_MAX_BLOCKS))
+        return sf_err_set(SF_ERR_USAGE, "%s: Ly / block width = %g / %g = %g blocks, more than %g", what, Ly, w, nbr,
+                          (double)SF_BIN_MAX_BLOCKS);
     b->n_blocks = (size_t)nbr;
     b->Vb = f->box[0] * w * f->box[2];
     b->has_stress = sf_frame_f64(f, SF_FIELD_STRESS, 9) != NULL;

@@ -41,6 +41,7 @@ struct sf_fluct_options {
 enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt, double *mean_n);
 
 /* ---- profiles ---- */
+#define SF_BIN_MAX_BLOCKS 100000000L /* blocks along y (--blocks has the same bound) */
 struct sf_bin_config {
     double block_width;   /* [a], must divide Ly (ignored when n_blocks > 0) */
     long n_blocks;        /* > 0: that many blocks, width Ly / n_blocks */

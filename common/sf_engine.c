@@ -245,8 +245,13 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
         char buf[64];
         snprintf(buf, sizeof buf, "%.17g", e->dt);
         if (!strcmp(buf, odt)) {
-            e->origin_step = strtoll(ostep, NULL, 10);
-            e->origin_time = strtod(otime, NULL);
+            int64_t os;
+            double ot;
+            if ((err = sf_frame_meta_i64(frame, "sf.run.origin_step", INT64_MIN, INT64_MAX, &os)) ||
+                (err = sf_frame_meta_f64(frame, "sf.run.origin_time", &ot)))
+                goto fail;
+            e->origin_step = os;
+            e->origin_time = ot;
         }
     }
     *out = e;
@@ -504,6 +509,8 @@ enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame)
 
 enum sf_err sf_engine_step(struct sf_engine *e)
 {
+    if (e->step == INT64_MAX)
+        return sf_err_set(SF_ERR_NUMERIC, "step %lld: the step counter cannot count further", (long long)e->step);
     enum sf_err err = e->integrator->step(e);
     if (err) return err;
     if (e->max_overlap > e->overlap_abort * e->a_small)

@@ -1,5 +1,6 @@
 #include "sf_frame.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -201,6 +202,32 @@ enum sf_err sf_frame_meta_setf(struct sf_frame *f, const char *key, const char *
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
     return sf_frame_meta_set(f, key, buf);
+}
+
+enum sf_err sf_frame_meta_i64(const struct sf_frame *f, const char *key, int64_t min, int64_t max, int64_t *out)
+{
+    const char *v = sf_frame_meta_get(f, key);
+    if (!v) return SF_EOF;
+    char *end;
+    errno = 0;
+    long long x = strtoll(v, &end, 10);
+    if (end == v || *end || errno == ERANGE || x < min || x > max)
+        return sf_err_set(SF_ERR_FORMAT, "metadata %s: expected an integer in [%lld, %lld], got '%.40s'", key, (long long)min,
+                          (long long)max, v);
+    *out = x;
+    return SF_OK;
+}
+
+enum sf_err sf_frame_meta_f64(const struct sf_frame *f, const char *key, double *out)
+{
+    const char *v = sf_frame_meta_get(f, key);
+    if (!v) return SF_EOF;
+    char *end;
+    double x = strtod(v, &end);
+    if (end == v || *end || !isfinite(x))
+        return sf_err_set(SF_ERR_FORMAT, "metadata %s: expected a finite number, got '%.40s'", key, v);
+    *out = x;
+    return SF_OK;
 }
 
 enum sf_err sf_frame_history_append(struct sf_frame *f, const char *line)

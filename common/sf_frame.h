@@ -83,6 +83,12 @@ enum sf_err sf_frame_meta_set(struct sf_frame *f, const char *key, const char *v
 enum sf_err sf_frame_meta_setf(struct sf_frame *f, const char *key, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));
 
+/* A metadata value as a number: SF_OK with *out set, SF_EOF when the key is
+ * absent, SF_ERR_FORMAT (message naming the key) when it is not a number
+ * (in [min, max]). */
+enum sf_err sf_frame_meta_i64(const struct sf_frame *f, const char *key, int64_t min, int64_t max, int64_t *out);
+enum sf_err sf_frame_meta_f64(const struct sf_frame *f, const char *key, double *out);
+
 /* Append "line" to the history (a timestamped command line, see
  * sf_frame_history_command). */
 enum sf_err sf_frame_history_append(struct sf_frame *f, const char *line);

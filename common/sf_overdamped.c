@@ -49,6 +49,7 @@
  * fixed order: results do not depend on the thread count. */
 #include "sf_engine.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -62,6 +63,7 @@ enum { GUESS_PREVIOUS = 0, GUESS_EXTRAPOLATE = 1, GUESS_STAR = 2 };
 #define FIELD_PREV_V "overdamped_previous_velocity"
 #define FIELD_PREV_W "overdamped_previous_angular_velocity"
 #define CHUNK 2048
+#define DT_FLOOR 1e-12 /* the adaptive dt's floor, in units of dt_max */
 
 struct overdamped {
     int method, precond;
@@ -791,6 +793,15 @@ static enum sf_err overdamped_step(struct sf_engine *e)
     enum sf_err err;
     s->step_iterations = 0;
     double dt = choose_dt(e, s);
+    /* the adaptive step's floor: below it the run would crawl (or, once
+     * time + dt == time, never end) */
+    double floor_dt = e->dt_override > 0 ? 0 : DT_FLOOR * s->dt_max;
+    if (!(dt >= floor_dt) || !(e->time + dt > e->time))
+        return sf_err_set(SF_ERR_NUMERIC,
+                          "step %lld: the adaptive dt %g (set by %s) is below its floor %g = %g dt_max, or too short to "
+                          "advance the time %g: the velocities are too large for the step (viscosity too small or forces "
+                          "too large?)",
+                          (long long)e->step, dt, s->dt_by, floor_dt, DT_FLOOR, e->time);
     e->dt = dt;
     const int linear = s->warm == WARM_LINEAR;
     const int first = linear && s->have_prev ? GUESS_EXTRAPOLATE : GUESS_PREVIOUS;
@@ -952,10 +963,23 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     return SF_OK;
 }
 
-static long long meta_ll(const struct sf_frame *f, const char *key)
+/* A restart counter from the frame's metadata (0 when absent). */
+static enum sf_err meta_ll(const struct sf_frame *f, const char *key, long long *out)
 {
-    const char *v = sf_frame_meta_get(f, key);
-    return v ? strtoll(v, NULL, 10) : 0;
+    int64_t v = 0;
+    enum sf_err e = sf_frame_meta_i64(f, key, 0, INT64_MAX, &v);
+    if (e == SF_EOF) v = 0, e = SF_OK;
+    *out = (long long)v;
+    return e;
+}
+
+static enum sf_err meta_num(const struct sf_frame *f, const char *key, double *out)
+{
+    double v = 0;
+    enum sf_err e = sf_frame_meta_f64(f, key, &v);
+    if (e == SF_EOF) v = 0, e = SF_OK;
+    *out = v;
+    return e;
 }
 
 static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *frame, int restart)
@@ -963,27 +987,34 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
     struct overdamped *s = e->integrator_state;
     if (restart) {
         /* e->v, e->omega are the solved velocities at these positions */
-        s->solves = meta_ll(frame, "sf.run.solver_solves");
-        s->total_iterations = meta_ll(frame, "sf.run.solver_iterations_total");
-        s->max_seen = (long)meta_ll(frame, "sf.run.solver_iterations_max");
-        s->last_iterations = (long)meta_ll(frame, "sf.run.solver_iterations");
-        s->step_iterations = (long)meta_ll(frame, "sf.run.solver_iterations_step");
-        s->ic_failures = meta_ll(frame, "sf.run.ic_failures");
-        const char *sh = sf_frame_meta_get(frame, "sf.run.ic_shift");
-        s->ic_shift = sh ? strtod(sh, NULL) : 0;
-        const char *r = sf_frame_meta_get(frame, "sf.run.solver_residual");
-        s->last_residual = r ? strtod(r, NULL) : 0;
+        long long max_seen, last_it, step_it;
+        enum sf_err err;
+        if ((err = meta_ll(frame, "sf.run.solver_solves", &s->solves)) ||
+            (err = meta_ll(frame, "sf.run.solver_iterations_total", &s->total_iterations)) ||
+            (err = meta_ll(frame, "sf.run.solver_iterations_max", &max_seen)) ||
+            (err = meta_ll(frame, "sf.run.solver_iterations", &last_it)) ||
+            (err = meta_ll(frame, "sf.run.solver_iterations_step", &step_it)) ||
+            (err = meta_ll(frame, "sf.run.ic_failures", &s->ic_failures)) ||
+            (err = meta_num(frame, "sf.run.ic_shift", &s->ic_shift)) ||
+            (err = meta_num(frame, "sf.run.solver_residual", &s->last_residual)))
+            return err;
+        if (max_seen > LONG_MAX || last_it > LONG_MAX || step_it > LONG_MAX)
+            return sf_err_set(SF_ERR_FORMAT, "metadata sf.run.solver_iterations*: out of range");
+        s->max_seen = (long)max_seen;
+        s->last_iterations = (long)last_it;
+        s->step_iterations = (long)step_it;
         const char *by = sf_frame_meta_get(frame, "sf.run.dt_by");
         s->dt_by = by && !strcmp(by, "disp_max") ? "disp_max" : by && !strcmp(by, "dt_max") ? "dt_max"
                    : by && !strcmp(by, "strain_max") ? "strain_max"
                    : by && !strcmp(by, "fixed") ? "fixed" : "none";
         /* the time origin of the run is bookkeeping only here (time is summed
          * step by step), but it travels in the metadata: keep it */
-        const char *ostep = sf_frame_meta_get(frame, "sf.run.origin_step");
-        const char *otime = sf_frame_meta_get(frame, "sf.run.origin_time");
-        if (ostep && otime) {
-            e->origin_step = strtoll(ostep, NULL, 10);
-            e->origin_time = strtod(otime, NULL);
+        if (sf_frame_meta_get(frame, "sf.run.origin_step") && sf_frame_meta_get(frame, "sf.run.origin_time")) {
+            int64_t os;
+            if ((err = sf_frame_meta_i64(frame, "sf.run.origin_step", INT64_MIN, INT64_MAX, &os)) ||
+                (err = sf_frame_meta_f64(frame, "sf.run.origin_time", &e->origin_time)))
+                return err;
+            e->origin_step = os;
         }
         /* the warm-start history: U' now from the velocities, the step
          * before from the checkpoint fields */
@@ -991,11 +1022,12 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         remember(e, s, 0, 0);
         const double *pv = sf_frame_f64(frame, FIELD_PREV_V, 3);
         const double *pw = e->rotation ? sf_frame_f64(frame, FIELD_PREV_W, 3) : NULL;
-        const char *pdt = sf_frame_meta_get(frame, "sf.run.previous_dt");
-        if (pv && (pw || !e->rotation) && pdt) {
+        double pdt;
+        if ((err = meta_num(frame, "sf.run.previous_dt", &pdt))) return err;
+        if (pv && (pw || !e->rotation) && sf_frame_meta_get(frame, "sf.run.previous_dt")) {
             memcpy(s->prev, pv, 3 * e->n * sizeof *s->prev);
             if (pw) memcpy(s->prev + 3 * e->n, pw, 3 * e->n * sizeof *s->prev);
-            s->last_dt = strtod(pdt, NULL);
+            s->last_dt = pdt;
             s->have_prev = s->last_dt > 0;
         }
         e->dt = choose_dt(e, s); /* the next step's dt: what sf-run sizes --strain/--time with */

@@ -246,7 +246,7 @@ int main(int argc, char **argv)
     sf_frame_init(&f);
     char *history = NULL, *frame_scene = NULL;
     size_t realization = 0, total = 0;
-    int interrupted = 0;
+    int interrupted = 0; /* 1 + the input being read when interrupted */
     double rate = NAN, t_start = sf_tool_now();
     for (int in = 0; in < n_inputs && !e && !interrupted; in++) {
         struct sf_source *src = NULL;
@@ -254,7 +254,7 @@ int main(int argc, char **argv)
         if (e) break;
         size_t index = 0, used = 0;
         for (;;) {
-            if (sf_tool_interrupted()) { interrupted = 1; break; }
+            if (sf_tool_interrupted()) { interrupted = in + 1; break; }
             e = sf_source_next(src, &f);
             if (e == SF_EOF) { e = SF_OK; break; }
             if (e) break;
@@ -294,6 +294,14 @@ int main(int argc, char **argv)
         e = sf_bin_table_meta(&t, "skip", buf);
         snprintf(buf, sizeof buf, "%.17g", skip_strain);
         if (!e) e = sf_bin_table_meta(&t, "skip_strain", buf);
+        if (!e && interrupted) {
+            /* a table from part of the frames must say so */
+            char why[600];
+            snprintf(why, sizeof why, "interrupted after %zu frames, in input %d of %d (%.400s): averages over those frames only",
+                     total, interrupted, n_inputs, inputs[interrupted - 1]);
+            e = sf_bin_table_meta(&t, "partial", why);
+            if (!e) sf_log_warn("%s", why);
+        }
         for (int in = 0; !e && in < n_inputs; in++) e = sf_bin_table_meta(&t, "input", inputs[in]);
         const char *sc = scene_text ? scene_text : frame_scene;
         if (!e && sc) e = sf_bin_table_meta(&t, "scene", sc);

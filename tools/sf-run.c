@@ -178,11 +178,24 @@ int main(int argc, char **argv)
             }
             t = strain / g;
         }
-        total = (long long)ceil(t / eng->dt * (1 - 1e-12));
+        /* adaptive: dt <= dt_max = eng->dt, so this is the fewest steps the run takes */
+        double n_steps = ceil(t / eng->dt * (1 - 1e-12));
+        if (!(n_steps <= (double)(1LL << 62))) {
+            err = sf_err_set(SF_ERR_USAGE, "%s: %g / dt = %g steps (dt = %g), more than 2^62", strain >= 0 ? "--strain" : "--time",
+                             strain >= 0 ? strain : run_time, n_steps, eng->dt);
+            goto fail_early;
+        }
+        total = (long long)n_steps;
         if (eng->adaptive_dt) {
             t_end = eng->time + t;
             total = 1LL << 62;
         }
+    }
+
+    if (!eng->adaptive_dt && total > INT64_MAX - eng->step) {
+        err = sf_err_set(SF_ERR_USAGE, "%s: step %lld + %lld steps overflows the step counter", src_name, (long long)eng->step,
+                         total);
+        goto fail_early;
     }
 
     double every_t = every_time; /* [time] frames when the time crosses a multiple (0: off) */
