@@ -556,7 +556,10 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     if ((err = sf_frame_meta_setf(fr, "sf.run.dt", "%.17g", e->dt))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.tau_lub", "%.17g", e->tau_lub))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.dt_over_tau_lub", "%.17g", e->dt / e->tau_lub))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.dt_limit", "%.17g", e->dt_limit))) return err;
+    /* (no header carries a non-finite number: no limit is "none") */
+    if ((err = isfinite(e->dt_limit) ? sf_frame_meta_setf(fr, "sf.run.dt_limit", "%.17g", e->dt_limit)
+                                     : sf_frame_meta_set(fr, "sf.run.dt_limit", "none")))
+        return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.dt_limit_by", "%s", e->limit_name))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.origin_step", "%lld", (long long)e->origin_step))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.origin_time", "%.17g", e->origin_time))) return err;

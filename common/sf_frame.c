@@ -194,6 +194,23 @@ enum sf_err sf_frame_meta_set(struct sf_frame *f, const char *key, const char *v
     return SF_OK;
 }
 
+/* Whether a word of s reads as a non-finite number (nan, -inf, ...). */
+static int nonfinite_word(const char *s)
+{
+    while (*s) {
+        while (*s == ' ' || *s == '\t') s++;
+        const char *w = s;
+        while (*s && *s != ' ' && *s != '\t') s++;
+        if (s > w) {
+            char word[32], *end;
+            snprintf(word, sizeof word, "%.*s", (int)(s - w < 31 ? s - w : 31), w);
+            double v = strtod(word, &end);
+            if (end != word && !*end && !isfinite(v) && (strchr(word, 'n') || strchr(word, 'N'))) return 1;
+        }
+    }
+    return 0;
+}
+
 enum sf_err sf_frame_meta_setf(struct sf_frame *f, const char *key, const char *fmt, ...)
 {
     char buf[256];
@@ -201,6 +218,8 @@ enum sf_err sf_frame_meta_setf(struct sf_frame *f, const char *key, const char *
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+    /* a header never carries a non-finite number */
+    if (nonfinite_word(buf)) return sf_err_set(SF_ERR_NUMERIC, "metadata %s: '%s' is not a finite number: not written", key, buf);
     return sf_frame_meta_set(f, key, buf);
 }
 
@@ -272,27 +291,110 @@ enum sf_err sf_frame_set_scene(struct sf_frame *f, const char *scene_text)
     return SF_OK;
 }
 
+int sf_frame_is_word(const char *s, size_t max)
+{
+    size_t n = 0;
+    for (; s[n]; n++) {
+        unsigned char c = (unsigned char)s[n];
+        if (c <= ' ' || c == 0x7f) return 0;
+    }
+    return n > 0 && n < max;
+}
+
+int sf_frame_is_key(const char *k)
+{
+    if (!*k) return 0;
+    for (; *k; k++)
+        if (!((*k >= 'a' && *k <= 'z') || (*k >= 'A' && *k <= 'Z') || (*k >= '0' && *k <= '9') || *k == '_' || *k == '.' ||
+              *k == '-'))
+            return 0;
+    return 1;
+}
+
+static int cmp_id(const void *a, const void *b)
+{
+    const int64_t *x = a, *y = b;
+    return (x[0] > y[0]) - (x[0] < y[0]);
+}
+
+/* Particles with the same id: 1 and the two indices, or 0 (-1 out of memory). */
+static int duplicate_id(const struct sf_frame *f, const struct sf_field *fl, size_t *first, size_t *second, int64_t *id)
+{
+    size_t n = f->n_particles;
+    if (n < 2) return 0;
+    int64_t *pairs = malloc(2 * n * sizeof *pairs); /* (id, index) */
+    if (!pairs) return -1;
+    for (size_t i = 0; i < n; i++) {
+        pairs[2 * i] = fl->dtype == SF_DTYPE_I32 ? ((const int32_t *)fl->data)[i] : ((const int64_t *)fl->data)[i];
+        pairs[2 * i + 1] = (int64_t)i;
+    }
+    qsort(pairs, n, 2 * sizeof *pairs, cmp_id);
+    int found = 0;
+    for (size_t i = 1; i < n && !found; i++)
+        if (pairs[2 * i] == pairs[2 * i - 2]) {
+            size_t a = (size_t)pairs[2 * i - 1], b = (size_t)pairs[2 * i + 1];
+            *first = a < b ? a : b;
+            *second = a < b ? b : a;
+            *id = pairs[2 * i];
+            found = 1;
+        }
+    free(pairs);
+    return found;
+}
+
 enum sf_err sf_frame_validate(const struct sf_frame *f, const char *what)
 {
     for (int d = 0; d < 3; d++)
         if (!(f->box[d] > 0) || !isfinite(f->box[d]))
-            return sf_err_set(SF_ERR_FORMAT, "%s: box edge %d is %g, expected a positive number", what, d, f->box[d]);
+            return sf_err_set(SF_ERR_FORMAT, "%s: box edge %d is %g, expected a finite positive number", what, d, f->box[d]);
+    double volume = f->box[0] * f->box[1] * f->box[2];
+    if (!(volume > 0) || !isfinite(volume))
+        return sf_err_set(SF_ERR_FORMAT, "%s: the box volume %g x %g x %g is not a finite positive number", what, f->box[0],
+                          f->box[1], f->box[2]);
     if (!isfinite(f->time) || !isfinite(f->le_offset) || !isfinite(f->shear_rate))
         return sf_err_set(SF_ERR_FORMAT, "%s: time, offset or shear rate is not finite", what);
+    for (size_t k = 0; k < f->n_meta; k++)
+        if (!sf_frame_is_key(f->meta[k].key))
+            return sf_err_set(SF_ERR_FORMAT, "%s: metadata key '%.80s' is not a word (letters, digits, _ . -)", what,
+                              f->meta[k].key);
+    const struct sf_field *ids = NULL;
     for (size_t k = 0; k < f->n_fields; k++) {
         const struct sf_field *fl = &f->fields[k];
+        if (!sf_frame_is_word(fl->name, SF_NAME_MAX) || (fl->unit[0] && !sf_frame_is_word(fl->unit, SF_UNIT_MAX)))
+            return sf_err_set(SF_ERR_FORMAT, "%s: field name '%.80s' or its unit '%.80s' is not one word of at most %d characters",
+                              what, fl->name, fl->unit, SF_NAME_MAX - 1);
+        if (fl->n_components < 1 || fl->n_components > SF_MAX_COMPONENTS)
+            return sf_err_set(SF_ERR_FORMAT, "%s: field '%s' has %d components, expected 1 to %d", what, fl->name,
+                              fl->n_components, SF_MAX_COMPONENTS);
+        for (size_t j = 0; j < k; j++)
+            if (!strcmp(f->fields[j].name, fl->name))
+                return sf_err_set(SF_ERR_FORMAT, "%s: field '%s' appears twice", what, fl->name);
+        if (!strcmp(fl->name, SF_FIELD_ID) && fl->n_components == 1 && fl->dtype != SF_DTYPE_F64) ids = fl;
         if (fl->dtype != SF_DTYPE_F64) continue;
         const double *v = fl->data;
         size_t m = f->n_particles * (size_t)fl->n_components;
         for (size_t i = 0; i < m; i++)
             if (!isfinite(v[i]))
-                return sf_err_set(SF_ERR_NUMERIC, "%s: field '%s' of particle %zu is not finite", what, fl->name,
-                                  i / (size_t)fl->n_components);
+                return sf_err_set(SF_ERR_NUMERIC, "%s: particle %zu: field '%s' component %zu is %g, expected a finite number",
+                                  what, i / (size_t)fl->n_components, fl->name, i % (size_t)fl->n_components, v[i]);
     }
     const double *r = sf_frame_f64(f, SF_FIELD_RADIUS, 1);
-    for (size_t i = 0; r && i < f->n_particles; i++)
+    double sum = 0;
+    for (size_t i = 0; r && i < f->n_particles; i++) {
         if (!(r[i] > 0))
             return sf_err_set(SF_ERR_FORMAT, "%s: particle %zu has radius %g, expected > 0", what, i, r[i]);
+        sum += r[i] * r[i] * r[i];
+    }
+    double phi = 4.0 / 3.0 * M_PI * sum / volume;
+    if (r && f->n_particles > 0 && !(phi <= SF_PHI_MAX))
+        return sf_err_set(SF_ERR_FORMAT,
+                          "%s: volume fraction %g is not plausible (expected at most %g: radii or box in other units?)", what,
+                          phi, SF_PHI_MAX);
+    size_t a, b;
+    int64_t id;
+    int dup = ids ? duplicate_id(f, ids, &a, &b, &id) : 0;
+    if (dup < 0) return sf_err_set(SF_ERR_NOMEM, "%s: out of memory checking ids", what);
+    if (dup) return sf_err_set(SF_ERR_FORMAT, "%s: particles %zu and %zu have the same id %lld", what, a, b, (long long)id);
     return SF_OK;
 }
 

@@ -26,6 +26,8 @@ enum sf_dtype { SF_DTYPE_F64 = 0, SF_DTYPE_I32, SF_DTYPE_I64 };
 
 #define SF_NAME_MAX 64
 #define SF_UNIT_MAX 64
+#define SF_MAX_COMPONENTS 64 /* per-particle components of one field */
+#define SF_PHI_MAX 1.0       /* a volume fraction above this is refused as implausible */
 
 struct sf_field {
     char name[SF_NAME_MAX];
@@ -96,9 +98,17 @@ enum sf_err sf_frame_history_append(struct sf_frame *f, const char *line);
 enum sf_err sf_frame_history_command(struct sf_frame *f, int argc, char **argv);
 enum sf_err sf_frame_set_scene(struct sf_frame *f, const char *scene_text);
 
-/* Checks internal consistency: positive box, finite values, radius > 0.
- * `what` names the source for the message. */
+/* The one validation of every frame a tool reads (sf_source_next) or is
+ * given: a finite positive box, finite time, offset and shear rate, every
+ * f64 value finite, radius > 0, a plausible volume fraction (<= SF_PHI_MAX),
+ * unique ids, field names, units and metadata keys the stream can carry,
+ * 1 to SF_MAX_COMPONENTS components. `what` names the frame ("FILE: frame K");
+ * the message adds the particle. */
 enum sf_err sf_frame_validate(const struct sf_frame *f, const char *what);
+/* Non-empty, no blanks or control characters, shorter than max. */
+int sf_frame_is_word(const char *s, size_t max);
+/* A header/metadata key: letters, digits and _ . - */
+int sf_frame_is_key(const char *k);
 
 /* Volume fraction sum (4/3) pi r^3 / V (needs radius). */
 double sf_frame_volume_fraction(const struct sf_frame *f);

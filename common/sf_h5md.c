@@ -17,12 +17,16 @@
  * percent-encoded. */
 #include "sf_io.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <hdf5.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #ifndef SF_VERSION
 #define SF_VERSION "unknown"
@@ -30,6 +34,12 @@
 
 #define PARTICLES "/particles/all"
 #define SCALAR_CHUNK 256
+/* Reading: a dataset may declare at most this many times the bytes it
+ * stores (deflate's largest ratio is 1032:1), plus a little, so that a small
+ * file cannot make a reader allocate more than the file can hold. */
+#define MAX_COMPRESSION 1032.0
+#define DECLARED_SLACK 1048576.0
+#define MAX_SCALAR_AXIS_ROWS (1u << 24) /* rows of an element whose step is a scalar interval */
 
 static void quiet_hdf5(void)
 {
@@ -177,7 +187,9 @@ enum { OBS_BOUNDARY, OBS_OFFSET, OBS_RATE, OBS_META, PAR_SCENE, PAR_HISTORY, N_E
 
 struct sf_h5md_writer {
     hid_t file;
-    char *path;
+    char *path;              /* the name messages use */
+    char *disk;              /* the file on disk */
+    int in_memory;           /* not yet on disk: the file is in memory until its first flush */
     size_t n_frames;
     size_t n_particles;
     hid_t string;            /* variable-length UTF-8 string type */
@@ -207,6 +219,10 @@ static hid_t extendible(hid_t loc, const char *name, hid_t type, int rank, const
     hid_t space = H5Screate_simple(rank, dims, maxdims);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, rank, chunk);
+    /* a checksum per chunk, so that silent corruption is detected on reading
+     * (HDF5 filters cannot apply to variable-length strings) */
+    if (H5Tis_variable_str(type) <= 0) H5Pset_fletcher32(dcpl);
+    H5Pset_obj_track_times(dcpl, 0);
     hid_t d = H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
     H5Pclose(dcpl);
     H5Sclose(space);
@@ -266,17 +282,164 @@ static int elem_append(struct elem *e, int64_t step, double time, const void *da
 
 static enum sf_err werr(const struct sf_h5md_writer *w, const char *what)
 {
-    return sf_err_set(SF_ERR_IO, "%s: frame %zu: cannot write %s (HDF5 error)", w->path, w->n_frames, what);
+    return sf_err_set(SF_ERR_IO, "%s: frame %zu: cannot write %s (HDF5 error%s%s)", w->path, w->n_frames, what,
+                      errno ? ": " : "", errno ? strerror(errno) : "");
+}
+
+/* (errno, when HDF5 leaves it, is the write's) */
+static enum sf_err flush_error(const struct sf_h5md_writer *w)
+{
+    return sf_err_set(SF_ERR_IO, "%s: write failed%s%s (HDF5 flush)", w->path, errno ? ": " : "", errno ? strerror(errno) : "");
+}
+
+/* Room on disk before a flush. HDF5 writes the file's new end of allocation
+ * into the superblock and refuses to open a file shorter than that, so a
+ * flush that ran out of space half-way would leave a file no one can open.
+ * The room reserved first (the end of allocation now, plus the metadata
+ * cache: a flush allocates at most for what it writes), a full disk fails
+ * here and the file stays as of its last flush. The slack goes at close
+ * (trim). */
+static enum sf_err reserve(const struct sf_h5md_writer *w)
+{
+    haddr_t eoa = 0;
+    size_t max_size = 0, min_clean = 0, cur_size = 0;
+    int n_entries = 0;
+    if (H5Fget_eoa(w->file, &eoa) < 0 || eoa == 0) return SF_OK; /* nothing to go by */
+    H5Fget_mdc_size(w->file, &max_size, &min_clean, &cur_size, &n_entries);
+    int fd = open(w->disk, O_WRONLY | O_CLOEXEC);
+    if (fd < 0) return sf_err_set(SF_ERR_IO, "%s: cannot open: %s", w->path, strerror(errno));
+    double want = (double)eoa + (double)cur_size;
+    int r = posix_fallocate(fd, 0, (off_t)want);
+    close(fd);
+    if (r == 0 || r == EINVAL || r == EOPNOTSUPP) return SF_OK;
+    return sf_err_set(SF_ERR_IO, "%s: write failed: %s (no room for the next %.0f bytes of the HDF5 file)", w->path,
+                      strerror(r), want);
+}
+
+/* After the close: the file ends where HDF5's allocation does. */
+static void trim(const char *path)
+{
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    haddr_t eoa = 0;
+    int ok = f >= 0 && H5Fget_eoa(f, &eoa) >= 0 && eoa > 0;
+    if (f >= 0) H5Fclose(f);
+    struct stat st;
+    if (ok && stat(path, &st) == 0 && (double)st.st_size > (double)eoa && truncate(path, (off_t)eoa) != 0) { /* slack stays */ }
+}
+
+/* File access for the file on disk. A writer killed (or stopped by a full
+ * disk) leaves the file as of its last flush: no metadata is written between
+ * flushes (no cache evictions), and appending frames frees no file space that
+ * a later allocation could reuse (chunks keep their size, Fletcher32 being
+ * the only filter), so nothing written after a flush overwrites what that
+ * flush's metadata points to. (The default file space strategy keeps the
+ * version 0 superblock that every HDF5 reads.) */
+static hid_t disk_access(void)
+{
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5AC_cache_config_t mdc;
+    mdc.version = H5AC__CURR_CACHE_CONFIG_VERSION;
+    if (H5Pget_mdc_config(fapl, &mdc) >= 0) {
+        mdc.incr_mode = H5C_incr__off;
+        mdc.flash_incr_mode = H5C_flash_incr__off;
+        mdc.decr_mode = H5C_decr__off;
+        mdc.evictions_enabled = 0;
+        H5Pset_mdc_config(fapl, &mdc);
+    }
+    return fapl;
+}
+
+static int elem_reopen(struct elem *e, hid_t file, const char *group)
+{
+    e->group = H5Gopen2(file, group, H5P_DEFAULT);
+    if (e->group < 0) return 0;
+    e->step = H5Dopen2(e->group, "step", H5P_DEFAULT);
+    e->time = H5Dopen2(e->group, "time", H5P_DEFAULT);
+    e->value = H5Dopen2(e->group, "value", H5P_DEFAULT);
+    return e->step >= 0 && e->time >= 0 && e->value >= 0;
+}
+
+/* The in-memory file goes to disk in one write; the writer carries on with
+ * the file on disk. */
+static enum sf_err go_to_disk(struct sf_h5md_writer *w)
+{
+    errno = 0;
+    if (H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) return flush_error(w);
+    ssize_t size = H5Fget_file_image(w->file, NULL, 0);
+    unsigned char *image = size > 0 ? malloc((size_t)size) : NULL;
+    if (!image || H5Fget_file_image(w->file, image, (size_t)size) != size) {
+        free(image);
+        return sf_err_set(SF_ERR_IO, "%s: cannot take the HDF5 file image", w->path);
+    }
+    /* the groups each element lives in, to open them again */
+    size_t n = 1 + N_EXTRA + w->n_fields;
+    char (*where)[512] = calloc(n, sizeof *where);
+    struct elem **all = calloc(n, sizeof *all);
+    enum sf_err e = SF_OK;
+    if (!where || !all) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto done; }
+    all[0] = &w->box;
+    for (int i = 0; i < N_EXTRA; i++) all[1 + i] = &w->extra[i];
+    for (size_t k = 0; k < w->n_fields; k++) all[1 + N_EXTRA + k] = &w->fields[k];
+    for (size_t i = 0; i < n; i++)
+        if (all[i]->group > 0 && H5Iget_name(all[i]->group, where[i], sizeof where[i]) <= 0) where[i][0] = '\0';
+    int fd = open(w->disk, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) { e = sf_err_set(SF_ERR_IO, "%s: cannot open: %s", w->path, strerror(errno)); goto done; }
+    int r = posix_fallocate(fd, 0, (off_t)size); /* room first: the file is whole or empty */
+    if (r && r != EINVAL && r != EOPNOTSUPP) {
+        e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, strerror(r));
+        if (ftruncate(fd, 0) != 0) { /* nothing more to do */ }
+        close(fd);
+        goto done;
+    }
+    for (size_t done = 0; done < (size_t)size;) {
+        ssize_t k = write(fd, image + done, (size_t)size - done);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) { e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, k < 0 ? strerror(errno) : "no progress"); break; }
+        done += (size_t)k;
+    }
+    if (close(fd) != 0 && !e) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, strerror(errno));
+    if (e) goto done;
+    for (size_t i = 0; i < n; i++) elem_close(all[i]);
+    H5Fclose(w->file);
+    w->in_memory = 0;
+    hid_t fapl = disk_access();
+    w->file = H5Fopen(w->disk, H5F_ACC_RDWR, fapl);
+    H5Pclose(fapl);
+    if (w->file < 0) { e = sf_err_set(SF_ERR_IO, "%s: cannot open the HDF5 file again", w->path); goto done; }
+    for (size_t i = 0; i < n; i++)
+        if (where[i][0] && !elem_reopen(all[i], w->file, where[i])) {
+            e = sf_err_set(SF_ERR_IO, "%s: cannot open %s again", w->path, where[i]);
+            break;
+        }
+done:
+    free(image);
+    free(where);
+    free(all);
+    return e;
 }
 
 enum sf_err sf_h5md_create(struct sf_h5md_writer **out, const char *path)
 {
+    return sf_h5md_create_named(out, path, path);
+}
+
+enum sf_err sf_h5md_create_named(struct sf_h5md_writer **out, const char *path, const char *name)
+{
     quiet_hdf5();
     struct sf_h5md_writer *w = calloc(1, sizeof *w);
-    if (!w || !(w->path = strdup(path))) { free(w); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
-    w->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (!w || !(w->path = strdup(name))) { free(w); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
+    if (!(w->disk = strdup(path))) { free(w->path); free(w); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
+    /* Until its first flush the file is built in memory and then written in
+     * one piece, so that the file on disk is a valid HDF5 file (or empty) at
+     * every moment; see disk_access() for after. */
+    hid_t fapl = disk_access();
+    H5Pset_fapl_core(fapl, 1 << 20, 0);
+    w->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    w->in_memory = 1;
+    H5Pclose(fapl);
     if (w->file < 0) {
-        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot create HDF5 file", path);
+        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot create HDF5 file", name);
+        free(w->disk);
         free(w->path);
         free(w);
         return e;
@@ -297,7 +460,7 @@ enum sf_err sf_h5md_create(struct sf_h5md_writer **out, const char *path)
     if (h5md >= 0) H5Gclose(h5md);
     *out = w;
     if (!ok) {
-        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot write the /h5md group", path);
+        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot write the /h5md group", name);
         sf_h5md_close(w);
         *out = NULL;
         return e;
@@ -405,6 +568,11 @@ static char *meta_text(const struct sf_frame *f)
 enum sf_err sf_h5md_write(struct sf_h5md_writer *w, const struct sf_frame *f)
 {
     enum sf_err e;
+    if (!isfinite(f->time) || !isfinite(f->le_offset) || !isfinite(f->shear_rate) || !isfinite(f->box[0]) ||
+        !isfinite(f->box[1]) || !isfinite(f->box[2]))
+        return sf_err_set(SF_ERR_NUMERIC, "%s: frame %zu: time, box, offset or shear rate is not finite: not written", w->path,
+                          w->n_frames);
+    errno = 0; /* a write error's errno is then the message's */
     if (w->n_frames == 0) {
         if ((e = layout(w, f))) return e;
     } else {
@@ -443,20 +611,43 @@ enum sf_err sf_h5md_write(struct sf_h5md_writer *w, const struct sf_frame *f)
 
 enum sf_err sf_h5md_flush(struct sf_h5md_writer *w)
 {
-    if (H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) return sf_err_set(SF_ERR_IO, "%s: cannot flush HDF5 file", w->path);
+    if (w->in_memory) return go_to_disk(w);
+    enum sf_err e = reserve(w);
+    if (e) return e;
+    errno = 0;
+    if (H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) return flush_error(w);
     return SF_OK;
+}
+
+void sf_h5md_abandon(struct sf_h5md_writer *w)
+{
+    /* no close: that would flush, and a flush that fails half-way can spoil
+     * the file's last good state; the handles go with the process (sf tools
+     * tell HDF5 not to close files at exit: sf_tool_init) */
+    if (!w) return;
+    free(w->fields);
+    free(w->disk);
+    free(w->path);
+    free(w);
 }
 
 enum sf_err sf_h5md_close(struct sf_h5md_writer *w)
 {
     if (!w) return SF_OK;
+    enum sf_err e = SF_OK;
+    /* flushed first: when that fails the file is left as it is, not closed */
+    if (w->file >= 0 && w->in_memory) e = go_to_disk(w);
+    else if (w->file >= 0 && !(e = reserve(w)) && (errno = 0, H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0))
+        e = flush_error(w);
+    if (e) { sf_h5md_abandon(w); return e; }
     elem_close(&w->box);
     for (int i = 0; i < N_EXTRA; i++) elem_close(&w->extra[i]);
     for (size_t k = 0; k < w->n_fields; k++) elem_close(&w->fields[k]);
     free(w->fields);
     if (w->string > 0) H5Tclose(w->string);
-    enum sf_err e = SF_OK;
     if (w->file >= 0 && H5Fclose(w->file) < 0) e = sf_err_set(SF_ERR_IO, "%s: cannot close HDF5 file (write failed)", w->path);
+    if (!e) trim(w->disk);
+    free(w->disk);
     free(w->path);
     free(w);
     return e;
@@ -474,6 +665,8 @@ struct relem {
     double *times;
     size_t n_rows;
     size_t cursor;       /* last row matched, to search from */
+    double declared, stored; /* [bytes] the dataset's extent and what the file holds of it */
+    hsize_t chunk0;          /* rows per chunk (0: not chunked) */
     /* fields */
     char name[SF_NAME_MAX];
     enum sf_dtype dtype;
@@ -490,6 +683,7 @@ struct sf_h5md_reader {
     struct relem extra[N_EXTRA];  /* value < 0 when absent */
     struct relem *fields;
     size_t n_fields;
+    int own;                      /* written by sf: every element has a row per frame */
 };
 
 static void relem_close(struct relem *e)
@@ -508,6 +702,8 @@ static enum sf_err rerr(const struct sf_h5md_reader *r, const char *fmt, const c
     return sf_err_set(SF_ERR_FORMAT, "%s: %s", r->path, msg);
 }
 
+static int declared_fits(hid_t d, int rank, const hsize_t *dims, double *declared_out, double *stored_out);
+
 /* Read a 1-d step or time dataset (or a scalar with an "offset" attribute,
  * which H5MD allows for fixed intervals) into n values as double or int64. */
 static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, void **out)
@@ -521,8 +717,13 @@ static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, v
     hsize_t dims[1] = {0};
     int ok = 0;
     size_t width = as_int ? sizeof(int64_t) : sizeof(double);
-    void *v = calloc(n_rows ? n_rows : 1, width);
     hid_t mt = as_int ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
+    /* rows a scalar interval spans are bounded by nothing in the file; a
+     * 1-d axis by what it stores */
+    int sized = rank == 0 ? n_rows <= MAX_SCALAR_AXIS_ROWS
+                          : rank == 1 && H5Sget_simple_extent_dims(s, dims, NULL) == 1 && dims[0] >= n_rows &&
+                                declared_fits(d, 1, dims, NULL, NULL);
+    void *v = sized ? calloc(n_rows ? n_rows : 1, width) : NULL;
     if (v && rank == 0) {
         double interval = 0, offset = 0;
         int64_t iinterval = 0, ioffset = 0;
@@ -533,18 +734,18 @@ static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, v
             if (a >= 0) H5Aclose(a);
         }
         for (size_t k = 0; ok && k < n_rows; k++) {
-            if (as_int) ((int64_t *)v)[k] = ioffset + (int64_t)k * iinterval;
+            int64_t step;
+            if (as_int && (__builtin_mul_overflow((int64_t)k, iinterval, &step) || __builtin_add_overflow(step, ioffset, &step)))
+                ok = 0;
+            else if (as_int) ((int64_t *)v)[k] = step;
             else ((double *)v)[k] = offset + (double)k * interval;
         }
     } else if (v && rank == 1) {
-        H5Sget_simple_extent_dims(s, dims, NULL);
-        if (dims[0] >= n_rows) {
-            hsize_t start = 0, count = n_rows;
-            hid_t ms = H5Screate_simple(1, &count, NULL);
-            ok = n_rows == 0 || (H5Sselect_hyperslab(s, H5S_SELECT_SET, &start, NULL, &count, NULL) >= 0 &&
-                                 H5Dread(d, mt, ms, s, H5P_DEFAULT, v) >= 0);
-            H5Sclose(ms);
-        }
+        hsize_t start = 0, count = n_rows;
+        hid_t ms = H5Screate_simple(1, &count, NULL);
+        ok = n_rows == 0 || (H5Sselect_hyperslab(s, H5S_SELECT_SET, &start, NULL, &count, NULL) >= 0 &&
+                             H5Dread(d, mt, ms, s, H5P_DEFAULT, v) >= 0);
+        H5Sclose(ms);
     }
     H5Sclose(s);
     H5Dclose(d);
@@ -553,8 +754,33 @@ static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, v
     return 1;
 }
 
+/* Whether the extent dataset d declares (rank, dims) can come from the bytes
+ * it stores; *declared and *stored say how many. */
+static int declared_fits(hid_t d, int rank, const hsize_t *dims, double *declared_out, double *stored_out)
+{
+    hid_t t = H5Dget_type(d);
+    size_t size = t >= 0 ? H5Tget_size(t) : 0;
+    if (t >= 0) H5Tclose(t);
+    double declared = (double)size, stored = (double)H5Dget_storage_size(d);
+    for (int i = 0; i < rank; i++) declared *= (double)dims[i];
+    if (declared_out) *declared_out = declared;
+    if (stored_out) *stored_out = stored;
+    double ratio = 1;
+    hid_t dcpl = H5Dget_create_plist(d);
+    int nf = dcpl >= 0 ? H5Pget_nfilters(dcpl) : 0;
+    for (int i = 0; i < nf; i++) {
+        unsigned flags, conf;
+        size_t nv = 0;
+        H5Z_filter_t id = H5Pget_filter2(dcpl, (unsigned)i, &flags, &nv, NULL, 0, NULL, &conf);
+        if (id != H5Z_FILTER_FLETCHER32 && id != H5Z_FILTER_SHUFFLE) ratio = MAX_COMPRESSION;
+    }
+    if (dcpl >= 0) H5Pclose(dcpl);
+    return declared <= ratio * stored + DECLARED_SLACK;
+}
+
 /* Open element `name` under loc: a group with value (+ step, time) or a
- * plain dataset (fixed). Returns 1 if opened, 0 if absent, -1 if malformed. */
+ * plain dataset (fixed). Returns 1 if opened, 0 if absent, -1 if malformed,
+ * -2 if it declares more data than the file holds (e->declared, e->stored). */
 static int relem_open(struct relem *e, hid_t loc, const char *name)
 {
     memset(e, 0, sizeof *e);
@@ -586,6 +812,20 @@ static int relem_open(struct relem *e, hid_t loc, const char *name)
     int ok = e->rank >= 0 && e->rank <= 3;
     if (ok) H5Sget_simple_extent_dims(s, e->dims, NULL);
     H5Sclose(s);
+    if (ok && !declared_fits(e->value, e->rank, e->dims, &e->declared, &e->stored)) {
+        double declared = e->declared, stored = e->stored;
+        if (group >= 0) H5Gclose(group);
+        relem_close(e);
+        e->declared = declared;
+        e->stored = stored;
+        return -2;
+    }
+    if (ok && e->rank >= 1) {
+        hid_t dcpl = H5Dget_create_plist(e->value);
+        hsize_t cd[3] = {0, 0, 0};
+        if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 3, cd) == e->rank) e->chunk0 = cd[0];
+        if (dcpl >= 0) H5Pclose(dcpl);
+    }
     if (ok && !e->fixed) {
         ok = e->rank >= 1;
         e->n_rows = ok ? (size_t)e->dims[0] : 0;
@@ -671,6 +911,13 @@ static int relem_read_string(const struct relem *e, long row, char **out)
 
 struct collect { struct sf_h5md_reader *r; enum sf_err err; };
 
+/* relem_open's -2: refused before allocating anything. */
+static enum sf_err too_big(const struct sf_h5md_reader *r, const char *where, const struct relem *e)
+{
+    return sf_err_set(SF_ERR_FORMAT, "%s: '%s' declares %.4g bytes of data but the file holds %.4g bytes of it: refused", r->path,
+                      where, e->declared, e->stored);
+}
+
 #if H5_VERSION_GE(1, 12, 0)
 typedef H5L_info2_t link_info;
 #define ITERATE H5Literate2
@@ -688,6 +935,12 @@ static herr_t collect_field(hid_t loc, const char *link, const link_info *info, 
     struct relem e;
     int k = relem_open(&e, loc, link);
     if (k == 0) return 0;
+    if (k == -2) {
+        char where[600];
+        snprintf(where, sizeof where, "/particles/all/%.500s", link);
+        c->err = too_big(r, where, &e);
+        return -1;
+    }
     if (k < 0) { c->err = rerr(r, "element '/particles/all/%s' is malformed (value, step or time unreadable)", link); return -1; }
     /* per-particle data: [F,N], [F,N,C] or fixed [N], [N,C] */
     int first = e.fixed ? 0 : 1;
@@ -702,8 +955,17 @@ static herr_t collect_field(hid_t loc, const char *link, const link_info *info, 
     }
     decode_name(link, e.name, sizeof e.name);
     e.dtype = cls == H5T_FLOAT ? SF_DTYPE_F64 : size <= 4 ? SF_DTYPE_I32 : SF_DTYPE_I64;
-    e.n_components = e.rank - first == 2 ? (int)e.dims[first + 1] : 1;
-    if (e.n_components < 1) { relem_close(&e); return 0; }
+    hsize_t comps = e.rank - first == 2 ? e.dims[first + 1] : 1;
+    if (comps < 1) { relem_close(&e); return 0; }
+    /* what the stream can carry, so that what this reader accepts every tool can pass on */
+    if (comps > SF_MAX_COMPONENTS || !sf_frame_is_word(e.name, SF_NAME_MAX) || strlen(link) >= 3 * SF_NAME_MAX) {
+        relem_close(&e);
+        c->err = rerr(r, "element '/particles/all/%.100s' has a name that is not one word of at most 63 characters, or more "
+                         "than 64 components",
+                      link);
+        return -1;
+    }
+    e.n_components = (int)comps;
     size_t n = (size_t)e.dims[first];
     if (r->n_fields > 0 && n != r->n_particles) {
         relem_close(&e);
@@ -733,6 +995,36 @@ void sf_h5md_close_read(struct sf_h5md_reader *r)
     free(r);
 }
 
+static void torn_tail(const struct sf_h5md_reader *r, size_t first, const char *why)
+{
+    char which[64];
+    if (first + 1 < r->n_frames) snprintf(which, sizeof which, "frames %zu to %zu are", first, r->n_frames - 1);
+    else snprintf(which, sizeof which, "frame %zu is", first);
+    sf_log_warn("%s: %s incomplete (%s: the writer stopped while writing): ignored, %zu complete frame%s read", r->path,
+                which, why, first, first == 1 ? "" : "s");
+}
+
+/* Whether the file holds the chunk with row `row` of e (chunked, time-dependent, non-empty elements only). */
+static int row_stored(const struct relem *e, long row)
+{
+    if (e->fixed || !e->chunk0 || row < 0) return 1;
+    hsize_t inner = 1;
+    for (int i = 1; i < e->rank; i++) inner *= e->dims[i];
+    if (inner == 0) return 1;
+    hsize_t off[3] = {(hsize_t)row - (hsize_t)row % e->chunk0, 0, 0}, size = 0;
+    return H5Dget_chunk_storage_size(e->value, off, &size) >= 0 && size > 0;
+}
+
+/* sf's own files: whether every element has its data for frame k. */
+static const struct relem *missing_row(const struct sf_h5md_reader *r, size_t k)
+{
+    if (!r->own) return NULL;
+    if (!row_stored(&r->edges, (long)k)) return &r->edges;
+    for (size_t j = 0; j < r->n_fields; j++)
+        if (!row_stored(&r->fields[j], (long)k)) return &r->fields[j];
+    return NULL;
+}
+
 enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
 {
     quiet_hdf5();
@@ -744,7 +1036,22 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
     hid_t all = -1, box = -1;
     r->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (r->file < 0) { e = sf_err_set(SF_ERR_FORMAT, "%s: cannot open as an HDF5 file", path); goto fail; }
-    if (H5Lexists(r->file, "/particles", H5P_DEFAULT) <= 0) { e = rerr(r, "%s", "not H5MD (no /particles group)"); goto fail; }
+    char creator[64];
+    r->own = H5Lexists(r->file, "/h5md", H5P_DEFAULT) > 0 && H5Lexists(r->file, "/h5md/creator", H5P_DEFAULT) > 0;
+    if (r->own) {
+        hid_t cg = H5Gopen2(r->file, "/h5md/creator", H5P_DEFAULT);
+        r->own = cg >= 0 && get_string_attr(cg, "name", creator, sizeof creator) && !strcmp(creator, "sf");
+        if (cg >= 0) H5Gclose(cg);
+    }
+    if (H5Lexists(r->file, "/particles", H5P_DEFAULT) <= 0) {
+        if (r->own) { /* sf lays the file out with its first frame */
+            sf_log_warn("%s: no frames (the writer stopped before its first one)", path);
+            *out = r;
+            return SF_OK;
+        }
+        e = rerr(r, "%s", "not H5MD (no /particles group)");
+        goto fail;
+    }
     if (H5Lexists(r->file, PARTICLES, H5P_DEFAULT) > 0) {
         all = H5Gopen2(r->file, PARTICLES, H5P_DEFAULT);
     } else { /* the first particle group, as other H5MD readers do */
@@ -760,6 +1067,7 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
         goto fail;
     }
     int k = relem_open(&r->edges, box, "edges");
+    if (k == -2) { e = too_big(r, PARTICLES "/box/edges", &r->edges); goto fail; }
     if (k <= 0) { e = rerr(r, "%s", k < 0 ? "box edges are malformed" : "the box has no edges (sf needs a periodic box)"); goto fail; }
     {
         int inner = r->edges.rank - (r->edges.fixed ? 0 : 1);
@@ -790,6 +1098,7 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
             if (!r->fields[j].fixed) r->ref = &r->fields[j];
     }
     r->n_frames = r->ref ? r->ref->n_rows : 1; /* all fixed: one frame */
+
     static const char *const names[N_EXTRA] = {"/observables/sf_boundary", "/observables/sf_le_offset", "/observables/sf_shear_rate",
                                                "/observables/sf_meta", "/parameters/sf/scene", "/parameters/sf/history"};
     for (int i = 0; i < N_EXTRA; i++) {
@@ -801,8 +1110,25 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
         if (i >= PAR_SCENE && H5Lexists(r->file, parent, H5P_DEFAULT) <= 0) continue;
         hid_t g = H5Gopen2(r->file, parent, H5P_DEFAULT);
         if (g < 0) continue;
-        if (relem_open(&r->extra[i], g, slash + 1) < 0) sf_log_warn("%s: ignoring malformed %s", path, names[i]);
+        int ke = relem_open(&r->extra[i], g, slash + 1);
+        if (ke == -2) {
+            e = too_big(r, names[i], &r->extra[i]);
+            H5Gclose(g);
+            goto fail;
+        }
+        if (ke < 0) sf_log_warn("%s: ignoring malformed %s", path, names[i]);
         H5Gclose(g);
+    }
+    if (r->own && r->ref) {
+        /* sf writes a row of every element per frame: rows beyond the
+         * shortest element are a frame the writer was killed inside */
+        size_t n = r->n_frames;
+        for (int i = 0; i < N_EXTRA; i++)
+            if (r->extra[i].value >= 0 && !r->extra[i].fixed && r->extra[i].n_rows < n) n = r->extra[i].n_rows;
+        for (size_t j = 0; j < r->n_fields; j++)
+            if (!r->fields[j].fixed && r->fields[j].n_rows < n) n = r->fields[j].n_rows;
+        if (n < r->n_frames) torn_tail(r, n, "not every element has it");
+        r->n_frames = n;
     }
     H5Gclose(box);
     H5Gclose(all);
@@ -848,6 +1174,19 @@ enum sf_err sf_h5md_read_next(struct sf_h5md_reader *r, struct sf_frame *f)
     sf_frame_free(f);
     enum sf_err e = SF_OK;
     size_t k = r->frame;
+    const struct relem *gap = missing_row(r, k);
+    if (gap) {
+        /* the rows exist but not their data: a writer killed while flushing;
+         * unless the last frame has its data, which is corruption */
+        if (k + 1 < r->n_frames && !missing_row(r, r->n_frames - 1)) {
+            char msg[SF_NAME_MAX + 64];
+            snprintf(msg, sizeof msg, "'%s' has no data for this frame (corrupt file)", gap == &r->edges ? "box/edges" : gap->name);
+            return ferr(r, msg);
+        }
+        torn_tail(r, k, "their data is missing");
+        r->frame = r->n_frames;
+        return SF_EOF;
+    }
     int64_t step = r->ref ? r->ref->steps[k] : 0;
     f->step = step;
     f->time = r->ref && r->ref->times ? r->ref->times[k] : 0;

@@ -1,9 +1,12 @@
 #include "sf_io.h"
+#include "sf_tool.h"
 
 #include <errno.h>
 #include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -23,8 +26,40 @@ struct sf_reader {
     z_stream z;
     unsigned char *raw; /* compressed input for inflate */
     int raw_eof;
+    int in_member;      /* inflate has started a gzip member */
+    size_t members;     /* gzip members decoded to their end */
+    int truncated;      /* the gzip data ended before its end marker */
+    enum sf_err failed; /* a read or decode error (sticky; the message was set) */
+    int unterminated;   /* the last line returned had no '\n' */
     size_t lines;       /* lines returned by sf_reader_getline */
+    int input_slot;     /* index in `inputs`, or -1 */
 };
+
+/* Regular files open for reading, so that an output never replaces one
+ * while it is read (sf_io_is_input). */
+#define MAX_INPUTS 256
+static struct { dev_t dev; ino_t ino; int used; } inputs[MAX_INPUTS];
+
+int sf_io_is_input(dev_t dev, ino_t ino)
+{
+    for (int i = 0; i < MAX_INPUTS; i++)
+        if (inputs[i].used && inputs[i].dev == dev && inputs[i].ino == ino) return 1;
+    return 0;
+}
+
+static int input_add(int fd)
+{
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return -1;
+    for (int i = 0; i < MAX_INPUTS; i++)
+        if (!inputs[i].used) {
+            inputs[i].dev = st.st_dev;
+            inputs[i].ino = st.st_ino;
+            inputs[i].used = 1;
+            return i;
+        }
+    return -1;
+}
 
 enum sf_err sf_reader_open(struct sf_reader **out, const char *path)
 {
@@ -34,7 +69,7 @@ enum sf_err sf_reader_open(struct sf_reader **out, const char *path)
         r->fd = 0;
         r->name = strdup("<stdin>");
     } else {
-        r->fd = open(path, O_RDONLY);
+        r->fd = open(path, O_RDONLY | O_CLOEXEC);
         if (r->fd < 0) {
             free(r);
             return sf_err_set(SF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -42,18 +77,30 @@ enum sf_err sf_reader_open(struct sf_reader **out, const char *path)
         r->owns_fd = 1;
         r->name = strdup(path);
     }
+    if (!r->name) {
+        if (r->owns_fd) close(r->fd);
+        free(r);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    }
+    r->input_slot = input_add(r->fd);
     *out = r;
     return SF_OK;
 }
 
+int sf_reader_truncated(const struct sf_reader *r) { return r->truncated; }
+enum sf_err sf_reader_failed(const struct sf_reader *r) { return r->failed; }
+int sf_reader_unterminated(const struct sf_reader *r) { return r->unterminated; }
+
 const char *sf_reader_name(const struct sf_reader *r) { return r->name; }
 int sf_reader_is_stdin(const struct sf_reader *r) { return !r->owns_fd; }
 
+/* A read; one a caught SIGINT/SIGTERM breaks off (sf_tool_interrupted)
+ * fails with errno EINTR, others are retried. */
 static ssize_t read_raw(int fd, unsigned char *p, size_t n)
 {
     for (;;) {
         ssize_t k = read(fd, p, n);
-        if (k < 0 && errno == EINTR) continue;
+        if (k < 0 && errno == EINTR && !sf_tool_interrupted()) continue;
         return k;
     }
 }
@@ -78,9 +125,16 @@ enum sf_err sf_reader_enable_gzip(struct sf_reader *r)
     return SF_OK;
 }
 
+static enum sf_err read_error(const struct sf_reader *r)
+{
+    if (errno == EINTR) return sf_err_set(SF_ERR_INTERRUPTED, "%s: interrupted while reading", r->name);
+    return sf_err_set(SF_ERR_IO, "%s: read failed: %s", r->name, strerror(errno));
+}
+
 /* Append more decoded bytes to buf. Returns number added, 0 at EOF, -1 error. */
 static long fill(struct sf_reader *r, size_t want)
 {
+    if (r->failed) return -1;
     if (r->eof) return 0;
     if (r->pos > 0 && r->pos == r->len) r->pos = r->len = 0;
     if (r->pos > 0 && r->len + want > r->cap) {
@@ -92,13 +146,13 @@ static long fill(struct sf_reader *r, size_t want)
         size_t cap = r->cap ? r->cap : RAW_CHUNK;
         while (cap < r->len + want) cap *= 2;
         unsigned char *b = realloc(r->buf, cap);
-        if (!b) { sf_err_set(SF_ERR_NOMEM, "out of memory reading %s", r->name); return -1; }
+        if (!b) { r->failed = sf_err_set(SF_ERR_NOMEM, "out of memory reading %s", r->name); return -1; }
         r->buf = b;
         r->cap = cap;
     }
     if (!r->gzip) {
         ssize_t k = read_raw(r->fd, r->buf + r->len, r->cap - r->len);
-        if (k < 0) { sf_err_set(SF_ERR_IO, "%s: read failed: %s", r->name, strerror(errno)); return -1; }
+        if (k < 0) { r->failed = read_error(r); return -1; }
         if (k == 0) r->eof = 1;
         r->len += (size_t)k;
         return k;
@@ -107,24 +161,33 @@ static long fill(struct sf_reader *r, size_t want)
     while (r->len == before) {
         if (r->z.avail_in == 0 && !r->raw_eof) {
             ssize_t k = read_raw(r->fd, r->raw, RAW_CHUNK);
-            if (k < 0) { sf_err_set(SF_ERR_IO, "%s: read failed: %s", r->name, strerror(errno)); return -1; }
+            if (k < 0) { r->failed = read_error(r); return -1; }
             if (k == 0) r->raw_eof = 1;
             r->z.next_in = r->raw;
             r->z.avail_in = (uInt)k;
         }
-        if (r->z.avail_in == 0 && r->raw_eof) { r->eof = 1; break; }
+        uInt in0 = r->z.avail_in;
+        int was_in_member = r->in_member;
+        /* inflate also when the input is used up: it may hold output back */
         r->z.next_out = r->buf + r->len;
         r->z.avail_out = (uInt)(r->cap - r->len);
         int zr = inflate(&r->z, Z_NO_FLUSH);
         r->len = r->cap - r->z.avail_out;
+        if (r->z.avail_in != in0) r->in_member = 1;
         if (zr == Z_STREAM_END) {
             inflateReset(&r->z); /* concatenated gzip members */
-        } else if (zr == Z_BUF_ERROR && r->z.avail_in == 0 && r->raw_eof) {
-            sf_err_set(SF_ERR_FORMAT, "%s: gzip data ends early", r->name);
-            return -1;
+            r->in_member = 0;
+            r->members++;
         } else if (zr != Z_OK && zr != Z_BUF_ERROR) {
-            sf_err_set(SF_ERR_FORMAT, "%s: corrupt gzip data", r->name);
+            r->failed = sf_err_set(SF_ERR_FORMAT, "%s: %s", r->name,
+                                   r->members > 0 && !was_in_member ? "data after the end of the gzip stream is not gzip"
+                                                                    : "corrupt gzip data");
             return -1;
+        }
+        if (r->len == before && r->z.avail_in == 0 && r->raw_eof) {
+            if (r->in_member) r->truncated = 1; /* cut inside a member: a killed writer */
+            r->eof = 1;
+            break;
         }
     }
     return (long)(r->len - before);
@@ -148,7 +211,7 @@ enum sf_err sf_reader_read(struct sf_reader *r, void *buf, size_t n, size_t *got
     while (done < n) {
         if (r->pos == r->len) {
             long k = fill(r, RAW_CHUNK); /* the buffer need not hold all of n */
-            if (k < 0) { *got = done; return SF_ERR_IO; }
+            if (k < 0) { *got = done; return r->failed; }
             if (k == 0) break;
         }
         size_t take = r->len - r->pos;
@@ -184,11 +247,18 @@ long sf_reader_getline(struct sf_reader *r, char **line, size_t *cap)
         memcpy(*line + n, start, take);
         n += take;
         r->pos += take + (nl ? 1 : 0);
-        if (nl) { (*line)[n] = '\0'; if (n && (*line)[n - 1] == '\r') (*line)[--n] = '\0'; r->lines++; return (long)n; }
+        if (nl) {
+            (*line)[n] = '\0';
+            if (n && (*line)[n - 1] == '\r') (*line)[--n] = '\0';
+            r->lines++;
+            r->unterminated = 0;
+            return (long)n;
+        }
     }
     if (n == 0) return -1;
     (*line)[n] = '\0';
     r->lines++;
+    r->unterminated = 1;
     return (long)n;
 }
 
@@ -198,6 +268,7 @@ void sf_reader_close(struct sf_reader *r)
 {
     if (!r) return;
     if (r->gzip) inflateEnd(&r->z);
+    if (r->input_slot >= 0) inputs[r->input_slot].used = 0;
     if (r->owns_fd) close(r->fd);
     free(r->raw);
     free(r->buf);
@@ -213,6 +284,7 @@ struct sf_source {
     struct sf_h5md_reader *h5;      /* H5MD */
     char *name;
     size_t frames;
+    int warned_cut;
 };
 
 const char *sf_format_name(enum sf_format f)
@@ -239,8 +311,9 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
         if ((e = sf_reader_enable_gzip(s->reader))) goto fail;
         n = sf_reader_peek(s->reader, &p, 8);
     }
-    if (n >= 7 && !memcmp(p, "SFFRAME", 7)) {
-        s->format = SF_FORMAT_STREAM;
+    if (n < 8 && (e = sf_reader_failed(s->reader))) goto fail;
+    if ((n >= 7 && !memcmp(p, "SFFRAME", 7)) || (n > 0 && n < 7 && !memcmp(p, "SFFRAME", n))) {
+        s->format = SF_FORMAT_STREAM; /* (a start of the magic only: a torn first frame) */
     } else if (n >= 5 && !memcmp(p, "ITEM:", 5)) {
         s->format = SF_FORMAT_LAMMPS;
     } else if (n == 8 && !memcmp(p, hdf5_magic, 8)) {
@@ -249,8 +322,7 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
             e = sf_err_set(SF_ERR_USAGE, "<stdin>: HDF5 input must be a named file, not a pipe");
             goto fail;
         }
-        sf_reader_close(s->reader);
-        s->reader = NULL;
+        /* the reader stays open (unused) so that the file counts as an input */
         if ((e = sf_h5md_open_read(&s->h5, path))) goto fail;
     } else if (n == 0) {
         s->format = SF_FORMAT_STREAM; /* empty input: zero frames */
@@ -276,7 +348,20 @@ enum sf_err sf_source_next(struct sf_source *s, struct sf_frame *f)
     case SF_FORMAT_H5MD: e = sf_h5md_read_next(s->h5, f); break;
     default: e = sf_err_set(SF_ERR_FORMAT, "unknown format");
     }
-    if (e == SF_OK) s->frames++;
+    if (e == SF_EOF && s->reader && sf_reader_truncated(s->reader) && !s->warned_cut) {
+        sf_log_warn("%s: the gzip data ends early (the writer stopped): %zu complete frame%s read", s->name, s->frames,
+                    s->frames == 1 ? "" : "s");
+        s->warned_cut = 1;
+    }
+    if (e == SF_OK) {
+        char what[300];
+        snprintf(what, sizeof what, "%s: frame %zu", s->name, s->frames);
+        if ((e = sf_frame_validate(f, what))) {
+            sf_frame_free(f);
+            return e;
+        }
+        s->frames++;
+    }
     return e;
 }
 
@@ -295,23 +380,27 @@ void sf_source_close(struct sf_source *s)
 
 /* -------------------------------------------------------------------- sink */
 
+#define SINK_CHECKPOINT_SECONDS 5.0
+
 struct sf_sink {
     int h5md;
     struct sf_h5md_writer *h5;
-    FILE *fp;       /* stream output (plain) */
-    gzFile gz;      /* stream output (gzip) */
-    char *path, *tmp;
+    struct sf_output out; /* a named output (fd -1 for stdout) */
+    FILE *fp;             /* stdout */
+    gzFile gz;            /* gzip: on a dup of out.fd, or of stdout */
+    double checkpoint;    /* [s] wall time between checkpoints */
+    double last_sync;     /* [s] sf_io_now() of the last one */
+    size_t frames;
+    int64_t last_step;    /* step of the last frame written */
+    int64_t kept_step;    /* step of the last frame a killed writer leaves (H5MD: the last flushed) */
+    int any_kept;
 };
 
-char *sf_io_temp_name(const char *path)
+static double sf_io_now(void)
 {
-    const char *slash = strrchr(path, '/');
-    size_t dirlen = slash ? (size_t)(slash - path + 1) : 0;
-    size_t len = strlen(path) + 32;
-    char *t = malloc(len);
-    if (!t) return NULL;
-    snprintf(t, len, "%.*s.%s.tmp.%ld", (int)dirlen, path, path + dirlen, (long)getpid());
-    return t;
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static int has_suffix(const char *s, const char *suf)
@@ -320,72 +409,114 @@ static int has_suffix(const char *s, const char *suf)
     return a >= b && !strcmp(s + a - b, suf);
 }
 
+const char *sf_sink_file(const struct sf_sink *s)
+{
+    return s->out.fd >= 0 ? sf_output_file(&s->out) : "<stdout>";
+}
+
+static const char *sink_name(const struct sf_sink *s) { return s->out.fd >= 0 ? sf_output_name(&s->out) : "<stdout>"; }
+
 enum sf_err sf_sink_open(struct sf_sink **out, const char *path, int flags)
 {
     struct sf_sink *s = calloc(1, sizeof *s);
     if (!s) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    s->out.fd = -1;
+    s->checkpoint = SINK_CHECKPOINT_SECONDS;
+    s->last_sync = sf_io_now();
     enum sf_err e = SF_OK;
     int to_stdout = !path || !strcmp(path, "-");
-    if (!to_stdout) {
-        s->path = strdup(path);
-        s->tmp = sf_io_temp_name(path);
-        if (!s->path || !s->tmp) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto fail; }
-        s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
+    if (!to_stdout) s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
+    if (to_stdout && isatty(1)) {
+        e = sf_err_set(SF_ERR_USAGE, "refusing to write binary frames to a terminal (redirect stdout or use -o FILE)");
+        goto fail;
     }
+    if (!to_stdout && (e = sf_output_open(&s->out, path, s->h5md ? SF_OUTPUT_SEEKABLE : 0))) goto fail;
     if (s->h5md) {
-        if ((e = sf_h5md_create(&s->h5, s->tmp))) goto fail;
-    } else if (to_stdout) {
-        if (isatty(1)) {
-            e = sf_err_set(SF_ERR_USAGE, "refusing to write binary frames to a terminal (redirect stdout or use -o FILE)");
+        if ((e = sf_h5md_create_named(&s->h5, s->out.part, path))) { sf_output_abort(&s->out); goto fail; }
+    } else if (flags & SF_SINK_GZIP) {
+        int fd = dup(to_stdout ? 1 : s->out.fd);
+        s->gz = fd >= 0 ? gzdopen(fd, "wb6") : NULL;
+        if (!s->gz) {
+            if (fd >= 0) close(fd);
+            e = sf_err_set(SF_ERR_IO, "%s: cannot start gzip", to_stdout ? "<stdout>" : path);
+            if (!to_stdout) sf_output_abort(&s->out);
             goto fail;
         }
-        if (flags & SF_SINK_GZIP) {
-            int fd = dup(1);
-            s->gz = fd >= 0 ? gzdopen(fd, "wb6") : NULL;
-            if (!s->gz) { e = sf_err_set(SF_ERR_IO, "<stdout>: cannot start gzip"); goto fail; }
-        } else {
-            s->fp = stdout;
-        }
-    } else {
-        if (flags & SF_SINK_GZIP) {
-            s->gz = gzopen(s->tmp, "wb6");
-            if (!s->gz) { e = sf_err_set(SF_ERR_IO, "%s: cannot create: %s", s->tmp, strerror(errno)); goto fail; }
-        } else {
-            s->fp = fopen(s->tmp, "wb");
-            if (!s->fp) { e = sf_err_set(SF_ERR_IO, "%s: cannot create: %s", s->tmp, strerror(errno)); goto fail; }
-        }
+    } else if (to_stdout) {
+        s->fp = stdout;
     }
     *out = s;
     return SF_OK;
 fail:
-    free(s->path);
-    free(s->tmp);
     free(s);
     return e;
 }
 
-static const char *sink_name(const struct sf_sink *s) { return s->path ? s->path : "<stdout>"; }
-
-enum sf_err sf_sink_write(struct sf_sink *s, const struct sf_frame *f)
+void sf_sink_set_checkpoint(struct sf_sink *s, double seconds)
 {
-    if (s->h5md) return sf_h5md_write(s->h5, f);
-    unsigned char *buf;
-    size_t len;
-    enum sf_err e = sf_stream_encode(f, &buf, &len);
-    if (e) return e;
-    int ok;
-    if (s->gz) ok = gzwrite(s->gz, buf, (unsigned)len) == (int)len;
-    else ok = fwrite(buf, 1, len, s->fp) == len;
-    free(buf);
-    if (!ok) return sf_err_set(SF_ERR_IO, "%s: write failed: %s", sink_name(s), strerror(errno));
+    s->checkpoint = seconds >= 0 ? seconds : SINK_CHECKPOINT_SECONDS;
+}
+
+/* Push what was written to the operating system: after this a killed
+ * process leaves every frame written so far. */
+static enum sf_err sink_push(struct sf_sink *s)
+{
+    if (s->h5md) return sf_h5md_flush(s->h5);
+    if (s->gz) {
+        if (gzflush(s->gz, Z_SYNC_FLUSH) != Z_OK) {
+            int zerr;
+            const char *m = gzerror(s->gz, &zerr);
+            return sf_err_set(SF_ERR_IO, "%s: write failed: %s", sink_name(s), zerr == Z_ERRNO ? strerror(errno) : m);
+        }
+    } else if (s->fp && fflush(s->fp) != 0) {
+        return sf_err_set(SF_ERR_IO, "%s: write failed: %s", sink_name(s), strerror(errno));
+    }
     return SF_OK;
 }
 
 enum sf_err sf_sink_flush(struct sf_sink *s)
 {
-    if (s->h5md) return sf_h5md_flush(s->h5);
-    if (s->gz ? gzflush(s->gz, Z_SYNC_FLUSH) != Z_OK : fflush(s->fp) != 0)
-        return sf_err_set(SF_ERR_IO, "%s: write failed: %s", sink_name(s), strerror(errno));
+    enum sf_err e = sink_push(s);
+    if (!e && s->out.fd >= 0) e = sf_output_sync(&s->out);
+    s->last_sync = sf_io_now();
+    if (!e && s->frames) s->kept_step = s->last_step, s->any_kept = 1;
+    return e;
+}
+
+int sf_sink_kept(const struct sf_sink *s, int64_t *step)
+{
+    *step = s->kept_step;
+    return s->any_kept;
+}
+
+enum sf_err sf_sink_write(struct sf_sink *s, const struct sf_frame *f)
+{
+    enum sf_err e;
+    if (s->h5md) {
+        if ((e = sf_h5md_write(s->h5, f))) return e;
+    } else {
+        unsigned char *buf;
+        size_t len;
+        if ((e = sf_stream_encode(f, &buf, &len))) return e;
+        if (s->gz) {
+            int zerr;
+            if (gzwrite(s->gz, buf, (unsigned)len) != (int)len) {
+                const char *m = gzerror(s->gz, &zerr);
+                e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", sink_name(s), zerr == Z_ERRNO ? strerror(errno) : m);
+            }
+        } else if (s->fp) {
+            if (fwrite(buf, 1, len, s->fp) != len) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", sink_name(s), strerror(errno));
+        } else {
+            e = sf_output_write(&s->out, buf, len);
+        }
+        free(buf);
+        if (e) return e;
+    }
+    s->frames++;
+    s->last_step = f->step;
+    if (!s->h5md) s->kept_step = f->step, s->any_kept = 1; /* each frame went out in one piece */
+    if (s->frames == 1 || sf_io_now() - s->last_sync >= s->checkpoint) return sf_sink_flush(s);
+    if (!s->h5md) return sink_push(s);
     return SF_OK;
 }
 
@@ -393,24 +524,38 @@ enum sf_err sf_sink_close(struct sf_sink *s)
 {
     enum sf_err e = SF_OK;
     if (s->h5md) {
-        e = sf_h5md_close(s->h5);
+        e = sf_h5md_close(s->h5); /* (abandons the file when its close fails) */
     } else if (s->gz) {
-        if (gzclose(s->gz) != Z_OK) e = sf_err_set(SF_ERR_IO, "%s: write failed", sink_name(s));
-    } else if (s->fp == stdout) {
-        if (fflush(stdout) != 0 || ferror(stdout))
-            e = sf_err_set(SF_ERR_IO, "<stdout>: write failed: %s", strerror(errno));
-    } else {
-        if (ferror(s->fp) | fclose(s->fp)) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", s->tmp, strerror(errno));
+        int r = gzclose(s->gz);
+        if (r != Z_OK) e = sf_err_set(SF_ERR_IO, "%s: write failed%s%s", sink_name(s), r == Z_ERRNO ? ": " : "",
+                                     r == Z_ERRNO ? strerror(errno) : "");
+    } else if (s->fp) {
+        if (fflush(s->fp) != 0 || ferror(s->fp)) e = sf_err_set(SF_ERR_IO, "<stdout>: write failed: %s", strerror(errno));
     }
-    if (s->path) {
-        if (!e && rename(s->tmp, s->path) != 0)
-            e = sf_err_set(SF_ERR_IO, "%s: cannot rename into place: %s", s->path, strerror(errno));
-        if (e) unlink(s->tmp);
+    if (s->out.fd >= 0) {
+        if (!e) {
+            e = sf_output_commit(&s->out);
+        } else {
+            if (s->out.part) {
+                char msg[1024];
+                snprintf(msg, sizeof msg, "%s (what was written stays in %s)", sf_err_message(), s->out.part);
+                sf_err_set(e, "%s", msg);
+            }
+            sf_output_keep(&s->out);
+        }
     }
-    free(s->path);
-    free(s->tmp);
     free(s);
     return e;
+}
+
+void sf_sink_keep(struct sf_sink *s)
+{
+    if (!s) return;
+    if (s->h5md) sf_h5md_abandon(s->h5);
+    else if (s->gz) gzclose(s->gz);
+    else if (s->fp) fflush(s->fp);
+    if (s->out.fd >= 0) sf_output_keep(&s->out);
+    free(s);
 }
 
 void sf_sink_abort(struct sf_sink *s)
@@ -418,11 +563,8 @@ void sf_sink_abort(struct sf_sink *s)
     if (!s) return;
     if (s->h5md) sf_h5md_close(s->h5);
     else if (s->gz) gzclose(s->gz);
-    else if (s->fp == stdout) fflush(stdout);
-    else fclose(s->fp);
-    if (s->tmp) unlink(s->tmp);
-    free(s->path);
-    free(s->tmp);
+    else if (s->fp) fflush(s->fp);
+    if (s->out.fd >= 0) sf_output_abort(&s->out);
     free(s);
 }
 
@@ -431,18 +573,18 @@ void sf_sink_abort(struct sf_sink *s)
 enum sf_err sf_outfile_open(struct sf_outfile *o, const char *path)
 {
     memset(o, 0, sizeof *o);
+    o->out.fd = -1;
     if (!path || !strcmp(path, "-")) { o->fp = stdout; return SF_OK; }
-    o->path = strdup(path);
-    o->tmp = sf_io_temp_name(path);
-    if (!o->path || !o->tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    o->fp = fopen(o->tmp, "w");
+    enum sf_err e = sf_output_open(&o->out, path, 0);
+    if (e) return e;
+    int fd = dup(o->out.fd);
+    o->fp = fd >= 0 ? fdopen(fd, "w") : NULL;
     if (!o->fp) {
-        enum sf_err e = sf_err_set(SF_ERR_IO, "%s: cannot create: %s", o->tmp, strerror(errno));
-        free(o->path); free(o->tmp);
-        o->path = o->tmp = NULL;
-        return e;
+        e = sf_err_set(SF_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+        if (fd >= 0) close(fd);
+        sf_output_abort(&o->out);
     }
-    return SF_OK;
+    return e;
 }
 
 enum sf_err sf_outfile_commit(struct sf_outfile *o)
@@ -452,23 +594,27 @@ enum sf_err sf_outfile_commit(struct sf_outfile *o)
     if (o->fp == stdout) {
         if (fflush(stdout) != 0 || ferror(stdout)) e = sf_err_set(SF_ERR_IO, "<stdout>: write failed: %s", strerror(errno));
     } else {
-        if (ferror(o->fp) | fclose(o->fp)) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", o->path, strerror(errno));
-        else if (rename(o->tmp, o->path) != 0) e = sf_err_set(SF_ERR_IO, "%s: cannot rename into place: %s", o->path, strerror(errno));
-        if (e) unlink(o->tmp);
+        if (ferror(o->fp) | fclose(o->fp)) {
+            e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", sf_output_name(&o->out), strerror(errno));
+            sf_output_abort(&o->out);
+        } else {
+            e = sf_output_commit(&o->out);
+        }
     }
-    free(o->path);
-    free(o->tmp);
     memset(o, 0, sizeof *o);
+    o->out.fd = -1;
     return e;
 }
 
 void sf_outfile_abort(struct sf_outfile *o)
 {
     if (!o->fp) return;
-    if (o->fp != stdout) { fclose(o->fp); unlink(o->tmp); }
-    free(o->path);
-    free(o->tmp);
+    if (o->fp != stdout) {
+        fclose(o->fp);
+        sf_output_abort(&o->out);
+    }
     memset(o, 0, sizeof *o);
+    o->out.fd = -1;
 }
 
 enum sf_err sf_io_close_stdout(void)

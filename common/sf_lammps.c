@@ -41,6 +41,16 @@ struct ctx {
     long len;
 };
 
+/* The input ends inside frame c->index (a writer killed inside it): the
+ * frame is skipped with a warning and the input reads as ended. */
+static enum sf_err torn(struct ctx *c, const char *what)
+{
+    if (sf_reader_failed(c->r)) return sf_reader_failed(c->r);
+    sf_log_warn("%s: frame %zu is incomplete (%s: the writer stopped inside it): ignored, %zu complete frame%s read",
+                sf_reader_name(c->r), c->index, what, c->index, c->index == 1 ? "" : "s");
+    return SF_EOF;
+}
+
 __attribute__((format(printf, 2, 3))) static enum sf_err bad(struct ctx *c, const char *fmt, ...)
 {
     char msg[512];
@@ -48,6 +58,8 @@ __attribute__((format(printf, 2, 3))) static enum sf_err bad(struct ctx *c, cons
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    /* a line without its newline is the last of the input, cut short */
+    if (sf_reader_unterminated(c->r)) return torn(c, "its last line is cut short");
     return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: line %zu: %s", sf_reader_name(c->r), c->index,
                       sf_reader_lines(c->r), msg);
 }
@@ -64,9 +76,12 @@ static enum sf_err next_line(struct ctx *c)
 static enum sf_err need_line(struct ctx *c, const char *what)
 {
     enum sf_err e = next_line(c);
-    if (e == SF_EOF)
-        return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: line %zu: input ends early (expected %s)", sf_reader_name(c->r),
-                          c->index, sf_reader_lines(c->r) + 1, what);
+    if (e == SF_EOF) {
+        char msg[160];
+        snprintf(msg, sizeof msg, "the input ends at line %zu, before %s", sf_reader_lines(c->r) + 1, what);
+        return torn(c, msg);
+    }
+    if (e == SF_ERR_IO && sf_reader_failed(c->r)) return sf_reader_failed(c->r);
     return e;
 }
 
@@ -445,6 +460,12 @@ enum sf_err sf_lammps_read(struct sf_reader *r, struct sf_frame *f, size_t index
         /* across y the image is shifted by the tilt in x (Lees–Edwards) */
         double ny = floor(rel[1] / f->box[1]);
         if (ny != 0) rel[0] -= ny * tilt[0];
+        for (int d = 0; d < 3; d++)
+            if (!isfinite(rel[d])) {
+                e = sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: atom id %lld: its coordinates give a non-finite position",
+                               sf_reader_name(r), index, (long long)order[k].id);
+                goto done;
+            }
         for (int d = 0; d < 3; d++) pos[3 * k + (size_t)d] = wrap(rel[d], f->box[d]);
     }
 done:

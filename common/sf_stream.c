@@ -7,8 +7,10 @@
  *   raw little-endian arrays, one per field line, in order
  *   trailer: "SFCK" u32 crc32 u64 length   (of everything before the trailer)
  */
+#define _GNU_SOURCE /* memmem */
 #include "sf_io.h"
 
+#include <errno.h>
 #include <inttypes.h>
 #include <math.h>
 #include <stdarg.h>
@@ -114,6 +116,11 @@ static uint32_t crc_of(const unsigned char *p, size_t n)
 
 enum sf_err sf_stream_encode(const struct sf_frame *f, unsigned char **out, size_t *out_len)
 {
+    /* no header ever says nan or inf: the reader would refuse it */
+    if (!isfinite(f->time) || !isfinite(f->le_offset) || !isfinite(f->shear_rate) || !isfinite(f->box[0]) ||
+        !isfinite(f->box[1]) || !isfinite(f->box[2]))
+        return sf_err_set(SF_ERR_NUMERIC, "frame at step %lld: time, box, offset or shear rate is not finite: not written",
+                          (long long)f->step);
     struct buf b = {0};
     buf_printf(&b, "SFFRAME 1\n");
     buf_printf(&b, "n %zu\n", f->n_particles);
@@ -158,6 +165,33 @@ static enum sf_err bad(struct sf_reader *r, size_t index, const char *what)
     return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: %s", sf_reader_name(r), index, what);
 }
 
+static const char frame_magic[] = "SFFRAME 1\n";
+
+static int holds_magic(const unsigned char *p, size_t n)
+{
+    return n >= sizeof frame_magic - 1 && memmem(p, n, frame_magic, sizeof frame_magic - 1) != NULL;
+}
+
+/* The input ends inside frame `index` (`where` says where). A writer killed
+ * inside its last frame leaves exactly that: the frame is skipped with a
+ * warning and the input reads as ended. The bytes of a torn frame are a
+ * prefix of one frame, so they never hold another frame's magic line; when
+ * they do, a corrupt header ran on into the frames after it: an error. */
+static enum sf_err torn(struct sf_reader *r, size_t index, const char *where, const struct buf *raw, const void *tail,
+                        size_t tail_len)
+{
+    char msg[160];
+    if ((raw->len > 1 && holds_magic(raw->p + 1, raw->len - 1)) || (tail && holds_magic(tail, tail_len))) {
+        snprintf(msg, sizeof msg, "%s, and the frame runs on into another one (corrupt header)", where);
+        return bad(r, index, msg);
+    }
+    if (sf_reader_failed(r)) return sf_reader_failed(r);
+    sf_log_warn("%s: frame %zu is incomplete (%s: the writer stopped inside it): ignored, %zu complete frame%s read",
+                sf_reader_name(r), index, where, index, index == 1 ? "" : "s");
+    return SF_EOF;
+}
+
+
 static int is_own_key(const char *key)
 {
     for (size_t i = 0; i < sizeof own_keys / sizeof *own_keys; i++)
@@ -195,11 +229,12 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
 {
     const unsigned char *p;
     size_t have = sf_reader_peek(r, &p, 8);
+    if (have < 8 && sf_reader_failed(r)) return sf_reader_failed(r);
     if (have == 0) return SF_EOF;
-    if (have < 8 || memcmp(p, "SFFRAME ", 8))
-        return bad(r, index, have < 8 ? "truncated before the frame header" : "wrong magic (expected 'SFFRAME')");
-
     struct buf raw = {0}; /* everything the CRC covers */
+    if (have < 8 && !memcmp(p, "SFFRAME ", have)) return torn(r, index, "truncated before the frame header", &raw, NULL, 0);
+    if (have < 8 || memcmp(p, "SFFRAME ", 8)) return bad(r, index, "wrong magic (expected 'SFFRAME')");
+
     char *line = NULL;
     size_t cap = 0;
     enum sf_err e = SF_OK;
@@ -209,8 +244,15 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
     sf_frame_free(f);
     while (!ended) {
         long len = sf_reader_getline(r, &line, &cap);
-        if (len == -2) { e = SF_ERR_IO; goto done; }
-        if (len == -1) { e = bad(r, index, "truncated inside the header"); goto done; }
+        if (len == -2) { e = sf_reader_failed(r) ? sf_reader_failed(r) : SF_ERR_IO; goto done; }
+        /* a writer never puts a NUL in a header (values are C strings): one
+         * there is binary data where a header line should be */
+        if (len > 0 && memchr(line, '\0', (size_t)len)) { e = bad(r, index, "binary data inside the header (corrupt header)"); goto done; }
+        if (len == -1 || sf_reader_unterminated(r)) {
+            if (len >= 0) buf_add(&raw, line, (size_t)len);
+            e = torn(r, index, "truncated inside the header", &raw, NULL, 0);
+            goto done;
+        }
         buf_add(&raw, line, (size_t)len);
         buf_add(&raw, "\n", 1);
         if (raw.len > SF_STREAM_MAX_HEADER) { e = bad(r, index, "header too long"); goto done; }
@@ -218,10 +260,12 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
             if (strcmp(line, "SFFRAME 1")) { e = bad(r, index, "unsupported stream version (expected 'SFFRAME 1')"); goto done; }
             continue;
         }
+        if (!strcmp(line, "SFFRAME 1")) { e = bad(r, index, "a second magic line inside the header (corrupt header)"); goto done; }
         char *sp = strchr(line, ' ');
         char *key = line, *val = sp ? sp + 1 : line + len;
         if (sp) *sp = '\0';
         if (!strcmp(key, "end")) { ended = 1; break; }
+        if (!sf_frame_is_key(key)) { e = bad(r, index, "malformed header line (a key is a word of letters, digits, _ . -)"); goto done; }
         if (!strcmp(key, "n")) {
             char *end;
             unsigned long long n = strtoull(val, &end, 10);
@@ -231,8 +275,9 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
             have_n = 1;
         } else if (!strcmp(key, "step")) {
             char *end;
+            errno = 0;
             f->step = strtoll(val, &end, 10);
-            if (end == val || *end) { e = bad(r, index, "bad 'step'"); goto done; }
+            if (end == val || *end || errno == ERANGE) { e = bad(r, index, "bad 'step' (expected an integer within +-9.2e18)"); goto done; }
         } else if (!strcmp(key, "time") || !strcmp(key, "le_offset") || !strcmp(key, "shear_rate")) {
             char *end;
             double v = strtod(val, &end);
@@ -260,17 +305,24 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
             if (key[0] == 's') { free(f->scene); f->scene = copy; }
             else { free(f->history); f->history = copy; }
         } else if (!strcmp(key, "field")) {
-            char name[SF_NAME_MAX], dtype[16], unit[SF_UNIT_MAX];
-            int ncomp, used = 0;
-            if (sscanf(val, "%63s %15s %d %63s%n", name, dtype, &ncomp, unit, &used) != 4 || val[used] || ncomp < 1 || ncomp > 64) {
-                e = bad(r, index, "bad 'field' line (expected: field NAME DTYPE NCOMP UNIT)");
+            char name[SF_NAME_MAX], dtype[16], count[16], unit[SF_UNIT_MAX];
+            int used = 0;
+            long ncomp = 0;
+            char *end = NULL;
+            if (sscanf(val, "%63s %15s %15s %63s%n", name, dtype, count, unit, &used) == 4 && !val[used]) {
+                errno = 0;
+                ncomp = strtol(count, &end, 10);
+                if (*end || errno) ncomp = 0;
+            }
+            if (ncomp < 1 || ncomp > SF_MAX_COMPONENTS) {
+                e = bad(r, index, "bad 'field' line (expected: field NAME DTYPE NCOMP UNIT, NCOMP 1 to 64)");
                 goto done;
             }
             enum sf_dtype t;
             if (sf_dtype_parse(dtype, &t)) { e = bad(r, index, "bad field type (expected f64, i32 or i64)"); goto done; }
             if (sf_frame_field(f, name)) { snprintf(msg, sizeof msg, "field '%s' appears twice", name); e = bad(r, index, msg); goto done; }
             if (!have_n) { e = bad(r, index, "'field' before 'n'"); goto done; }
-            if ((e = sf_frame_add_field(f, name, t, ncomp, strcmp(unit, "-") ? unit : "", NULL))) {
+            if ((e = sf_frame_add_field(f, name, t, (int)ncomp, strcmp(unit, "-") ? unit : "", NULL))) {
                 e = sf_err_wrap(e, "%s: frame %zu", sf_reader_name(r), index);
                 goto done;
             }
@@ -288,14 +340,18 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
         struct sf_field *fl = &f->fields[i];
         size_t bytes = n_particles * (size_t)fl->n_components * sf_dtype_size(fl->dtype), got;
         if ((e = read_growing(r, &fl->data, bytes, &got))) goto done;
-        if (got < bytes) { snprintf(msg, sizeof msg, "truncated inside field '%s'", fl->name); e = bad(r, index, msg); goto done; }
+        if (got < bytes) {
+            snprintf(msg, sizeof msg, "truncated inside field '%s'", fl->name);
+            e = torn(r, index, msg, &raw, fl->data, got);
+            goto done;
+        }
         buf_add(&raw, fl->data, bytes);
     }
     f->n_particles = n_particles;
     unsigned char trailer[16];
     size_t got;
     if ((e = sf_reader_read(r, trailer, sizeof trailer, &got))) goto done;
-    if (got < sizeof trailer) { e = bad(r, index, "truncated before the trailer"); goto done; }
+    if (got < sizeof trailer) { e = torn(r, index, "truncated before the trailer", &raw, NULL, 0); goto done; }
     if (raw.failed) { e = sf_err_set(SF_ERR_NOMEM, "out of memory reading a frame"); goto done; }
     if (memcmp(trailer, "SFCK", 4)) { e = bad(r, index, "bad trailer (expected 'SFCK')"); goto done; }
     if (get_u64(trailer + 8) != raw.len) { e = bad(r, index, "length in trailer does not match the frame"); goto done; }

@@ -1,5 +1,6 @@
 #include "sf_tool.h"
 
+#include "sf_io.h"
 #include <gsl/gsl_version.h>
 #include <hdf5.h>
 #include <stdarg.h>
@@ -18,6 +19,9 @@ static double last_progress = -1e30;
 
 void sf_tool_init(const char *program, int argc, char **argv)
 {
+    /* files are closed by the tool, or left as they are after a failure: an
+     * HDF5 close at exit of a file whose writes failed crashes (HDF5 1.10) */
+    H5dont_atexit();
     sf_log_init(program);
     saved_argc = argc;
     saved_argv = argv;
@@ -65,6 +69,12 @@ void sf_tool_catch_signals(void)
 }
 
 int sf_tool_interrupted(void) { return interrupted != 0; }
+
+int sf_tool_exit_stdout(void)
+{
+    enum sf_err e = sf_io_close_stdout();
+    return e ? sf_log_fail(e) : 0;
+}
 
 double sf_tool_now(void)
 {

@@ -48,6 +48,10 @@ int sf_tool_interrupted(void);
 int sf_tool_progress_due(void);
 void sf_tool_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
+/* Close stdout before a successful exit: 0, or 1 after printing why the
+ * data could not be written (a full disk, a closed pipe). */
+int sf_tool_exit_stdout(void);
+
 /* Monotonic wall clock in seconds. */
 double sf_tool_now(void);
 

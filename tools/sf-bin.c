@@ -98,27 +98,31 @@ static int h5_string_attr(hid_t obj, const char *name, const char *value)
  * attributes for the metadata (repeated keys joined with newlines). */
 static enum sf_err write_h5(const char *path, const struct sf_table *t)
 {
-    char *tmp = sf_io_temp_name(path);
-    if (!tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    struct sf_output out;
+    enum sf_err e = sf_output_open(&out, path, SF_OUTPUT_SEEKABLE);
+    if (e) return e;
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (file < 0) { free(tmp); return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path); }
+    hid_t file = H5Fcreate(out.part, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (file < 0) { sf_output_abort(&out); return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path); }
     int ok = 1;
     hid_t g = H5Gcreate2(file, "/profile", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     ok = g >= 0;
     double *col = malloc((t->n_rows ? t->n_rows : 1) * sizeof *col);
     if (!col) ok = 0;
-    hsize_t dims[1] = {t->n_rows};
+    hsize_t dims[1] = {t->n_rows}, chunk[1] = {t->n_rows ? t->n_rows : 1};
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE); /* chunked, for the Fletcher32 checksum */
+    if (dcpl < 0 || H5Pset_chunk(dcpl, 1, chunk) < 0 || H5Pset_fletcher32(dcpl) < 0) ok = 0;
     for (size_t c = 0; ok && c < t->n_columns; c++) {
         for (size_t r = 0; r < t->n_rows; r++) col[r] = t->data[r * t->n_columns + c];
         hid_t space = H5Screate_simple(1, dims, NULL);
-        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
         ok = d >= 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col) >= 0 &&
              h5_string_attr(d, "unit", t->units[c]);
         if (d >= 0) H5Dclose(d);
         H5Sclose(space);
     }
     free(col);
+    if (dcpl >= 0) H5Pclose(dcpl);
     for (size_t i = 0; ok && i < t->n_meta; i++) {
         const char *key = t->meta[i].key;
         int seen = 0;
@@ -140,13 +144,11 @@ static enum sf_err write_h5(const char *path, const struct sf_table *t)
     if (ok) ok = h5_string_attr(g, "undefined", "NaN marks an undefined value ('-' in the table)");
     if (g >= 0) H5Gclose(g);
     if (H5Fclose(file) < 0) ok = 0;
-    if (!ok || rename(tmp, path) != 0) {
-        remove(tmp);
-        free(tmp);
+    if (!ok) {
+        sf_output_abort(&out);
         return sf_err_set(SF_ERR_IO, "%s: cannot write the HDF5 profile", path);
     }
-    free(tmp);
-    return SF_OK;
+    return sf_output_commit(&out);
 }
 
 int main(int argc, char **argv)
@@ -179,14 +181,14 @@ int main(int argc, char **argv)
         if (sf_tool_common_option(c, &finished)) {
             if (finished) {
                 if (c == SF_OPT_HELP) usage(stdout);
-                return sf_io_close_stdout() ? 1 : 0;
+                return sf_tool_exit_stdout();
             }
             continue;
         }
         enum sf_err pe = SF_OK;
         switch (c) {
         case 'w': pe = sf_parse_positive(optarg, "--block-width", &cfg.block_width); break;
-        case 'n': pe = sf_parse_long(optarg, 1, 100000000L, "--blocks", &cfg.n_blocks); break;
+        case 'n': pe = sf_parse_long(optarg, 1, SF_BIN_MAX_BLOCKS, "--blocks", &cfg.n_blocks); break;
         case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &skip); break;
         case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &skip_strain); break;
         case 'o': output = optarg; break;
@@ -257,6 +259,7 @@ int main(int argc, char **argv)
             if (sf_tool_interrupted()) { interrupted = in + 1; break; }
             e = sf_source_next(src, &f);
             if (e == SF_EOF) { e = SF_OK; break; }
+            if (e == SF_ERR_INTERRUPTED) { e = SF_OK; interrupted = in + 1; break; } /* inside a read */
             if (e) break;
             char what[512];
             snprintf(what, sizeof what, "%s: frame %zu", sf_source_name(src), index);
@@ -341,5 +344,5 @@ int main(int argc, char **argv)
                 "momentum balance rms(sigma_xy - sigma_xy_drag)/rms(sigma_xy) = %s (centreline y = %s)",
                 pm, pcv, sum.n_blocks - sum.n_empty, sum.n_empty, mb, cl);
     if (interrupted) return 130;
-    return sf_io_close_stdout() ? 1 : 0;
+    return sf_tool_exit_stdout();
 }

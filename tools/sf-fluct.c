@@ -48,7 +48,7 @@ int main(int argc, char **argv)
         if (sf_tool_common_option(c, &finished)) {
             if (finished) {
                 if (c == SF_OPT_HELP) usage(stdout);
-                return sf_io_close_stdout() ? 1 : 0;
+                return sf_tool_exit_stdout();
             }
             continue;
         }
@@ -97,6 +97,7 @@ int main(int argc, char **argv)
         if (sf_tool_interrupted()) { interrupted = 1; break; }
         e = sf_source_next(src, &f);
         if (e == SF_EOF) { e = SF_OK; break; }
+        if (e == SF_ERR_INTERRUPTED) { e = SF_OK; interrupted = 1; break; } /* inside a read */
         if (e) break;
         double mean_n;
         e = sf_bin_fluct(&f, &opt, &mean_n);
@@ -131,5 +132,5 @@ int main(int argc, char **argv)
     sf_log_verbose("%zu frames, epsilon %g, self %s, mean window count %.4g", frames, opt.epsilon,
                    opt.include_self ? "included" : "excluded", frames ? sum_n / (double)frames : 0.0);
     if (interrupted) return 130;
-    return sf_io_close_stdout() ? 1 : 0;
+    return sf_tool_exit_stdout();
 }

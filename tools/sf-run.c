@@ -28,6 +28,7 @@ static void usage(FILE *fp)
             "      --initial      also write the starting frame\n"
             "  -i, --input FILE   read frames from FILE instead of stdin (needed for H5MD)\n"
             "  -o, --output FILE  write to FILE (.h5 = H5MD) instead of stdout\n"
+            "      --checkpoint S seconds between checkpoints: output synced to disk (default 5)\n"
             "      --dt DT        timestep (overrides the scene's dt and dt_over_tau_lub)\n"
             "      --force        run even when dt is above the stability limit\n"
             "  -j, --threads N    OpenMP threads (default: OMP_NUM_THREADS or all cores)\n"
@@ -57,7 +58,8 @@ static void list_effects(void)
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-run", argc, argv);
-    enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL, OPT_EVERY_TIME, OPT_EVERY_STRAIN };
+    enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL, OPT_EVERY_TIME, OPT_EVERY_STRAIN,
+           OPT_CHECKPOINT };
     static const struct option longopts[] = {
         {"steps", required_argument, 0, 'n'},   {"strain", required_argument, 0, OPT_STRAIN},
         {"time", required_argument, 0, OPT_TIME}, {"every", required_argument, 0, 'e'},
@@ -65,9 +67,14 @@ int main(int argc, char **argv)
         {"output", required_argument, 0, 'o'},  {"dt", required_argument, 0, OPT_DT},
         {"force", no_argument, 0, OPT_FORCE},   {"threads", required_argument, 0, 'j'},
         {"list-effects", no_argument, 0, OPT_LIST}, {"every-time", required_argument, 0, OPT_EVERY_TIME},
-        {"every-strain", required_argument, 0, OPT_EVERY_STRAIN}, SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
+        {"every-strain", required_argument, 0, OPT_EVERY_STRAIN}, {"checkpoint", required_argument, 0, OPT_CHECKPOINT},
+        SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
     long steps = -1, every = 0, threads = 0;
     double strain = -1, run_time = -1, dt = 0, every_time = 0, every_strain = 0;
+    double snap_every = 5.0; /* [s] wall time between checkpoints (--checkpoint, SF_RUN_CHECKPOINT_SECONDS) */
+    const char *snap_env = getenv("SF_RUN_CHECKPOINT_SECONDS");
+    if (snap_env && sf_parse_double(snap_env, 0, 1e9, "SF_RUN_CHECKPOINT_SECONDS", &snap_every))
+        sf_log_warn("%s; using 5", sf_err_message()), snap_every = 5.0;
     int force = 0, initial = 0, bad = 0, n_len = 0, n_every = 0;
     const char *input = NULL, *output = NULL;
     int opt;
@@ -76,7 +83,7 @@ int main(int argc, char **argv)
         if (sf_tool_common_option(opt, &finished)) {
             if (finished) {
                 if (opt == SF_OPT_HELP) usage(stdout);
-                return sf_io_close_stdout() ? 1 : 0;
+                return sf_tool_exit_stdout();
             }
             continue;
         }
@@ -93,8 +100,9 @@ int main(int argc, char **argv)
         case 'o': output = optarg; break;
         case OPT_DT: e = sf_parse_positive(optarg, "--dt", &dt); break;
         case OPT_FORCE: force = 1; break;
+        case OPT_CHECKPOINT: e = sf_parse_double(optarg, 0, 1e9, "--checkpoint", &snap_every); break;
         case 'j': e = sf_parse_long(optarg, 1, 4096, "--threads", &threads); break;
-        case OPT_LIST: list_effects(); return sf_io_close_stdout() ? 1 : 0;
+        case OPT_LIST: list_effects(); return sf_tool_exit_stdout();
         default: bad = 1; break;
         }
         if (e) { sf_log_error("%s", sf_err_message()); bad = 1; }
@@ -137,7 +145,6 @@ int main(int argc, char **argv)
         sf_log_error("%s: no frame in the input", src_name);
         return 1;
     }
-    if ((err = sf_frame_validate(&frame, src_name))) { sf_frame_free(&frame); return sf_log_fail(err); }
 
     /* scene: the operand, or the one the frame carries */
     struct sf_scene scene;
@@ -210,19 +217,17 @@ int main(int argc, char **argv)
 
     struct sf_sink *sink = NULL;
     if ((err = sf_sink_open(&sink, output, 0))) goto fail_early;
+    sf_sink_set_checkpoint(sink, snap_every);
     if (initial) {
         if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) goto fail_sink;
     }
+    int sink_failed = 0;
     /* a checkpoint every few seconds: on NaN/Inf the run is replayed from it
      * (bitwise, like a restart) to write the last good frame */
     struct sf_frame snap;
     sf_frame_init(&snap);
     if ((err = sf_frame_copy(&snap, &frame)) || (err = sf_engine_to_frame(eng, &snap))) goto fail_snap;
     double t0 = sf_tool_now(), t_snap = t0, time0 = eng->time;
-    double snap_every = 5.0; /* [s] wall time between checkpoints (SF_RUN_CHECKPOINT_SECONDS) */
-    const char *snap_env = getenv("SF_RUN_CHECKPOINT_SECONDS");
-    if (snap_env && sf_parse_double(snap_env, 0, HUGE_VAL, "SF_RUN_CHECKPOINT_SECONDS", &snap_every))
-        sf_log_warn("%s; using 5", sf_err_message()), snap_every = 5.0;
     double gmax = sf_flow_max_gradient(&eng->flow);
     int warned = 0, stopped = 0, nonfinite = 0;
     long long done = 0, written = initial ? (long long)eng->step : -1;
@@ -244,7 +249,8 @@ int main(int argc, char **argv)
             warned = 1;
         }
         if (out) {
-            if ((err = sf_engine_to_frame(eng, &frame)) || (err = sf_sink_write(sink, &frame))) break;
+            if ((err = sf_engine_to_frame(eng, &frame))) break;
+            if ((err = sf_sink_write(sink, &frame))) { sink_failed = 1; break; }
             written = (long long)eng->step;
         }
         if (stop) { stopped = 1; break; }
@@ -279,15 +285,26 @@ int main(int argc, char **argv)
                     re->want_stress = re->step + 1 == good;
                     if ((e2 = sf_engine_step(re))) break;
                 }
-            if (re && !e2 && re->step == good && !(e2 = sf_engine_to_frame(re, &snap)) && !(e2 = sf_sink_write(sink, &snap)))
-                written = good;
+            if (re && !e2 && re->step == good && !(e2 = sf_engine_to_frame(re, &snap))) {
+                if (!(e2 = sf_sink_write(sink, &snap))) written = good;
+                else sink_failed = 1;
+            }
             if (e2) sf_log_fail(e2);
             sf_engine_destroy(re);
             if (written == good) sf_log_error("wrote the last good frame (step %lld)", good);
         }
-        if (done > 0 || initial) sf_log_error("the frames written before step %lld are complete", (long long)eng->step);
-        enum sf_err ce = sf_sink_close(sink);
-        if (ce) sf_log_fail(ce);
+        int64_t kept;
+        if (sink_failed) {
+            /* the output may end in a torn frame: it stays under its part name */
+            if (sf_sink_kept(sink, &kept) && output && strcmp(output, "-"))
+                sf_log_error("%s keeps the frames up to step %lld (sf-run -i %s resumes from the last one)",
+                             sf_sink_file(sink), (long long)kept, sf_sink_file(sink));
+            sf_sink_keep(sink);
+        } else {
+            enum sf_err ce = sf_sink_close(sink);
+            if (ce) sf_log_fail(ce);
+            else if (written >= 0) sf_log_error("the frames written up to step %lld are complete", written);
+        }
         sf_frame_free(&snap);
         sf_engine_destroy(eng);
         sf_scene_free(&scene);
@@ -304,10 +321,10 @@ int main(int argc, char **argv)
     sf_frame_free(&frame);
     if (err) return sf_log_fail(err);
     if (stopped) {
-        sf_log_info("interrupted: the last frame (step %lld) is complete", (long long)done);
+        sf_log_info("interrupted: the last frame (step %lld) is complete", (long long)written);
         return 130;
     }
-    return sf_io_close_stdout() ? 1 : 0;
+    return sf_tool_exit_stdout();
 
 fail_snap:
     sf_frame_free(&snap);

@@ -176,7 +176,20 @@ static void test_errors(void)
                 "frame 0: line 11: column 'z': expected a finite number, got 'zero'");
     check_error(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n2 1 0 0 0\n" HEAD "ITEM: ATOMS id type x y z\n1 1 0 0\n", 2,
                 "frame 1: line 21: expected 5 columns, got 4");
-    check_error(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n", 1, "frame 0: line 11: input ends early (expected an atom line)");
+    /* a frame the input ends inside (a killed writer) is skipped: the input ends */
+    struct sf_frame t;
+    sf_frame_init(&t);
+    CHECK(read_text(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n", &t, 1) == SF_EOF);
+    CHECK(read_text(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n2 1 0 0 0\n" HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n2 1 0 0.12", &t,
+                    2) == SF_EOF);
+    CHECK(read_text(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n2 1 0 0 0\nITEM: TIMEST", &t, 2) == SF_EOF);
+    CHECK(read_text(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n2 1 0 0 0\n", &t, 1) == SF_OK && t.n_particles == 2);
+    sf_frame_free(&t);
+    check_error(HEAD "ITEM: ATOMS id type x y z\n1 1 0 0 0\n1 1 0 0.5 0\n", 1, "hand.dump: frame 0: particles 0 and 1 have the same id 1");
+    check_error("ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n"
+                "ITEM: ATOMS id type xs ys zs\n1 1 1e308 0 0\n2 1 0 0 0\n",
+                1, "frame 0: atom id 1: its coordinates give a non-finite position");
+    check_error(HEAD "ITEM: ATOMS id type radius x y z\n1 1 -1 0 0 0\n2 1 1 0 0 0\n", 1, "frame 0: particle 0 has radius -1");
     check_error(HEAD "ITEM: ATOMS id type x y\n", 1, "lacks coordinates");
     check_error(HEAD "ITEM: ATOMS id type x y z\n1 1 nan 0 0\n2 1 0 0 0\n", 1, "line 10: column 'x'");
     check_error("ITEM: TIMESTEP\nten\n", 1, "frame 0: line 2: expected an integer timestep");

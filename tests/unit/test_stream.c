@@ -130,8 +130,11 @@ static void test_gzip_and_unknown_keys(void)
     free(all);
 }
 
-/* Every cut of a two-frame stream: a cut at 0 or at the frame boundary is a
- * clean end; anything else is an error naming the frame being read. */
+/* Every cut of a two-frame stream reads as its complete frames: a cut at 0
+ * or at the frame boundary is a clean end, anything else a torn final frame
+ * (what a killed writer leaves), skipped with a warning. A torn frame with
+ * more data after it is corruption, an error naming the frame; so is a cut
+ * gzip'd stream's inside, while its cut end reads as the frames before. */
 static void test_truncation(void)
 {
     size_t n, first;
@@ -140,22 +143,75 @@ static void test_truncation(void)
     struct sf_frame f;
     sf_frame_init(&f);
     int bad = 0;
-    sf_log_set_level(SF_LOG_QUIET); /* cuts inside header keys warn */
+    sf_log_set_level(SF_LOG_QUIET); /* torn frames warn */
     for (size_t cut = 0; cut < n; cut++) {
         testio_write(path, all, cut);
         size_t frames;
         enum sf_err e = read_all(path, &frames, &f);
-        if (cut == 0 || cut == first) {
-            if (e != SF_EOF || frames != (cut ? 1u : 0u)) bad++;
-            continue;
-        }
-        const char *want = cut < first ? "cut.sfs: frame 0: " : "cut.sfs: frame 1: ";
-        if (e != SF_ERR_FORMAT || !strstr(sf_err_message(), want) || frames != (cut < first ? 0u : 1u)) {
-            if (bad++ < 5) fprintf(stderr, "cut %zu: %d '%s'\n", cut, (int)e, sf_err_message());
+        if (e != SF_EOF || frames != (cut < first ? 0u : 1u)) {
+            if (bad++ < 5) fprintf(stderr, "cut %zu: %d, %zu frames '%s'\n", cut, (int)e, frames, sf_err_message());
         }
     }
-    sf_log_set_level(SF_LOG_DEFAULT);
     CHECK(bad == 0);
+    /* frame 0 torn inside its data, then the start of frame 1: frame 0 runs
+     * into frame 1; torn, then all of frame 1: its trailer is not there */
+    unsigned char *two = malloc(n);
+    size_t keep = first - 40, frames;
+    memcpy(two, all, keep);
+    memcpy(two + keep, all + first, n - first);
+    testio_write(path, two, keep + 30);
+    CHECK(read_all(path, &frames, &f) == SF_ERR_FORMAT && frames == 0);
+    CHECK(strstr(sf_err_message(), "cut.sfs: frame 0: ") && strstr(sf_err_message(), "runs on into another one"));
+    testio_write(path, two, keep + n - first);
+    CHECK(read_all(path, &frames, &f) == SF_ERR_FORMAT && frames == 0);
+    CHECK(strstr(sf_err_message(), "cut.sfs: frame 0: bad trailer") != NULL);
+    /* torn in the header, then frame 1 */
+    memcpy(two + 20, all + first, n - first);
+    testio_write(path, two, 20 + n - first);
+    CHECK(read_all(path, &frames, &f) == SF_ERR_FORMAT && frames == 0);
+    CHECK(strstr(sf_err_message(), "cut.sfs: frame 0: ") != NULL);
+    free(two);
+    /* gzip: cut anywhere, the complete frames read (each frame is followed by a
+     * sync point, so a cut after the first one's gives that frame) */
+    const char *gz = testio_path("cut.sfs.gz");
+    struct sf_sink *sink;
+    struct sf_frame a, b;
+    testio_frame(&a, 3, 0);
+    testio_frame(&b, 2, 1);
+    CHECK(sf_sink_open(&sink, gz, SF_SINK_GZIP) == SF_OK);
+    CHECK(sf_sink_write(sink, &a) == SF_OK && sf_sink_write(sink, &b) == SF_OK);
+    CHECK(sf_sink_close(sink) == SF_OK);
+    size_t zn;
+    unsigned char *z = testio_slurp(gz, &zn);
+    int bad_gz = 0, one = 0;
+    for (size_t cut = 11; cut + 8 < zn; cut += 7) { /* not into the gzip trailer */
+        testio_write(gz, z, cut);
+        enum sf_err e = read_all(gz, &frames, &f);
+        if (e != SF_EOF) bad_gz++;
+        one += frames == 1;
+    }
+    CHECK(bad_gz == 0);
+    CHECK(one > 0);
+    testio_write(gz, z, zn);
+    CHECK(read_all(gz, &frames, &f) == SF_EOF && frames == 2);
+    /* and gzip followed by data that is not gzip, or by garbage: errors */
+    unsigned char *zz = malloc(zn + n);
+    memcpy(zz, z, zn);
+    memcpy(zz + zn, all, n);
+    testio_write(gz, zz, zn + n);
+    CHECK(read_all(gz, &frames, &f) == SF_ERR_FORMAT);
+    CHECK(strstr(sf_err_message(), "data after the end of the gzip stream is not gzip") != NULL);
+    memcpy(zz + zn, "garbage\n", 8);
+    testio_write(gz, zz, zn + 8);
+    CHECK(read_all(gz, &frames, &f) == SF_ERR_FORMAT && frames == 2);
+    memset(zz + zn, 0, 5);
+    testio_write(gz, zz, zn + 5);
+    CHECK(read_all(gz, &frames, &f) != SF_EOF);
+    free(zz);
+    free(z);
+    sf_log_set_level(SF_LOG_DEFAULT);
+    sf_frame_free(&a);
+    sf_frame_free(&b);
     free(all);
     sf_frame_free(&f);
 }

@@ -1,7 +1,8 @@
 # Corrupt input read by a tool (sf-fluct, which reads any frame source):
-# truncated stream, a flipped byte, a wrong magic and a bad LAMMPS line each
-# exit 1 with one "prog: error: FILE: frame K: ..." line; gzip'd and plain
-# inputs give the same output.
+# a flipped byte, a wrong magic and a bad LAMMPS line each exit 1 with one
+# "prog: error: FILE: frame K: ..." line; a truncated stream (what a killed
+# writer leaves) reads as its complete frames with one warning; gzip'd and
+# plain inputs give the same output.
 set -e
 export SF_HISTORY_TIME=2000-01-01T00:00:00Z
 sf-init -q --count 30 --phi 0.30 --seed 1 > a.sf
@@ -15,9 +16,15 @@ expect_fail() { # file pattern
     grep -q "^sf-fluct: error: .*$2" err || { echo "$1: message lacks '$2'" >&2; cat err >&2; exit 1; }
 }
 head -c $((size - 100)) a.sf > cut.sf
-expect_fail cut.sf "cut.sf: frame 1: truncated"
+sf-fluct -e 1 cut.sf > /dev/null 2> err
+[ "$(cat err)" = "sf-fluct: warning: cut.sf: frame 1 is incomplete (truncated inside field 'velocity': the writer stopped inside it): ignored, 1 complete frame read" ] ||
+    { echo "cut.sf: unexpected messages" >&2; cat err >&2; exit 1; }
+sf-fluct -q -e 1 < cut.sf > cut.out
+head -c "$one" a.sf | sf-fluct -q -e 1 | cmp - cut.out
 head -c $((one / 2)) a.sf > cut0.sf
-expect_fail cut0.sf "cut0.sf: frame 0: truncated"
+if sf-fluct -e 1 cut0.sf > out.sf 2> err; then echo "sf-fluct accepted cut0.sf" >&2; exit 1; fi
+grep -q "^sf-fluct: warning: cut0.sf: frame 0 is incomplete" err && grep -q "^sf-fluct: error: cut0.sf: no frames" err ||
+    { cat err >&2; exit 1; }
 # flip one byte in the second frame's data
 /usr/bin/python3 -c "
 import sys; b = bytearray(open('a.sf','rb').read()); b[$one + ($size - $one) // 2] ^= 4

@@ -1,0 +1,60 @@
+# Bounded loss on any kill: sf-run -o run.sf and -o run.h5 are SIGKILLed at
+# random moments (seed printed; SF_KILL_SEED repeats a run). Every time the
+# output (run.X.part, or run.X when the run had finished) is readable by the
+# tools up to its last complete frame (a torn last frame is skipped with a
+# warning), and sf-run -i run.X.part continues from that frame to the same
+# frames, byte for byte but the history, as the run that was never killed.
+set -e
+export OMP_NUM_THREADS=1
+cmp="/usr/bin/python3 $SF_TOP/tests/regress/io/framecmp.py"
+seed=${SF_KILL_SEED:-$(date +%s)}
+echo "seed $seed"
+sf-init -q -n 150 -p 0.45 -s 4 --shear-rate 0.05 -o init.sf
+cat > s.scene <<'S'
+flow shear
+  shear_rate 0.05
+integrator verlet
+effect contact
+effect lubrication
+effect drag
+S
+steps=1500 every=30
+sf-run -q -j 1 -n $steps -e $every s.scene -i init.sf -o ref.sf
+kills=0 resumed=0 torn=0 k=0
+for ext in sf h5; do
+    # how long a run takes, to spread the kills over it
+    t0=$(date +%s%N)
+    sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o timing.$ext
+    span=$(( ($(date +%s%N) - t0) / 1000000 ))
+    for i in 1 2 3 4 5; do
+        k=$((k + 1))
+        rm -f run.$ext run.$ext.part
+        sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o run.$ext &
+        pid=$!
+        ms=$(awk -v s="$seed" -v k="$k" -v span="$span" 'BEGIN { srand(s + k); for (i = 0; i < k; i++) x = rand(); print int(x * span) }')
+        sleep "$(awk -v ms="$ms" 'BEGIN { printf "%.3f", ms / 1000 }')"
+        kill -9 $pid 2>/dev/null || true
+        wait $pid 2>/dev/null || true
+        kills=$((kills + 1))
+        out=run.$ext.part
+        [ -f run.$ext ] && out=run.$ext
+        [ -f $out ] || continue # killed before the output was opened
+        # readable by every tool: sf-fluct passes on its complete frames
+        if sf-fluct -e 1 $out > read.sf 2> err; then :; else
+            grep -q "no frames" err || { echo "$out (killed after $ms ms) is unreadable:" >&2; cat err >&2; exit 1; }
+            continue
+        fi
+        grep -q "incomplete" err && torn=$((torn + 1))
+        if grep -v "incomplete\|mean window count" err >&2; then echo "$out: unexpected messages" >&2; exit 1; fi
+        last=$($cmp laststep read.sf)
+        [ -n "$last" ] || continue
+        left=$((steps - last))
+        [ "$left" -gt 0 ] || continue
+        sf-run -q -j 1 -n $left -e $every -i $out -o resumed.sf
+        $cmp same ref.sf resumed.sf || { echo "resuming $out (killed after $ms ms) at step $last differs" >&2; exit 1; }
+        resumed=$((resumed + 1))
+    done
+done
+echo "$kills kills, $resumed exact resumes, $torn torn last frames skipped"
+[ "$resumed" -ge 3 ] || { echo "too few resumes to mean anything ($resumed)" >&2; exit 1; }
+echo ok
