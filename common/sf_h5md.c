@@ -252,6 +252,17 @@ static int elem_create(struct elem *e, hid_t loc, const char *name, hid_t file_t
     return 1;
 }
 
+/* A transfer property list whose conversion buffer is the size of the data,
+ * not HDF5's default 1 MB, which it allocates and clears on every read or
+ * write through a filter or a conversion (9x the time of a whole run at 200
+ * particles). */
+static hid_t transfer(size_t bytes)
+{
+    hid_t dxpl = H5Pcreate(H5P_DATASET_XFER);
+    if (dxpl >= 0) H5Pset_buffer(dxpl, bytes > 4096 ? bytes : 4096, NULL, NULL);
+    return dxpl;
+}
+
 /* Append one frame's slab [1, dims...] of `data` to dataset d at row `row`. */
 static int append_row(hid_t d, hid_t mem_type, int rank, hsize_t *dims, const void *data)
 {
@@ -264,8 +275,10 @@ static int append_row(hid_t d, hid_t mem_type, int rank, hsize_t *dims, const vo
     if (n == 0) return 1;
     hid_t fs = H5Dget_space(d);
     hid_t ms = H5Screate_simple(rank, count, NULL);
-    int ok = fs >= 0 && ms >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
-             H5Dwrite(d, mem_type, ms, fs, H5P_DEFAULT, data) >= 0;
+    hid_t dxpl = transfer((size_t)n * H5Tget_size(mem_type));
+    int ok = fs >= 0 && ms >= 0 && dxpl >= 0 && H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
+             H5Dwrite(d, mem_type, ms, fs, dxpl, data) >= 0;
+    if (dxpl >= 0) H5Pclose(dxpl);
     if (ms >= 0) H5Sclose(ms);
     if (fs >= 0) H5Sclose(fs);
     return ok;
@@ -384,19 +397,27 @@ static enum sf_err go_to_disk(struct sf_h5md_writer *w)
         if (all[i]->group > 0 && H5Iget_name(all[i]->group, where[i], sizeof where[i]) <= 0) where[i][0] = '\0';
     int fd = open(w->disk, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) { e = sf_err_set(SF_ERR_IO, "%s: cannot open: %s", w->path, strerror(errno)); goto done; }
-    int r = posix_fallocate(fd, 0, (off_t)size); /* room first: the file is whole or empty */
+    int r = posix_fallocate(fd, 0, (off_t)size); /* room first */
     if (r && r != EINVAL && r != EOPNOTSUPP) {
         e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, strerror(r));
         if (ftruncate(fd, 0) != 0) { /* nothing more to do */ }
         close(fd);
         goto done;
     }
+    /* the image with SF_H5MD_PLACEHOLDER for the HDF5 signature, synced, and
+     * then the signature: a writer stopped in between leaves a file that
+     * readers know holds no frame yet (not a damaged HDF5 file) */
+    unsigned char signature[8];
+    memcpy(signature, image, 8);
+    memcpy(image, SF_H5MD_PLACEHOLDER, 8);
     for (size_t done = 0; done < (size_t)size;) {
         ssize_t k = write(fd, image + done, (size_t)size - done);
         if (k < 0 && errno == EINTR) continue;
         if (k <= 0) { e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, k < 0 ? strerror(errno) : "no progress"); break; }
         done += (size_t)k;
     }
+    if (!e && (fsync(fd) != 0 || pwrite(fd, signature, 8, 0) != 8))
+        e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, strerror(errno));
     if (close(fd) != 0 && !e) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", w->path, strerror(errno));
     if (e) goto done;
     for (size_t i = 0; i < n; i++) elem_close(all[i]);
@@ -867,8 +888,10 @@ static int relem_read(const struct relem *e, long row, hid_t mem_type, void *buf
         ok = 1;
     } else {
         hid_t ms = rank ? H5Screate_simple(rank, count, NULL) : H5Screate(H5S_SCALAR);
+        hid_t dxpl = transfer((size_t)n * H5Tget_size(mem_type));
         ok = (rank == 0 || H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0) &&
-             H5Dread(e->value, mem_type, ms, fs, H5P_DEFAULT, buf) >= 0;
+             H5Dread(e->value, mem_type, ms, fs, dxpl, buf) >= 0;
+        H5Pclose(dxpl);
         H5Sclose(ms);
     }
     H5Sclose(fs);
@@ -888,7 +911,10 @@ static int relem_read_string(const struct relem *e, long row, char **out)
         if (H5Tis_variable_str(t) > 0) {
             hid_t mt = string_type();
             char *v = NULL;
-            if (H5Dread(e->value, mt, ms, fs, H5P_DEFAULT, &v) >= 0) {
+            hid_t dxpl = transfer(sizeof v);
+            int read_ok = H5Dread(e->value, mt, ms, fs, dxpl, &v) >= 0;
+            H5Pclose(dxpl);
+            if (read_ok) {
                 ok = 1;
                 if (v && !(*out = strdup(v))) ok = 0;
                 if (v) reclaim(mt, ms, &v);

@@ -324,6 +324,9 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
         }
         /* the reader stays open (unused) so that the file counts as an input */
         if ((e = sf_h5md_open_read(&s->h5, path))) goto fail;
+    } else if (n == 8 && !memcmp(p, SF_H5MD_PLACEHOLDER, 8)) {
+        s->format = SF_FORMAT_H5MD; /* s->h5 NULL: no frames */
+        sf_log_warn("%s: an H5MD output whose writer stopped before its first frame was on disk: no frames", s->name);
     } else if (n == 0) {
         s->format = SF_FORMAT_STREAM; /* empty input: zero frames */
     } else {
@@ -345,7 +348,7 @@ enum sf_err sf_source_next(struct sf_source *s, struct sf_frame *f)
     switch (s->format) {
     case SF_FORMAT_STREAM: e = sf_stream_read(s->reader, f, s->frames); break;
     case SF_FORMAT_LAMMPS: e = sf_lammps_read(s->reader, f, s->frames); break;
-    case SF_FORMAT_H5MD: e = sf_h5md_read_next(s->h5, f); break;
+    case SF_FORMAT_H5MD: e = s->h5 ? sf_h5md_read_next(s->h5, f) : SF_EOF; break;
     default: e = sf_err_set(SF_ERR_FORMAT, "unknown format");
     }
     if (e == SF_EOF && s->reader && sf_reader_truncated(s->reader) && !s->warned_cut) {

@@ -140,6 +140,9 @@ enum sf_err sf_lammps_read(struct sf_reader *r, struct sf_frame *f, size_t index
 void sf_lammps_set_timestep(double dt);
 
 /* ---- H5MD (sf_h5md.c) ---- */
+/* The first 8 bytes of an H5MD output until its first frame is on disk
+ * whole (readers: a file with no frame yet). */
+#define SF_H5MD_PLACEHOLDER "SFH5PART"
 struct sf_h5md_reader;
 enum sf_err sf_h5md_open_read(struct sf_h5md_reader **r, const char *path);
 enum sf_err sf_h5md_read_next(struct sf_h5md_reader *r, struct sf_frame *f); /* SF_EOF at end */

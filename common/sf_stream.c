@@ -354,8 +354,10 @@ enum sf_err sf_stream_read(struct sf_reader *r, struct sf_frame *f, size_t index
     if (got < sizeof trailer) { e = torn(r, index, "truncated before the trailer", &raw, NULL, 0); goto done; }
     if (raw.failed) { e = sf_err_set(SF_ERR_NOMEM, "out of memory reading a frame"); goto done; }
     if (memcmp(trailer, "SFCK", 4)) { e = bad(r, index, "bad trailer (expected 'SFCK')"); goto done; }
+#ifndef SF_FUZZ_NO_CRC /* fuzz builds of what reads decoded frames: mutations get past the trailer */
     if (get_u64(trailer + 8) != raw.len) { e = bad(r, index, "length in trailer does not match the frame"); goto done; }
     if (get_u32(trailer + 4) != crc_of(raw.p, raw.len)) { e = bad(r, index, "CRC-32 mismatch (corrupt data)"); goto done; }
+#endif
 done:
     free(line);
     free(raw.p);

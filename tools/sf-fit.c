@@ -332,7 +332,7 @@ static double meta_number(const struct sf_table *t, const char *key)
     if (!v) return NAN;
     char *end;
     double x = strtod(v, &end);
-    return end != v ? x : NAN;
+    return end != v && !*end && isfinite(x) ? x : NAN; /* the whole value, finite, or undefined */
 }
 
 /* does column c hold at least one positive finite value? */

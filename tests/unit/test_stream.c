@@ -1,11 +1,15 @@
 /* The sf binary stream: encode -> decode -> encode is bit-exact; frames
- * concatenate; every truncation, every flipped byte and a wrong magic give
- * an error naming the frame; gzip'd streams read transparently; unknown
- * header keys pass through; the fuzzer's regression inputs (tests/fuzz/
- * crashes/) are replayed. */
+ * concatenate; every truncation reads as the complete frames (a torn last
+ * one skipped), every flipped byte and a wrong magic give an error naming
+ * the frame; gzip'd streams read transparently, cut ones as far as they go; unknown
+ * header keys pass through; the fuzzers' regression inputs (tests/fuzz/
+ * crashes/, every target) are replayed. */
 #include "check.h"
 #include "testio.h"
+#include "sf_bin.h"
+#include "sf_law.h"
 #include "sf_scene.h"
+#include "sf_table.h"
 
 #include <dirent.h>
 #include <zlib.h>
@@ -263,14 +267,46 @@ static void test_flips(void)
     sf_frame_free(&f);
 }
 
-/* Inputs the fuzzer once crashed on (tests/fuzz/crashes/<target>/) must be
+/* What the "frames" fuzz target does with an input: every frame through
+ * sf_bin_fluct and into a profile (tests/fuzz/fuzz_frames.c). */
+static void frames_through_bin(const char *path)
+{
+    struct sf_source *s;
+    if (sf_source_open(&s, path)) return;
+    struct sf_bin_config cfg;
+    sf_bin_config_defaults(&cfg);
+    cfg.n_blocks = 4;
+    cfg.max_batches = 4;
+    struct sf_bin *bin = NULL;
+    if (sf_bin_create(&bin, &cfg) == SF_OK) {
+        struct sf_frame f;
+        sf_frame_init(&f);
+        size_t added = 0;
+        for (size_t k = 0; k < 16 && sf_source_next(s, &f) == SF_OK; k++) {
+            struct sf_fluct_options opt = {f.box[1] / 8, (int)(k & 1), k & 2 ? 3 : 1};
+            double mean_n;
+            sf_bin_fluct(&f, &opt, &mean_n);
+            if (sf_bin_add(bin, &f, k / 4, "replay") == SF_OK) added++;
+        }
+        struct sf_table t;
+        memset(&t, 0, sizeof t);
+        if (added) sf_bin_finish(bin, &t);
+        sf_table_free(&t);
+        sf_frame_free(&f);
+        sf_bin_free(bin);
+    }
+    sf_source_close(s);
+}
+
+/* Inputs a fuzzer once crashed on (tests/fuzz/crashes/<target>/) must be
  * handled: any result but a crash or leak is fine. */
 static void test_fuzz_regressions(void)
 {
-    static const char *const targets[] = {"stream", "lammps", "scene"};
+    static const char *const targets[] = {"stream", "lammps", "h5md", "frames", "scene", "law", "table"};
     const char *top = getenv("SF_TOP");
     sf_log_set_level(SF_LOG_QUIET);
-    for (int t = 0; t < 3; t++) {
+    int replayed = 0;
+    for (size_t t = 0; t < sizeof targets / sizeof *targets; t++) {
         char dir[512];
         snprintf(dir, sizeof dir, "%s/tests/fuzz/crashes/%s", top ? top : ".", targets[t]);
         DIR *d = opendir(dir);
@@ -282,22 +318,32 @@ static void test_fuzz_regressions(void)
             struct sf_frame f;
             sf_frame_init(&f);
             size_t frames;
-            if (t < 2) {
-                enum sf_err e = read_all(path, &frames, &f);
-                CHECK(e != SF_OK);
-            } else {
+            if (t < 3) {
+                read_all(path, &frames, &f);
+            } else if (t == 3) {
+                frames_through_bin(path);
+            } else if (t == 4) {
                 size_t n;
                 unsigned char *text = testio_slurp(path, &n);
                 struct sf_scene sc;
                 sf_scene_parse((const char *)text, path, &sc);
                 sf_scene_free(&sc);
                 free(text);
-                CHECK(1);
+            } else if (t == 5) {
+                struct sf_law law;
+                sf_law_init(&law);
+                sf_law_read(path, &law);
+                sf_law_free(&law);
+            } else {
+                struct sf_table tab;
+                if (sf_table_read(path, &tab) == SF_OK) sf_table_free(&tab);
             }
             sf_frame_free(&f);
+            replayed++;
         }
         closedir(d);
     }
+    CHECK(replayed > 0);
     sf_log_set_level(SF_LOG_DEFAULT);
 }
 

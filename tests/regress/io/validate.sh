@@ -81,6 +81,14 @@ with h5py.File("huge.h5", "w") as f:
     p["step"] = np.array([0])
     p["time"] = np.array([0.0])
     p.create_dataset("value", shape=(1, 200000000, 3), maxshape=(None, 200000000, 3), chunks=(1, 1000, 3), dtype="f8")
+# sf's own file whose position has one row less than the other elements (a
+# writer stopped inside its last frame): read as its first frame
+def short(f):
+    for k in ("step", "time", "value"):
+        f["particles/all/position/" + k].resize(1, axis=0)
+variant("short.h5", short)
+# the placeholder an H5MD output starts with until its first frame is on disk
+open("placeholder.h5", "wb").write(b"SFH5PART" + open("good.h5", "rb").read()[8:])
 # one flipped byte inside the data of a position chunk
 shutil.copy("good.h5", "flip.h5")
 with h5py.File("flip.h5", "r") as f:
@@ -95,4 +103,11 @@ refuse wide.h5 "wide.h5: element '/particles/all/wide' has a name that is not on
 [ "$(wc -c < huge.h5)" -lt 100000 ]
 (ulimit -v 1000000; refuse huge.h5 "huge.h5: '/particles/all/position' declares 4.8e+09 bytes of data but the file holds 0 bytes of it: refused$")
 refuse flip.h5 "flip.h5: frame 1: cannot read field 'position'"
+sf-fluct -q -e 1 good.h5 | grep -ac "^end$" | grep -qx 2
+sf-fluct -e 1 short.h5 2> err | grep -ac "^end$" | grep -qx 1
+[ "$(cat err)" = "sf-fluct: warning: short.h5: frame 1 is incomplete (not every element has it: the writer stopped while writing): ignored, 1 complete frame read" ] ||
+    { cat err >&2; exit 1; }
+if sf-fluct -e 1 placeholder.h5 > out 2> err; then exit 1; fi
+[ "$(cat err)" = "sf-fluct: warning: placeholder.h5: an H5MD output whose writer stopped before its first frame was on disk: no frames
+sf-fluct: error: placeholder.h5: no frames" ] || { cat err >&2; exit 1; }
 echo ok
