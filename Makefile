@@ -4,7 +4,7 @@
 #   make demo       install missing packages, build, run the default pipeline end to end
 #   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
 #   make validate   slow physics checks (tests/validate/)
-#   make fuzz       coverage-guided fuzzing of the parsers for FUZZ_SECONDS each
+#   make fuzz       coverage-guided fuzzing of the readers for FUZZ_SECONDS each (FUZZ_RUNS=N: N executions)
 #   make install    PREFIX=/usr/local DESTDIR=
 include config.mk
 
@@ -97,7 +97,7 @@ validate: test-deps
 
 FUZZ_SECONDS ?= 60
 fuzz: all
-	@sh tests/fuzz/run $(FUZZ_SECONDS)
+	@FUZZ_RUNS="$(FUZZ_RUNS)" FUZZ_TARGETS="$(FUZZ_TARGETS)" sh tests/fuzz/run $(FUZZ_SECONDS)
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/man/man1 $(DESTDIR)$(PREFIX)/share/man/man5 $(DESTDIR)$(PREFIX)/share/man/man7

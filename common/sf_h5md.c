@@ -451,8 +451,9 @@ enum sf_err sf_h5md_create_named(struct sf_h5md_writer **out, const char *path, 
     if (!w || !(w->path = strdup(name))) { free(w); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
     if (!(w->disk = strdup(path))) { free(w->path); free(w); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
     /* Until its first flush the file is built in memory and then written in
-     * one piece, so that the file on disk is a valid HDF5 file (or empty) at
-     * every moment; see disk_access() for after. */
+     * one piece (go_to_disk), so that the file on disk is at every moment
+     * empty, marked as holding no frame yet, or a valid HDF5 file; see
+     * disk_access() for after. */
     hid_t fapl = disk_access();
     H5Pset_fapl_core(fapl, 1 << 20, 0);
     w->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);

@@ -551,25 +551,21 @@ enum sf_err sf_sink_close(struct sf_sink *s)
     return e;
 }
 
-void sf_sink_keep(struct sf_sink *s)
+/* Stop without committing: keep the part as it is, or remove it. */
+static void sink_stop(struct sf_sink *s, int keep)
 {
     if (!s) return;
-    if (s->h5md) sf_h5md_abandon(s->h5);
+    if (s->h5md && keep) sf_h5md_abandon(s->h5);
+    else if (s->h5md) sf_h5md_close(s->h5);
     else if (s->gz) gzclose(s->gz);
     else if (s->fp) fflush(s->fp);
-    if (s->out.fd >= 0) sf_output_keep(&s->out);
+    if (s->out.fd >= 0 && keep) sf_output_keep(&s->out);
+    else if (s->out.fd >= 0) sf_output_abort(&s->out);
     free(s);
 }
 
-void sf_sink_abort(struct sf_sink *s)
-{
-    if (!s) return;
-    if (s->h5md) sf_h5md_close(s->h5);
-    else if (s->gz) gzclose(s->gz);
-    else if (s->fp) fflush(s->fp);
-    if (s->out.fd >= 0) sf_output_abort(&s->out);
-    free(s);
-}
+void sf_sink_keep(struct sf_sink *s) { sink_stop(s, 1); }
+void sf_sink_abort(struct sf_sink *s) { sink_stop(s, 0); }
 
 /* ----------------------------------------------------------------- outfile */
 

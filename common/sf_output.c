@@ -143,6 +143,8 @@ enum sf_err sf_output_open(struct sf_output *o, const char *path, int flags)
     if (ps.st_size > 0)
         sf_log_warn("%s: replacing the unfinished output of an earlier run (%lld bytes)", o->part, (long long)ps.st_size);
     if (ftruncate(o->fd, 0) != 0) { e = sf_err_set(SF_ERR_IO, "%s: cannot truncate: %s", o->part, strerror(errno)); goto fail; }
+    /* a file replaced keeps its permissions, as with sed -i */
+    if (exists && fchmod(o->fd, st.st_mode & 07777) != 0) { /* the default mode stays */ }
     return SF_OK;
 fail:
     if (o->part && o->fd >= 0) unlink(o->part);
@@ -182,7 +184,7 @@ enum sf_err sf_output_commit(struct sf_output *o)
         else if (fsync_dir_of(o->target) != 0)
             e = sf_err_set(SF_ERR_IO, "%s: cannot sync its directory: %s", o->name, strerror(errno));
     }
-    if (!e && close(o->fd) != 0) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", o->name, strerror(errno));
+    if (close(o->fd) != 0 && !e) e = sf_err_set(SF_ERR_IO, "%s: write failed: %s", o->name, strerror(errno));
     o->fd = -1;
     if (e && o->part) unlink(o->part);
     output_free(o);

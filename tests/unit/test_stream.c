@@ -6,7 +6,7 @@
  * crashes/, every target) are replayed. */
 #include "check.h"
 #include "testio.h"
-#include "sf_bin.h"
+#include "../fuzz/frames_pipeline.h"
 #include "sf_law.h"
 #include "sf_scene.h"
 #include "sf_table.h"
@@ -267,37 +267,6 @@ static void test_flips(void)
     sf_frame_free(&f);
 }
 
-/* What the "frames" fuzz target does with an input: every frame through
- * sf_bin_fluct and into a profile (tests/fuzz/fuzz_frames.c). */
-static void frames_through_bin(const char *path)
-{
-    struct sf_source *s;
-    if (sf_source_open(&s, path)) return;
-    struct sf_bin_config cfg;
-    sf_bin_config_defaults(&cfg);
-    cfg.n_blocks = 4;
-    cfg.max_batches = 4;
-    struct sf_bin *bin = NULL;
-    if (sf_bin_create(&bin, &cfg) == SF_OK) {
-        struct sf_frame f;
-        sf_frame_init(&f);
-        size_t added = 0;
-        for (size_t k = 0; k < 16 && sf_source_next(s, &f) == SF_OK; k++) {
-            struct sf_fluct_options opt = {f.box[1] / 8, (int)(k & 1), k & 2 ? 3 : 1};
-            double mean_n;
-            sf_bin_fluct(&f, &opt, &mean_n);
-            if (sf_bin_add(bin, &f, k / 4, "replay") == SF_OK) added++;
-        }
-        struct sf_table t;
-        memset(&t, 0, sizeof t);
-        if (added) sf_bin_finish(bin, &t);
-        sf_table_free(&t);
-        sf_frame_free(&f);
-        sf_bin_free(bin);
-    }
-    sf_source_close(s);
-}
-
 /* Inputs a fuzzer once crashed on (tests/fuzz/crashes/<target>/) must be
  * handled: any result but a crash or leak is fine. */
 static void test_fuzz_regressions(void)
@@ -321,7 +290,7 @@ static void test_fuzz_regressions(void)
             if (t < 3) {
                 read_all(path, &frames, &f);
             } else if (t == 3) {
-                frames_through_bin(path);
+                frames_pipeline(path);
             } else if (t == 4) {
                 size_t n;
                 unsigned char *text = testio_slurp(path, &n);
