@@ -16,9 +16,9 @@ sf-init -q -n 30 -p 0.3 -s 1 > ref.sf
 $same a.sf
 # a FIFO: written in place, read by the other end
 mkfifo pipe
-cat pipe > got.sf &
+timeout 60 cat pipe > got.sf &
 reader=$!
-sf-init -q -n 30 -p 0.3 -s 1 -o pipe
+timeout 60 sf-init -q -n 30 -p 0.3 -s 1 -o pipe || { echo "writing the FIFO failed" >&2; exit 1; }
 wait $reader
 $same got.sf
 [ -p pipe ] && [ ! -e pipe.part ]
