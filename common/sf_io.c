@@ -1,5 +1,6 @@
 #include "sf_io.h"
 #include "sf_tool.h"
+#include "sf_dump.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -293,6 +294,7 @@ const char *sf_format_name(enum sf_format f)
     case SF_FORMAT_STREAM: return "sf stream";
     case SF_FORMAT_H5MD: return "H5MD";
     case SF_FORMAT_LAMMPS: return "LAMMPS dump";
+    case SF_FORMAT_LAMMPS_DATA: return "LAMMPS data file";
     }
     return "?";
 }
@@ -329,8 +331,10 @@ enum sf_err sf_source_open(struct sf_source **out, const char *path)
         sf_log_warn("%s: an H5MD output whose writer stopped before its first frame was on disk: no frames", s->name);
     } else if (n == 0) {
         s->format = SF_FORMAT_STREAM; /* empty input: zero frames */
+    } else if ((n = sf_reader_peek(s->reader, &p, 8192)) > 0 && sf_lammps_data_detect(p, n)) {
+        s->format = SF_FORMAT_LAMMPS_DATA;
     } else {
-        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file or LAMMPS dump (unrecognised first bytes)",
+        e = sf_err_set(SF_ERR_FORMAT, "%s: frame 0: not an sf stream, H5MD file, LAMMPS dump or data file (unrecognised first bytes)",
                        s->name);
         goto fail;
     }
@@ -348,6 +352,7 @@ enum sf_err sf_source_next(struct sf_source *s, struct sf_frame *f)
     switch (s->format) {
     case SF_FORMAT_STREAM: e = sf_stream_read(s->reader, f, s->frames); break;
     case SF_FORMAT_LAMMPS: e = sf_lammps_read(s->reader, f, s->frames); break;
+    case SF_FORMAT_LAMMPS_DATA: e = sf_lammps_data_read(s->reader, f, s->frames); break;
     case SF_FORMAT_H5MD: e = s->h5 ? sf_h5md_read_next(s->h5, f) : SF_EOF; break;
     default: e = sf_err_set(SF_ERR_FORMAT, "unknown format");
     }
@@ -387,6 +392,7 @@ void sf_source_close(struct sf_source *s)
 
 struct sf_sink {
     int h5md;
+    enum sf_dump_kind text; /* LAMMPS dump or extended XYZ (sf_dump.c) */
     struct sf_h5md_writer *h5;
     struct sf_output out; /* a named output (fd -1 for stdout) */
     FILE *fp;             /* stdout */
@@ -428,7 +434,11 @@ enum sf_err sf_sink_open(struct sf_sink **out, const char *path, int flags)
     s->last_sync = sf_io_now();
     enum sf_err e = SF_OK;
     int to_stdout = !path || !strcmp(path, "-");
-    if (!to_stdout) s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
+    if (!to_stdout) {
+        s->h5md = has_suffix(path, ".h5") || has_suffix(path, ".hdf5") || has_suffix(path, ".h5md");
+        int gz;
+        if ((s->text = sf_dump_kind_of(path, &gz)) && gz) flags |= SF_SINK_GZIP;
+    }
     if (to_stdout && isatty(1)) {
         e = sf_err_set(SF_ERR_USAGE, "refusing to write binary frames to a terminal (redirect stdout or use -o FILE)");
         goto fail;
@@ -500,7 +510,7 @@ enum sf_err sf_sink_write(struct sf_sink *s, const struct sf_frame *f)
     } else {
         unsigned char *buf;
         size_t len;
-        if ((e = sf_stream_encode(f, &buf, &len))) return e;
+        if ((e = s->text ? sf_dump_encode(s->text, f, &buf, &len) : sf_stream_encode(f, &buf, &len))) return e;
         if (s->gz) {
             int zerr;
             if (gzwrite(s->gz, buf, (unsigned)len) != (int)len) {

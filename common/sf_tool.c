@@ -3,8 +3,13 @@
 #include "sf_io.h"
 #include <gsl/gsl_version.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdarg.h>
+#include <stdlib.h>
+#include <unistd.h>
 #include <string.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <zlib.h>
 
@@ -16,6 +21,61 @@ static int saved_argc;
 static char **saved_argv;
 static volatile sig_atomic_t interrupted;
 static double last_progress = -1e30;
+static int progress_mode = -1;     /* -1 unknown, 0 off, 1 terminal, 2 log */
+static double progress_every = 1;  /* [s] */
+static int progress_pending;       /* a terminal line without its newline */
+
+static void progress_clear(void)
+{
+    if (progress_pending) {
+        fputs("\r\033[K", stderr);
+        progress_pending = 0;
+    }
+}
+
+static void progress_end(void)
+{
+    if (progress_pending) {
+        fputc('\n', stderr);
+        progress_pending = 0;
+    }
+}
+
+static void progress_setup(void)
+{
+    if (progress_mode >= 0) return;
+    const char *env = getenv("SF_PROGRESS");
+    double every = 60;
+    if (env && *env) {
+        char *end;
+        double v = strtod(env, &end);
+        if (end != env && !*end && v >= 0 && isfinite(v)) every = v;
+    }
+    const char *tty = getenv("SF_PROGRESS_TERMINAL"); /* 0: log lines even on a terminal (several tools share it) */
+    if (isatty(2) && !(tty && !strcmp(tty, "0"))) { /* presentation only: redrawing needs a terminal */
+        progress_mode = 1;
+        progress_every = env && *env && every < 1 ? every : 1;
+        if (!(progress_every > 0)) progress_mode = 0;
+    }
+    else if (every > 0) { progress_mode = 2; progress_every = every; }
+    else progress_mode = 0;
+    if (progress_mode == 1) atexit(progress_end);
+}
+
+void sf_tool_progress_upstream(const char *input)
+{
+    struct stat st;
+    if ((!input || !strcmp(input, "-")) && fstat(0, &st) == 0 && S_ISFIFO(st.st_mode)) progress_mode = 0;
+}
+
+const char *sf_tool_eta(double s, char buf[32])
+{
+    if (!isfinite(s) || s < 0) snprintf(buf, 32, "ETA ?");
+    else if (s < 100) snprintf(buf, 32, "ETA %.0f s", s);
+    else if (s < 6000) snprintf(buf, 32, "ETA %.0f min", s / 60);
+    else snprintf(buf, 32, "ETA %.0f h %.0f min", floor(s / 3600), fmod(s, 3600) / 60);
+    return buf;
+}
 
 void sf_tool_init(const char *program, int argc, char **argv)
 {
@@ -23,6 +83,7 @@ void sf_tool_init(const char *program, int argc, char **argv)
      * HDF5 close at exit of a file whose writes failed crashes (HDF5 1.10) */
     H5dont_atexit();
     sf_log_init(program);
+    sf_log_set_hook(progress_clear);
     saved_argc = argc;
     saved_argv = argv;
 }
@@ -50,6 +111,97 @@ int sf_tool_common_option(int opt, int *finished)
         return 1;
     }
     return 0;
+}
+
+/* optimal string alignment distance (Levenshtein with adjacent transpositions) */
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t n = strlen(a), m = strlen(b);
+    if (n > 63 || m > 63) return 64;
+    size_t d[64][64];
+    for (size_t i = 0; i <= n; i++) d[i][0] = i;
+    for (size_t j = 0; j <= m; j++) d[0][j] = j;
+    for (size_t i = 1; i <= n; i++)
+        for (size_t j = 1; j <= m; j++) {
+            size_t cost = a[i - 1] != b[j - 1], v = d[i - 1][j - 1] + cost;
+            if (d[i - 1][j] + 1 < v) v = d[i - 1][j] + 1;
+            if (d[i][j - 1] + 1 < v) v = d[i][j - 1] + 1;
+            if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] && d[i - 2][j - 2] + 1 < v)
+                v = d[i - 2][j - 2] + 1;
+            d[i][j] = v;
+        }
+    return d[n][m];
+}
+
+static void append_choice(char *buf, size_t size, const char *name, size_t k, size_t n)
+{
+    size_t l = strlen(buf);
+    snprintf(buf + l, size - l, "%s--%s%s", k == 0 ? " did you mean " : k + 1 == n ? " or " : ", ", name,
+             k + 1 == n ? "?" : "");
+}
+
+void sf_tool_suggest_option(const char *typed, const struct option *longopts, char *buf, size_t size)
+{
+    char name[64];
+    size_t len = strcspn(typed, "=");
+    if (len >= sizeof name) len = sizeof name - 1;
+    memcpy(name, typed, len);
+    name[len] = '\0';
+    buf[0] = '\0';
+    if (!len) return;
+    size_t best = (size_t)-1, n_best = 0, n_prefix = 0;
+    size_t near = len <= 3 ? 1 : len / 3 + 1; /* how far a typo may be */
+    for (const struct option *o = longopts; o->name; o++) {
+        size_t d = edit_distance(name, o->name);
+        if (d < best) { best = d; n_best = 0; }
+        if (d == best) n_best++;
+        n_prefix += !strncmp(o->name, name, len);
+    }
+    int by_distance = best <= near;
+    size_t n = by_distance ? n_best : n_prefix;
+    if (!n || n > 4) return;
+    size_t k = 0;
+    for (const struct option *o = longopts; o->name; o++)
+        if (by_distance ? edit_distance(name, o->name) == best : !strncmp(o->name, name, len))
+            append_choice(buf, size, o->name, k++, n);
+}
+
+void sf_tool_option_error(int c, char **argv, const struct option *longopts)
+{
+    const char *arg = optind > 0 ? argv[optind - 1] : "";
+    if (!arg || strncmp(arg, "--", 2) || !arg[2]) { /* a short option: its long form tells if it takes a value */
+        int takes_value = 0;
+        for (const struct option *o = longopts; o->name; o++)
+            if (o->val == optopt && o->has_arg == required_argument) takes_value = 1;
+        if (c == ':' || takes_value) sf_log_error("-%c: missing value", optopt);
+        else sf_log_error("-%c: unknown option", optopt ? optopt : '?');
+        return;
+    }
+    size_t len = strcspn(arg + 2, "=");
+    int exact = 0, prefix = 0;
+    for (const struct option *o = longopts; o->name; o++) {
+        if (strlen(o->name) == len && !strncmp(o->name, arg + 2, len)) exact = 1;
+        else if (!strncmp(o->name, arg + 2, len)) prefix++;
+    }
+    if (c == ':' || (exact && !arg[2 + len])) {
+        sf_log_error("%.*s: missing value", (int)len + 2, arg);
+        return;
+    }
+    if (exact) { /* --flag=value for an option that takes none */
+        sf_log_error("%.*s: takes no value, got '%s'", (int)len + 2, arg, arg + 3 + len);
+        return;
+    }
+    char hint[512];
+    sf_tool_suggest_option(arg + 2, longopts, hint, sizeof hint);
+    sf_log_error("%.*s: %s option;%s", (int)len + 2, arg, prefix > 1 ? "ambiguous" : "unknown",
+                 hint[0] ? hint : " see --help");
+}
+
+enum sf_err sf_tool_check_choice_file(const char *option, const char *value, const char *expected)
+{
+    struct stat st;
+    if (!strcmp(value, "-") || stat(value, &st) == 0) return SF_OK;
+    return sf_err_set(SF_ERR_USAGE, "%s: expected %s, got '%s' (no such name or file)", option, expected, value);
 }
 
 static void on_signal(int sig)
@@ -85,17 +237,30 @@ double sf_tool_now(void)
 
 int sf_tool_progress_due(void)
 {
-    return sf_log_get_level() >= SF_LOG_DEFAULT && sf_tool_now() - last_progress >= 1.0;
+    progress_setup();
+    if (last_progress < -1e29) last_progress = sf_tool_now(); /* the first line after one interval */
+    return progress_mode > 0 && sf_log_get_level() >= SF_LOG_DEFAULT && sf_tool_now() - last_progress >= progress_every;
 }
 
 void sf_tool_progress(const char *fmt, ...)
 {
-    if (sf_log_get_level() < SF_LOG_DEFAULT) return;
+    progress_setup();
+    if (sf_log_get_level() < SF_LOG_DEFAULT || progress_mode <= 0) return;
     last_progress = sf_tool_now();
     char line[1024];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(line, sizeof line, fmt, ap);
     va_end(ap);
-    fprintf(stderr, "%s: %s\n", sf_log_program(), line);
+    if (progress_mode == 1) { /* cut to the terminal's width: a wrapped line cannot be redrawn */
+        struct winsize ws;
+        size_t room = ioctl(2, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 ? ws.ws_col : 80;
+        size_t used = strlen(sf_log_program()) + 2;
+        if (room > used + 1 && strlen(line) > room - used - 1) line[room - used - 1] = '\0';
+        fprintf(stderr, "\r%s: %s\033[K", sf_log_program(), line);
+        progress_pending = 1;
+    } else {
+        fprintf(stderr, "%s: %s\n", sf_log_program(), line);
+    }
+    fflush(stderr);
 }

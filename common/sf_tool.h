@@ -4,6 +4,7 @@
 #ifndef SF_TOOL_H
 #define SF_TOOL_H
 
+#include <getopt.h>
 #include <signal.h>
 #include <stdio.h>
 #include "sf_err.h"
@@ -38,15 +39,40 @@ enum { SF_OPT_HELP = 'h', SF_OPT_VERSION = 0x1001, SF_OPT_QUIET = 'q', SF_OPT_VE
  * are signalled by *finished = 1. */
 int sf_tool_common_option(int opt, int *finished);
 
+/* Report an option getopt_long (with opterr = 0) did not accept, as one
+ * error line: "--ph: ambiguous option; did you mean --phi?", "--ouptut:
+ * unknown option; did you mean --output?", "-X: unknown option", "--phi:
+ * missing value". `c` is what getopt_long returned ('?' or ':'), `longopts`
+ * the tool's table. The suggestion is the long option nearest in edit
+ * distance (transpositions count one), or every option the text abbreviates
+ * when it is ambiguous and none is near. */
+void sf_tool_option_error(int c, char **argv, const struct option *longopts);
+/* The suggestion alone: writes " did you mean --x?" (or "") into buf. */
+void sf_tool_suggest_option(const char *typed, const struct option *longopts, char *buf, size_t size);
+
+/* For an option whose value is one of some names or else a file: SF_OK when
+ * `value` is "-" or names something that exists, else SF_ERR_USAGE with
+ * "OPTION: expected EXPECTED, got 'VALUE' (no such name or file)". */
+enum sf_err sf_tool_check_choice_file(const char *option, const char *value, const char *expected);
+
 /* SIGINT/SIGTERM set a flag instead of killing the process; long loops poll
  * sf_tool_interrupted() at step boundaries and then finish cleanly (exit 130). */
 void sf_tool_catch_signals(void);
 int sf_tool_interrupted(void);
 
-/* Progress on stderr at most once a second (and only at default level or
- * above, and only when... always: stderr is for talk). `force` prints now. */
+/* Progress on stderr, at the default level or above. On a terminal it is one
+ * line redrawn in place at most once a second (other messages clear it
+ * first; it is ended with a newline at exit). Into a file or pipe it is one
+ * line every SF_PROGRESS seconds (default 60; 0: none; below 1 also the
+ * terminal's interval). A tool whose frames
+ * come from a pipe prints none (sf_tool_progress_upstream): the tool upstream
+ * shows the pace. */
 int sf_tool_progress_due(void);
 void sf_tool_progress(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* Turn progress off when `input` (NULL or "-" = stdin) is a pipe. */
+void sf_tool_progress_upstream(const char *input);
+/* "ETA 1 h 2 min", "ETA 42 s" for a number of seconds (buf of 32 bytes). */
+const char *sf_tool_eta(double seconds, char buf[32]);
 
 /* Close stdout before a successful exit: 0, or 1 after printing why the
  * data could not be written (a full disk, a closed pipe). */

@@ -17,8 +17,9 @@ SHELL       := /bin/bash
 
 SF_TOP ?= $(abspath $(dir $(lastword $(MAKEFILE_LIST)))..)
 PIPE   := $(SF_TOP)/pipelines
-# Tools: BIN= (empty) takes them from PATH.
-BIN    ?= $(SF_TOP)/bin/
+# Tools: the source tree's bin/, or for an installed tree (SF_TOP =
+# PREFIX/share/sf) PREFIX/bin; BIN= (empty) takes them from PATH.
+BIN    ?= $(firstword $(foreach d,$(SF_TOP)/bin $(SF_TOP)/../../bin,$(if $(wildcard $(d)/sf-run),$(abspath $(d))/)))
 SF_INIT    = $(BIN)sf-init
 SF_RUN     = $(BIN)sf-run
 SF_FLUCT   = $(BIN)sf-fluct
@@ -28,12 +29,27 @@ SF_PREDICT = $(BIN)sf-predict
 GNUPLOT   ?= gnuplot
 NICE      ?= nice
 # Wall and CPU time of every sf-run, written next to its trajectory (.time:
-# "wall user sys" seconds).
+# "wall user sys" seconds; with LAUNCH=slurm the wall time of srun, queueing
+# included, and the CPU times of srun itself, not of the run).
 TIME      ?= /usr/bin/time
 OUT       ?= out
 SIZE      ?= small
-# -q quiet tools; QUIET= shows each tool's progress (once a second).
+# -q quiet tools; QUIET= shows each tool's progress (on a terminal one line
+# redrawn in place; into a log a line every SF_PROGRESS seconds, man sf.7).
 QUIET     ?= -q
+
+# Where the simulations run: LAUNCH=local (default: here, in parallel with
+# make -j) or LAUNCH=slurm (each sf-init and sf-run through srun, so make -j N
+# keeps N runs on the cluster at once; SLURM_FLAGS are added to srun, e.g.
+# SLURM_FLAGS='-p short -t 2:00:00'). OUT must then be on a file system the
+# nodes share. pipelines/slurm.mk submits all runs as one job array instead.
+LAUNCH      ?= local
+SLURM_FLAGS ?=
+ifeq ($(LAUNCH),slurm)
+RUN_LAUNCH  = srun --job-name=sf --ntasks=1 --cpus-per-task=$(THREADS) --quiet $(SLURM_FLAGS)
+else ifneq ($(LAUNCH),local)
+$(error LAUNCH must be local or slurm, not '$(LAUNCH)')
+endif
 
 # ---- presets -------------------------------------------------------------
 # St = shear rate (rho = eta = a = 1): every run's max |du_inf/dy| is ST.
@@ -113,8 +129,31 @@ FIG1_LY         ?= 100
 FIG1_PHI        ?= 0.60
 GZIP            ?= -z
 FIT_FALLBACK    ?= none
+else ifeq ($(SIZE),production)  # the paper's geometry, overdamped: the loop closed on this machine (hours)
+INTEGRATOR      ?= overdamped
+ST              ?= 0.01
+HOM_PHI_LIST    ?= 0.48 0.50 0.52 0.55 0.58 0.60 0.61 0.62 0.63 0.64
+HOM_BOX         ?= 20,20,20
+HOM_STRAIN      ?= 12
+HOM_SKIP_STRAIN ?= 2
+KOL_PHI_LIST    ?= 0.50 0.55 0.58 0.60 0.62
+KOL_LY_LIST     ?= 50 100 200
+KOL_STRAIN      ?= 40
+KOL_SKIP_STRAIN ?= 20
+VAL_PHI_LIST    ?= 0.55 0.57
+VAL_LY          ?= 100
+HARM_PHI_LIST   ?= 0.55 0.57
+HARM_LY         ?= 100
+LX              ?= 20
+SAMPLE_STRAIN   ?= 0.04
+EQ_SAMPLE_STRAIN ?= 1
+REALIZATIONS    ?= 4
+BANDS           ?= 200
+FIG1_LY         ?= 100
+FIG1_PHI        ?= 0.60
+FIT_FALLBACK    ?= none
 else
-$(error SIZE must be tiny, demo, small or paper, not '$(SIZE)')
+$(error SIZE must be tiny, demo, small, paper or production, not '$(SIZE)')
 endif
 
 # ---- physics and numerics (SPEC 1-2; defaults = pipelines/ACCURACY.md) ----
@@ -141,7 +180,11 @@ THREADS      ?= 1
 RUN_FLAGS    ?=
 # sampling and coarse-graining
 BLOCK_WIDTH  ?= 1
-FLUCT_EPS    ?= 0.1
+# delta_u window half-width [a]; empty: the paper's 0.1 a, widened in boxes
+# narrower than its 20 a x 20 a so that the window holds as many particles
+# (0.1 x 400 / (Lx Lz), about 6 at phi 0.6; sf-fluct warns below 3)
+FLUCT_EPS    ?=
+fluct_eps     = $(if $(FLUCT_EPS),$(FLUCT_EPS),$(shell awk -v b='$(1)' 'BEGIN{split(b, L, ","); e = 0.1*400/(L[1]*L[3]); printf "%.4g", e < 0.1 ? 0.1 : e}'))
 FLUCT_FLAGS  ?=
 BIN_FLAGS    ?=
 # homogeneous runs are averaged over the whole box (one block), as the paper's
@@ -154,8 +197,15 @@ FIT_FLAGS    ?=
 # FIT_FALLBACK=paper: if the fit fails (too few or too narrow data), use the
 # paper's constants and say so; none: fail.
 FIT_FALLBACK ?= paper
-PREDICT_DRAG ?= bidisperse
 PREDICT_FLAGS ?= --least-squares
+
+# the two-harmonic validation forcing (issue 17): kappa sum A_m sin(2 pi n_m y/Ly + P_m)
+HARM_PHI_LIST ?=
+HARM_LY       ?= $(VAL_LY)
+HARM_MODES    ?= 1:1,2:0.3
+# frames of the equilibration stage (the first *_SKIP_STRAIN of every run),
+# kept apart from the sampled trajectory to follow the approach to steady state
+EQ_SAMPLE_STRAIN ?= $(SAMPLE_STRAIN)
 
 SEEDS := $(shell seq $(SEED0) $$(( $(SEED0) + $(REALIZATIONS) - 1 )))
 
@@ -168,6 +218,12 @@ DT := $(shell awk 'BEGIN{printf "%.10g", $(DT_OVER_TAU)*4/9*$(H_C)}')
 # (2/sqrt 3) 2 pi kappa/Ly (sin3), SPEC 1.6
 kol_amp  = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)/(2*3.14159265358979)}')
 sin3_amp = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)*sqrt(3)/(4*3.14159265358979)}')
+# harmonics: kappa = ST / max|f'| with f = sum A sin(2 pi n y/Ly + P), sampled
+# finely (the flow's own maximum agrees to ~1e-5 relative)
+harm_amp = $(shell echo '$(HARM_MODES)' | awk -v L=$(1) -v st=$(ST) 'BEGIN{FS=","} {m=0; \
+	for (i = 0; i < 20000; i++) { y = i*L/20000; g = 0; \
+	  for (j = 1; j <= NF; j++) { split($$j, p, ":"); g += p[2]*p[1]*2*3.14159265358979/L*cos(2*3.14159265358979*p[1]*y/L + (p[3]+0)*3.14159265358979/180) } \
+	  if (g < 0) g = -g; if (g > m) m = g }; printf "%.6g", st/m}')
 
 # ---- scenes, generated from the knobs above --------------------------------
 # $(OUT)/scenes/FLOW-VALUE.scene. Rewritten only when its text changes, so
@@ -175,7 +231,7 @@ sin3_amp = $(shell awk 'BEGIN{printf "%.6g", $(ST)*$(1)*sqrt(3)/(4*3.14159265358
 scene_integrator = $(if $(filter overdamped,$(INTEGRATOR)),'integrator overdamped' $(if $(OD_METHOD),'  method $(OD_METHOD)') \
 	$(if $(DISP_MAX),'  disp_max $(DISP_MAX)') $(if $(OD_DT_MAX),'  dt_max $(OD_DT_MAX)') $(if $(OD_TOLERANCE),'  tolerance $(OD_TOLERANCE)'),'integrator verlet' '  dt_over_tau_lub $(DT_OVER_TAU)')
 scene_text = printf '%s\n' '\# generated by pipelines/common.mk (SIZE=$(SIZE)); knobs in pipelines/README.md' \
-	'flow $(1)' '  $(if $(filter shear,$(1)),shear_rate,amplitude) $(2)' \
+	'flow $(1)' '  $(if $(filter shear,$(1)),shear_rate,amplitude) $(2)' $(if $(filter harmonics,$(1)),'  modes $(HARM_MODES)') \
 	$(scene_integrator) \
 	'effect contact' '  stiffness $(STIFFNESS)' \
 	'effect lubrication' '  h_c $(H_C)' '  h_max $(H_MAX)' '  cutoff $(CUTOFF)' \
@@ -184,26 +240,39 @@ scene_text = printf '%s\n' '\# generated by pipelines/common.mk (SIZE=$(SIZE)); 
 
 $(OUT)/scenes/%.scene: FORCE
 	@mkdir -p $(@D)
-	@$(call scene_text,$(word 1,$(subst -, ,$*)),$(word 2,$(subst -, ,$*))) > $@.tmp
-	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; echo "scene   $@"; fi
+	@$(call scene_text,$(word 1,$(subst -, ,$*)),$(word 2,$(subst -, ,$*))) > $@.tmp.$$$$ && \
+	if cmp -s $@.tmp.$$$$ $@; then rm -f $@.tmp.$$$$; else mv $@.tmp.$$$$ $@; echo "scene   $@"; fi
 
 comma := ,
 FORCE:
 .PHONY: FORCE
 
-# ---- one realization: init -> run -> fluct, and the profile over realizations
-# run_template DIR FLOW VALUE BOX PHI SEED STRAIN
-#   DIR/rSEED.sf    trajectory with delta_u (sf stream), DIR/rSEED.sf.time
+# ---- one realization: init -> equilibrate -> run -> fluct, and the profile over realizations
+# run_template DIR FLOW VALUE BOX PHI SEED STRAIN SKIP_STRAIN
+#   DIR/rSEED.eq.sf  the equilibration: strain SKIP_STRAIN from sf-init, a frame
+#                    every EQ_SAMPLE_STRAIN (the approach to steady state); its
+#                    last frame starts the sampled run (a restart is exact)
+#   DIR/rSEED.sf     the sampled run: strain STRAIN - SKIP_STRAIN more, a frame
+#                    every SAMPLE_STRAIN, with delta_u (sf stream)
+#   DIR/rSEED.sf.time  wall, user and sys seconds of both stages
+init_flow = $(if $(filter shear,$(1)),--shear-rate $(2),--flow $(1) --amplitude $(2) $(if $(filter harmonics,$(1)),--modes $(HARM_MODES)))
 define run_template
-$(1)/r$(6).sf: $(OUT)/scenes/$(2)-$(3).scene
+SF_RUNS   += $(1)/r$(6).sf
+SF_SCENES += $(OUT)/scenes/$(2)-$(3).scene
+$(1)/r$(6).eq.sf: $(OUT)/scenes/$(2)-$(3).scene
 	@mkdir -p $(1)
-	@echo "run     $$@  ($(2) $(3), phi $(5), box $(4), strain $(7), frame every $(SAMPLE_STRAIN) strain)"
-	@$(NICE) $(SF_INIT) $(QUIET) --phi $(5) --box $(4) --seed $(6) \
-	  $(if $(filter shear,$(2)),--shear-rate $(3),--flow $(2) --amplitude $(3)) -o $(1)/r$(6).init.sf
-	@$(NICE) $(TIME) -f '%e %U %S' -o $$@.time.tmp $(SF_RUN) $(QUIET) -j $(THREADS) $(RUN_FLAGS) \
-	  --strain $(7) --every-strain $(SAMPLE_STRAIN) -i $(1)/r$(6).init.sf $$< \
-	  | $(NICE) $(SF_FLUCT) $(QUIET) -e $(FLUCT_EPS) $(FLUCT_FLAGS) $(GZIP) > $$@.tmp
+	@echo "equilibrate $$@  ($(2) $(3), phi $(5), box $(4), strain $(8))"
+	@$(NICE) $(RUN_LAUNCH) $(SF_INIT) $(QUIET) --phi $(5) --box $(4) --seed $(6) $(call init_flow,$(2),$(3)) -o $(1)/r$(6).init.sf
+	@$(NICE) $(TIME) -f '%e %U %S' -o $$@.time.tmp $(RUN_LAUNCH) $(SF_RUN) $(QUIET) -j $(THREADS) $(RUN_FLAGS) \
+	  --strain $(8) --every-strain $(EQ_SAMPLE_STRAIN) --initial -i $(1)/r$(6).init.sf $$< > $$@.tmp
 	@mv $$@.time.tmp $$@.time && mv $$@.tmp $$@
+$(1)/r$(6).sf: $(1)/r$(6).eq.sf $(OUT)/scenes/$(2)-$(3).scene
+	@echo "run     $$@  ($(2) $(3), phi $(5), box $(4), strain $(8) to $(7), frame every $(SAMPLE_STRAIN) strain)"
+	@$(NICE) $(TIME) -f '%e %U %S' -o $$@.time.tmp $(RUN_LAUNCH) $(SF_RUN) $(QUIET) -j $(THREADS) $(RUN_FLAGS) \
+	  --strain $(shell awk 'BEGIN{print $(7) - $(8)}') --every-strain $(SAMPLE_STRAIN) -i $$< $(OUT)/scenes/$(2)-$(3).scene \
+	  | $(NICE) $(SF_FLUCT) $(QUIET) -e $(call fluct_eps,$(4)) $(FLUCT_FLAGS) $(GZIP) > $$@.tmp
+	@cat $$<.time $$@.time.tmp | awk '{w+=$$$$1; u+=$$$$2; s+=$$$$3} END{printf "%.2f %.2f %.2f\n", w, u, s}' > $$@.time \
+	  && rm -f $$@.time.tmp && mv $$@.tmp $$@
 endef
 
 # profile_template TABLE DIR SKIP_STRAIN [GEOMETRY]: TABLE from DIR/r*.sf

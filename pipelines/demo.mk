@@ -8,10 +8,15 @@ QUIET     ?=
 DEMO_JOBS ?= 2
 OUT       ?= out/demo
 include $(dir $(lastword $(MAKEFILE_LIST)))common.mk
+# DEMO_JOBS runs share the terminal: a progress line every 10 s each, not one
+# line redrawn in place (man sf.7, ENVIRONMENT)
+export SF_PROGRESS_TERMINAL := 0
+export SF_PROGRESS ?= 10
 
 .DEFAULT_GOAL := demo
 .PHONY: demo
 demo:
 	@echo "sf demo: SIZE=$(SIZE), output in $(abspath $(OUT)) ($(DEMO_JOBS) jobs)"
-	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) paper
+	@$(MAKE) --no-print-directory -j$(DEMO_JOBS) -f $(PIPE)/paper.mk SIZE=$(SIZE) OUT=$(OUT) QUIET=$(QUIET) paper slice
 	@echo "prediction vs simulation: $(abspath $(OUT))/val/comparison.tsv"
+	@echo "the last configuration: $(abspath $(OUT))/figures/slice.png, $(abspath $(OUT))/figures/last.lammpstrj (OVITO)"

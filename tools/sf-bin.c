@@ -1,6 +1,5 @@
 /* sf-bin: frames -> coarse-grained profile table with standard errors (SPEC §4). */
 #include <getopt.h>
-#include <hdf5.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,21 +18,36 @@ static void usage(FILE *fp)
             "usage: sf-bin [options] [FILE...]\n"
             "Average frames into blocks of width w along y and write a profile table:\n"
             "N, phi, velocity, stress, P, sigma_xy, gamma_dot, J, mu, mu_inv, Theta, delta_u,\n"
-            "drag and sigma_xy_drag, each with a standard error. Several FILEs are\n"
-            "realizations (errors between them); one FILE gets errors from batch means.\n"
-            "No FILE or '-' reads stdin.\n"
+            "drag and sigma_xy_drag, each with a standard error and the effective samples\n"
+            "it rests on. Several FILEs are realizations (errors between them); one FILE\n"
+            "gets errors from a blocking analysis of its frames. No FILE or '-' reads stdin.\n"
             "  -w, --block-width W    block width [a] (default 1); must divide Ly\n"
-"  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
+            "  -n, --blocks N         N blocks of width Ly/N instead of --block-width\n"
+            "      --assign A         how a particle is split over blocks: centre (or paper:\n"
+            "                         the block of its centre; default), volume (its exact\n"
+            "                         sphere-slab volumes) or kernel (its volume smoothed)\n"
+            "      --kernel K         lucy (default) or gauss, with --assign kernel\n"
+            "      --kernel-width W   kernel width [a], the width of a block of equal\n"
+            "                         variance (default: the block width)\n"
+            "      --velocity-weight V  number (default) or volume: weights of the velocity\n"
+            "                         and delta_u means\n"
+            "      --errors E         auto (default: realizations with >= 2 FILEs, else\n"
+            "                         blocking), realizations, blocking or batch\n"
             "  -s, --skip N           drop the first N frames of every input (default 0)\n"
             "  -S, --skip-strain G    drop frames whose strain time*gamma_dot_max < G\n"
-            "  -o, --output FILE      write the table to FILE instead of stdout\n"
-            "      --h5 FILE          also write the profile as HDF5 datasets in FILE\n"
+            "      --until-strain G   drop frames whose strain is above G (a sampling window\n"
+            "                         [--skip-strain, --until-strain] of the same runs)\n"
+            "  -o, --output FILE      write the table to FILE instead of stdout (.h5: HDF5)\n"
+            "      --h5 FILE          also write the profile as HDF5 in FILE\n"
             "      --scene FILE       scene to use instead of the one the frames carry\n"
+            "      --dt DT            LAMMPS dumps without ITEM: TIME: time = step x DT (needed\n"
+            "                         with --skip-strain)\n"
             "      --viscosity ETA    eta for J and Theta (default: the scene's, else 1)\n"
             "      --drag-radius R    own|small: radius in the drag sum (default: the scene's)\n"
             "      --centreline Y     where sigma_xy_drag = 0 [a] (default: first sign\n"
             "                         change of du_inf/dy)\n"
-            "      --batches N        largest number of batch means (even, >= 4; default 32)\n"
+            "      --batches N        largest number of batch means with --errors batch\n"
+            "                         (even, >= 4; default 32); alone it implies batch\n"
             SF_TOOL_COMMON_HELP);
 }
 
@@ -81,85 +95,17 @@ static void fmt_num(char *buf, size_t n, double v)
     else snprintf(buf, n, "-");
 }
 
-static int h5_string_attr(hid_t obj, const char *name, const char *value)
-{
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, strlen(value) + 1);
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-    int ok = a >= 0 && H5Awrite(a, type, value) >= 0;
-    if (a >= 0) H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-    return ok;
-}
-
-/* /profile/<column> (f64, NaN = undefined, attribute unit) and /profile
- * attributes for the metadata (repeated keys joined with newlines). */
-static enum sf_err write_h5(const char *path, const struct sf_table *t)
-{
-    struct sf_output out;
-    enum sf_err e = sf_output_open(&out, path, SF_OUTPUT_SEEKABLE);
-    if (e) return e;
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fcreate(out.part, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (file < 0) { sf_output_abort(&out); return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path); }
-    int ok = 1;
-    hid_t g = H5Gcreate2(file, "/profile", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    ok = g >= 0;
-    double *col = malloc((t->n_rows ? t->n_rows : 1) * sizeof *col);
-    if (!col) ok = 0;
-    hsize_t dims[1] = {t->n_rows}, chunk[1] = {t->n_rows ? t->n_rows : 1};
-    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE); /* chunked, for the Fletcher32 checksum */
-    if (dcpl < 0 || H5Pset_chunk(dcpl, 1, chunk) < 0 || H5Pset_fletcher32(dcpl) < 0) ok = 0;
-    for (size_t c = 0; ok && c < t->n_columns; c++) {
-        for (size_t r = 0; r < t->n_rows; r++) col[r] = t->data[r * t->n_columns + c];
-        hid_t space = H5Screate_simple(1, dims, NULL);
-        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-        ok = d >= 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col) >= 0 &&
-             h5_string_attr(d, "unit", t->units[c]);
-        if (d >= 0) H5Dclose(d);
-        H5Sclose(space);
-    }
-    free(col);
-    if (dcpl >= 0) H5Pclose(dcpl);
-    for (size_t i = 0; ok && i < t->n_meta; i++) {
-        const char *key = t->meta[i].key;
-        int seen = 0;
-        for (size_t j = 0; j < i; j++) seen |= !strcmp(t->meta[j].key, key);
-        if (seen) continue;
-        size_t len = 1;
-        for (size_t j = i; j < t->n_meta; j++)
-            if (!strcmp(t->meta[j].key, key)) len += strlen(t->meta[j].value) + 1;
-        char *v = calloc(len, 1);
-        if (!v) { ok = 0; break; }
-        for (size_t j = i; j < t->n_meta; j++)
-            if (!strcmp(t->meta[j].key, key)) {
-                if (*v) strcat(v, "\n");
-                strcat(v, t->meta[j].value);
-            }
-        ok = h5_string_attr(g, key, v);
-        free(v);
-    }
-    if (ok) ok = h5_string_attr(g, "undefined", "NaN marks an undefined value ('-' in the table)");
-    if (g >= 0) H5Gclose(g);
-    if (H5Fclose(file) < 0) ok = 0;
-    if (!ok) {
-        sf_output_abort(&out);
-        return sf_err_set(SF_ERR_IO, "%s: cannot write the HDF5 profile", path);
-    }
-    return sf_output_commit(&out);
-}
-
 int main(int argc, char **argv)
 {
     sf_tool_init("sf-bin", argc, argv);
-    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES };
+    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_DT, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT,
+           O_ERRORS, O_UNTIL };
     static const struct option longopts[] = {
         {"block-width", required_argument, 0, 'w'},
         {"blocks", required_argument, 0, 'n'},
         {"skip", required_argument, 0, 's'},
         {"skip-strain", required_argument, 0, 'S'},
+        {"until-strain", required_argument, 0, O_UNTIL},
         {"output", required_argument, 0, 'o'},
         {"h5", required_argument, 0, O_H5},
         {"scene", required_argument, 0, O_SCENE},
@@ -167,14 +113,20 @@ int main(int argc, char **argv)
         {"drag-radius", required_argument, 0, O_DRAG},
         {"centreline", required_argument, 0, O_CENTRE},
         {"batches", required_argument, 0, O_BATCHES},
+        {"dt", required_argument, 0, O_DT},
+        {"assign", required_argument, 0, O_ASSIGN},
+        {"kernel", required_argument, 0, O_KERNEL},
+        {"kernel-width", required_argument, 0, O_KWIDTH},
+        {"velocity-weight", required_argument, 0, O_VWEIGHT},
+        {"errors", required_argument, 0, O_ERRORS},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_bin_config cfg;
     sf_bin_config_defaults(&cfg);
     const char *output = NULL, *h5 = NULL, *scene_path = NULL;
     long skip = 0, batches = 32;
-    double skip_strain = 0;
-    int bad = 0, c;
+    double skip_strain = 0, until_strain = HUGE_VAL, lammps_dt = 0;
+    int bad = 0, c, kernel_given = 0, batches_given = 0;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
         int finished;
@@ -191,9 +143,11 @@ int main(int argc, char **argv)
         case 'n': pe = sf_parse_long(optarg, 1, SF_BIN_MAX_BLOCKS, "--blocks", &cfg.n_blocks); break;
         case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &skip); break;
         case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &skip_strain); break;
+        case O_UNTIL: pe = sf_parse_positive(optarg, "--until-strain", &until_strain); break;
         case 'o': output = optarg; break;
         case O_H5: h5 = optarg; break;
         case O_SCENE: scene_path = optarg; break;
+        case O_DT: pe = sf_parse_positive(optarg, "--dt", &lammps_dt); if (!pe) sf_lammps_set_timestep(lammps_dt); break;
         case O_VISC: pe = sf_parse_positive(optarg, "--viscosity", &cfg.viscosity); break;
         case O_DRAG:
             if (!strcmp(optarg, "own")) cfg.drag_small = 0;
@@ -204,13 +158,56 @@ int main(int argc, char **argv)
         case O_BATCHES:
             pe = sf_parse_long(optarg, 4, 1000000, "--batches", &batches);
             if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
+            batches_given = 1;
+            break;
+        case O_ASSIGN:
+            if (!strcmp(optarg, "centre") || !strcmp(optarg, "paper")) cfg.assign = SF_BIN_ASSIGN_CENTRE;
+            else if (!strcmp(optarg, "volume")) cfg.assign = SF_BIN_ASSIGN_VOLUME;
+            else if (!strcmp(optarg, "kernel")) cfg.assign = SF_BIN_ASSIGN_KERNEL;
+            else pe = sf_err_set(SF_ERR_USAGE, "--assign: expected centre, paper, volume or kernel, got '%s'", optarg);
+            break;
+        case O_KERNEL:
+            kernel_given = 1;
+            if (!strcmp(optarg, "lucy")) cfg.kernel = SF_BIN_KERNEL_LUCY;
+            else if (!strcmp(optarg, "gauss")) cfg.kernel = SF_BIN_KERNEL_GAUSS;
+            else pe = sf_err_set(SF_ERR_USAGE, "--kernel: expected lucy or gauss, got '%s'", optarg);
+            break;
+        case O_KWIDTH:
+            kernel_given = 1;
+            pe = sf_parse_positive(optarg, "--kernel-width", &cfg.kernel_width);
+            break;
+        case O_VWEIGHT:
+            if (!strcmp(optarg, "number")) cfg.velocity_weight = SF_BIN_WEIGHT_NUMBER;
+            else if (!strcmp(optarg, "volume")) cfg.velocity_weight = SF_BIN_WEIGHT_VOLUME;
+            else pe = sf_err_set(SF_ERR_USAGE, "--velocity-weight: expected number or volume, got '%s'", optarg);
+            break;
+        case O_ERRORS:
+            if (!strcmp(optarg, "auto")) cfg.errors = SF_BIN_ERRORS_AUTO;
+            else if (!strcmp(optarg, "realizations")) cfg.errors = SF_BIN_ERRORS_REALIZATIONS;
+            else if (!strcmp(optarg, "blocking")) cfg.errors = SF_BIN_ERRORS_BLOCKING;
+            else if (!strcmp(optarg, "batch")) cfg.errors = SF_BIN_ERRORS_BATCH;
+            else pe = sf_err_set(SF_ERR_USAGE, "--errors: expected auto, realizations, blocking or batch, got '%s'", optarg);
             break;
         default:
-            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longopts);
             bad = 1;
             break;
         }
         if (pe) { sf_log_fail(pe); bad = 1; }
+    }
+    if (kernel_given && cfg.assign != SF_BIN_ASSIGN_KERNEL) {
+        sf_log_error("--kernel, --kernel-width: only with --assign kernel");
+        bad = 1;
+    }
+    /* --batches alone asks for batch means, as it did when they were the default */
+    if (batches_given && cfg.errors == SF_BIN_ERRORS_AUTO) cfg.errors = SF_BIN_ERRORS_BATCH;
+    if (batches_given && cfg.errors != SF_BIN_ERRORS_BATCH) {
+        sf_log_error("--batches: only with --errors batch");
+        bad = 1;
+    }
+    if (cfg.errors == SF_BIN_ERRORS_REALIZATIONS && argc - optind < 2) {
+        sf_log_error("--errors realizations: needs two or more input files, got %d", argc - optind);
+        bad = 1;
     }
     if (bad) {
         fprintf(stderr, "Try 'sf-bin --help'.\n");
@@ -219,7 +216,10 @@ int main(int argc, char **argv)
     cfg.max_batches = (int)batches;
     char *scene_text = NULL;
     if (scene_path) {
-        scene_text = slurp(scene_path);
+        char *found = sf_scene_find(scene_path);
+        if (!found) return sf_log_fail(SF_ERR_USAGE);
+        scene_text = slurp(found);
+        free(found);
         if (!scene_text) {
             sf_log_error("%s: cannot read the scene file", scene_path);
             return 2;
@@ -237,6 +237,7 @@ int main(int argc, char **argv)
     sf_tool_catch_signals();
 
     int n_inputs = argc - optind;
+    sf_tool_progress_upstream(n_inputs ? argv[optind] : NULL);
     const char *stdin_name = "-";
     const char **inputs = n_inputs ? (const char **)(argv + optind) : &stdin_name;
     if (!n_inputs) n_inputs = 1;
@@ -265,13 +266,20 @@ int main(int argc, char **argv)
             snprintf(what, sizeof what, "%s: frame %zu", sf_source_name(src), index);
             index++;
             if ((long)index <= skip) continue;
-            if (skip_strain > 0) {
+            if (skip_strain > 0 || until_strain < HUGE_VAL) {
+                const char *opt = skip_strain > 0 ? "--skip-strain" : "--until-strain";
+                if (!(lammps_dt > 0) && sf_frame_meta_get(&f, "sf.lammps_dt")) {
+                    e = sf_err_set(SF_ERR_USAGE, "%s: %s: a LAMMPS dump without ITEM: TIME; give --dt (the "
+                                   "LAMMPS timestep) so that time = step x dt", opt, what);
+                    break;
+                }
                 if (!isfinite(rate)) rate = strain_rate(&f, scene_text);
                 if (!isfinite(rate)) {
-                    e = sf_err_set(SF_ERR_USAGE, "--skip-strain: %s: no shear rate or scene to measure strain", what);
+                    e = sf_err_set(SF_ERR_USAGE, "%s: %s: no shear rate or scene to measure strain", opt, what);
                     break;
                 }
                 if (f.time * rate < skip_strain) continue;
+                if (f.time * rate > until_strain * (1 + 1e-12)) continue;
             }
             if (!history && f.history) history = strdup(f.history);
             if (!frame_scene && f.scene) frame_scene = strdup(f.scene);
@@ -279,10 +287,12 @@ int main(int argc, char **argv)
             if (e) break;
             used++;
             total++;
-            if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", total);
+            if (sf_tool_progress_due())
+                sf_tool_progress("%zu frames, %.3g frames/s, input %d/%d", total,
+                                 (double)total / (sf_tool_now() - t_start + 1e-9), in + 1, n_inputs);
         }
         if (!e && !used && !interrupted)
-            sf_log_warn("%s: no frames left after --skip/--skip-strain", sf_source_name(src));
+            sf_log_warn("%s: no frames left after --skip/--skip-strain/--until-strain", sf_source_name(src));
         sf_source_close(src);
         if (used) realization++;
     }
@@ -297,6 +307,10 @@ int main(int argc, char **argv)
         e = sf_bin_table_meta(&t, "skip", buf);
         snprintf(buf, sizeof buf, "%.17g", skip_strain);
         if (!e) e = sf_bin_table_meta(&t, "skip_strain", buf);
+        if (!e && until_strain < HUGE_VAL) {
+            snprintf(buf, sizeof buf, "%.17g", until_strain);
+            e = sf_bin_table_meta(&t, "until_strain", buf);
+        }
         if (!e && interrupted) {
             /* a table from part of the frames must say so */
             char why[600];
@@ -323,16 +337,8 @@ int main(int argc, char **argv)
     free(scene_text);
     if (e) { sf_table_free(&t); return sf_log_fail(e); }
 
-    struct sf_outfile out;
-    e = sf_outfile_open(&out, output);
-    if (e) { sf_table_free(&t); return sf_log_fail(e); }
-    sf_table_write_magic(out.fp);
-    /* a history made of several lines: one metadata line each */
-    for (size_t i = 0; i < t.n_meta; i++) sf_table_write_meta(out.fp, t.meta[i].key, t.meta[i].value);
-    sf_table_write_columns(out.fp, t.n_columns, (const char *const *)t.names, (const char *const *)t.units);
-    for (size_t r = 0; r < t.n_rows; r++) sf_table_write_row(out.fp, t.n_columns, t.data + r * t.n_columns);
-    e = sf_outfile_commit(&out);
-    if (!e && h5) e = write_h5(h5, &t);
+    e = sf_table_save(output, "profile", &t);
+    if (!e && h5) e = sf_table_write_h5(h5, "profile", &t);
     sf_table_free(&t);
     if (e) return sf_log_fail(e);
     char pm[32], pcv[32], mb[32], cl[32];
@@ -343,6 +349,19 @@ int main(int argc, char **argv)
     sf_log_info("steady state: P mean %s, coefficient of variation %s over %zu blocks (%zu empty); "
                 "momentum balance rms(sigma_xy - sigma_xy_drag)/rms(sigma_xy) = %s (centreline y = %s)",
                 pm, pcv, sum.n_blocks - sum.n_empty, sum.n_empty, mb, cl);
+    /* one line per problem with the errors, never one per block */
+    if (sum.n_no_plateau)
+        sf_log_warn("blocking analysis: no plateau for %zu of %zu series (first: %s): their errors are lower "
+                    "bounds; run longer or give several realizations",
+                    sum.n_no_plateau, sum.n_series, sum.first_no_plateau);
+    if (sum.n_few) {
+        char ne[32], tf[32];
+        fmt_num(ne, sizeof ne, sum.n_eff_min);
+        fmt_num(tf, sizeof tf, sum.t_factor);
+        sf_log_warn("the errors of %zu of %zu series rest on fewer than %d effective samples (fewest %s; "
+                    "68%% t-factor %s): scale them or add realizations",
+                    sum.n_few, sum.n_series, SF_BIN_FEW_SAMPLES, ne, tf);
+    }
     if (interrupted) return 130;
     return sf_tool_exit_stdout();
 }

@@ -22,8 +22,10 @@ static void usage(FILE *fp)
             "  -x, --exclude-self   leave particle i out of its own window\n"
             "      --include-self   count particle i in its own window (default, paper-literal)\n"
             "  -c, --components N   1: delta_u is f64 x1 (x); 3: f64 x3 (x, y, z) (default 1)\n"
-            "  -o, --output FILE    write FILE instead of stdout (.h5/.h5md: H5MD)\n"
+            "  -o, --output FILE    write FILE instead of stdout (.h5/.h5md: H5MD; .lammpstrj,\n"
+            "                       .xyz: LAMMPS dump, extended XYZ)\n"
             "  -z, --gzip           gzip the output stream\n"
+            "      --dt DT          LAMMPS dumps without ITEM: TIME: time = step x DT\n"
             SF_TOOL_COMMON_HELP);
 }
 
@@ -37,6 +39,7 @@ int main(int argc, char **argv)
         {"components", required_argument, 0, 'c'},
         {"output", required_argument, 0, 'o'},
         {"gzip", no_argument, 0, 'z'},
+        {"dt", required_argument, 0, 'T'},
         SF_TOOL_LONG_OPTIONS,
         {0, 0, 0, 0}};
     struct sf_fluct_options opt = {0.1, 1, 1};
@@ -67,8 +70,14 @@ int main(int argc, char **argv)
             break;
         case 'o': output = optarg; break;
         case 'z': flags |= SF_SINK_GZIP; break;
+        case 'T': {
+            double dt;
+            if (sf_parse_positive(optarg, "--dt", &dt)) { sf_log_fail(SF_ERR_USAGE); bad = 1; }
+            else sf_lammps_set_timestep(dt);
+            break;
+        }
         default:
-            sf_log_error("%s: unknown option or missing argument", argv[optind - 1]);
+            sf_tool_option_error(c, argv, longopts);
             bad = 1;
             break;
         }
@@ -80,6 +89,7 @@ int main(int argc, char **argv)
     }
     const char *input = optind < argc ? argv[optind] : NULL;
     sf_tool_catch_signals();
+    sf_tool_progress_upstream(input);
 
     struct sf_source *src = NULL;
     struct sf_sink *sink = NULL;
@@ -102,18 +112,14 @@ int main(int argc, char **argv)
         double mean_n;
         e = sf_bin_fluct(&f, &opt, &mean_n);
         if (e) { e = sf_err_wrap(e, "%s: frame %zu", sf_source_name(src), frames); break; }
-        if (mean_n < 3) {
-            if (!low)
-                sf_log_warn("%s: frame %zu: mean window count %.3g < 3: delta_u is biased (raise --epsilon)",
-                            sf_source_name(src), frames, mean_n);
-            low++;
-        }
+        if (mean_n < 3) low++;
         sum_n += mean_n;
         e = sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
         if (!e) e = sf_sink_write(sink, &f);
         if (e) break;
         frames++;
-        if (sf_tool_now() - t_start > 1 && sf_tool_progress_due()) sf_tool_progress("%zu frames", frames);
+        if (sf_tool_progress_due())
+            sf_tool_progress("%zu frames, %.3g frames/s", frames, (double)frames / (sf_tool_now() - t_start + 1e-9));
     }
     sf_frame_free(&f);
     sf_source_close(src);
@@ -128,7 +134,15 @@ int main(int argc, char **argv)
     }
     e = sf_sink_close(sink);
     if (e) return sf_log_fail(e);
-    if (low > 1) sf_log_warn("%zu of %zu frames had a mean window count below 3", low, frames);
+    if (low) { /* one line for the whole input, saying what to change */
+        double n_mean = sum_n / (double)frames, k = opt.include_self ? n_mean - 1 : n_mean;
+        char hint[192] = "raise --epsilon (no window held another particle)";
+        if (k > 0)
+            snprintf(hint, sizeof hint, "--epsilon %.2g would hold about 6, as the paper's 0.1 a does in a 20 a x 20 a "
+                     "cross-section", opt.epsilon * (opt.include_self ? 5 : 6) / k);
+        sf_log_warn("%zu of %zu frames had a mean delta_u window count below 3 (mean %.3g with epsilon %g a): "
+                    "delta_u is biased low by about 1/n; %s", low, frames, n_mean, opt.epsilon, hint);
+    }
     sf_log_verbose("%zu frames, epsilon %g, self %s, mean window count %.4g", frames, opt.epsilon,
                    opt.include_self ? "included" : "excluded", frames ? sum_n / (double)frames : 0.0);
     if (interrupted) return 130;

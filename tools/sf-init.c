@@ -27,8 +27,9 @@ static void usage(FILE *fp)
             "write it as one frame to stdout (sf stream) or FILE (.h5: H5MD).\n"
             "  -b, --box LX,LY,LZ       box edges [a] (default 20,50,20)\n"
             "  -p, --phi PHI            target volume fraction in (0, 0.74) (default 0.60)\n"
-            "  -n, --count N            number of particles; with --phi the box is scaled\n"
-            "                           (aspect kept) so that N particles give PHI\n"
+            "  -n, --count N            number of particles; the box is scaled (aspect kept)\n"
+            "                           so that N particles give PHI (also the default PHI);\n"
+            "                           with --box and no --phi the box stays and phi follows\n"
             "  -r, --ratio R            large/small radius ratio >= 1 (default 1.4)\n"
             "  -f, --large-fraction F   number fraction of large spheres (default 0.5)\n"
             "  -s, --seed S             random seed, unsigned integer (default 1)\n"
@@ -36,11 +37,14 @@ static void usage(FILE *fp)
             "      --phi-start PHI0     volume fraction of the random start (default 0.30)\n"
             "      --growth-step DPHI   volume fraction added per growth stage (default 0.01)\n"
             "      --max-steps M        relaxation iterations allowed per stage (default 100000)\n"
-            "      --flow NAME          initial velocities: rest, shear, kolmogorov or sin3\n"
+            "      --flow NAME          initial velocities: rest, shear, kolmogorov, sin3 or harmonics\n"
             "                           (default rest, or shear when --shear-rate is given)\n"
             "      --shear-rate G       u_x = G (y - Ly/2); Lees-Edwards boundary, offset 0\n"
-            "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3\n"
-            "  -o, --output FILE        output file (default stdout)\n"
+            "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3; harmonics:\n"
+            "                           K sum_m A_m sin(2 pi n_m y/Ly + P_m)\n"
+            "      --modes N:A[:P],...  harmonics: the modes (e.g. 1:1,2:0.3; phase P in degrees)\n"
+            "  -o, --output FILE        output file (default stdout; .h5: H5MD; .lammpstrj, .xyz:\n"
+            "                           LAMMPS dump, extended XYZ)\n"
             "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP);
 }
 
@@ -51,18 +55,21 @@ enum {
     OPT_MAX_STEPS,
     OPT_FLOW,
     OPT_SHEAR_RATE,
-    OPT_AMPLITUDE
+    OPT_AMPLITUDE,
+    OPT_MODES
 };
 
 struct options {
     struct sf_pack_params pack;
     int have_phi;
+    int have_box;
     long count;               /* 0: from phi */
     const char *flow_name;    /* NULL: rest or shear */
     double shear_rate;        /* [1/time] */
     int have_shear_rate;
     double amplitude;         /* [a/time] */
     int have_amplitude;
+    const char *modes;        /* harmonics: "N:A[:P],..." */
     const char *output;
     int gzip;
 };
@@ -119,6 +126,7 @@ static int parse(int argc, char **argv, struct options *o)
         {"flow", required_argument, 0, OPT_FLOW},
         {"shear-rate", required_argument, 0, OPT_SHEAR_RATE},
         {"amplitude", required_argument, 0, OPT_AMPLITUDE},
+        {"modes", required_argument, 0, OPT_MODES},
         {"output", required_argument, 0, 'o'},
         {"gzip", no_argument, 0, 'z'},
         SF_TOOL_LONG_OPTIONS,
@@ -137,7 +145,7 @@ static int parse(int argc, char **argv, struct options *o)
             continue;
         }
         switch (opt) {
-        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); break;
+        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); o->have_box = 1; break;
         case 'p': {
             enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi", &x);
             if (!e && !(x > 0 && x < PHI_LIMIT))
@@ -162,8 +170,9 @@ static int parse(int argc, char **argv, struct options *o)
         case OPT_GROWTH_STEP: note(sf_parse_double(optarg, 1e-6, 1, "--growth-step", &o->pack.growth_step), &n_errors); break;
         case OPT_MAX_STEPS: note(sf_parse_long(optarg, 1, 1000000000, "--max-steps", &o->pack.max_steps), &n_errors); break;
         case OPT_FLOW:
-            if (strcmp(optarg, "rest") && strcmp(optarg, "shear") && strcmp(optarg, "kolmogorov") && strcmp(optarg, "sin3")) {
-                sf_log_error("--flow: expected rest, shear, kolmogorov or sin3, got '%s'", optarg);
+            if (strcmp(optarg, "rest") && strcmp(optarg, "shear") && strcmp(optarg, "kolmogorov") && strcmp(optarg, "sin3") &&
+                strcmp(optarg, "harmonics")) {
+                sf_log_error("--flow: expected rest, shear, kolmogorov, sin3 or harmonics, got '%s'", optarg);
                 n_errors++;
             } else {
                 o->flow_name = optarg;
@@ -177,17 +186,17 @@ static int parse(int argc, char **argv, struct options *o)
             note(sf_parse_double(optarg, -INFINITY, INFINITY, "--amplitude", &o->amplitude), &n_errors);
             o->have_amplitude = 1;
             break;
+        case OPT_MODES: {
+            struct sf_harmonic h[SF_MAX_HARMONICS];
+            int nh;
+            note(sf_parse_harmonics(optarg, "--modes", h, &nh), &n_errors);
+            o->modes = optarg;
+            break;
+        }
         case 'o': o->output = optarg; break;
         case 'z': o->gzip = 1; break;
-        case ':':
-            sf_log_error("%s: missing value", argv[optind - 1]);
-            n_errors++;
-            break;
         default:
-            if (optopt && optopt < 0x1000)
-                sf_log_error("-%c: unknown option", optopt);
-            else
-                sf_log_error("%s: unknown option", argv[optind - 1]);
+            sf_tool_option_error(opt, argv, longs);
             n_errors++;
             break;
         }
@@ -199,7 +208,8 @@ static int parse(int argc, char **argv, struct options *o)
     /* flow consistency */
     if (!o->flow_name) o->flow_name = o->have_shear_rate ? "shear" : "rest";
     int shear = !strcmp(o->flow_name, "shear");
-    int wave = !strcmp(o->flow_name, "kolmogorov") || !strcmp(o->flow_name, "sin3");
+    int harmonics = !strcmp(o->flow_name, "harmonics");
+    int wave = !strcmp(o->flow_name, "kolmogorov") || !strcmp(o->flow_name, "sin3") || harmonics;
     if (o->have_shear_rate && !shear) {
         sf_log_error("--shear-rate: only for --flow shear, not --flow %s", o->flow_name);
         n_errors++;
@@ -209,23 +219,29 @@ static int parse(int argc, char **argv, struct options *o)
         n_errors++;
     }
     if (o->have_amplitude && !wave) {
-        sf_log_error("--amplitude: only for --flow kolmogorov or sin3, not --flow %s", o->flow_name);
+        sf_log_error("--amplitude: only for --flow kolmogorov, sin3 or harmonics, not --flow %s", o->flow_name);
         n_errors++;
     }
     if (wave && !o->have_amplitude) {
         sf_log_error("--flow: %s needs --amplitude", o->flow_name);
         n_errors++;
     }
+    if (harmonics != (o->modes != NULL)) {
+        sf_log_error(harmonics ? "--flow: harmonics needs --modes" : "--modes: only for --flow harmonics, not --flow %s",
+                     o->flow_name);
+        n_errors++;
+    }
     if (n_errors) {
         fprintf(stderr, "%s: %d problem%s; try 'sf-init --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
         return 2;
     }
-    /* geometry: with both -n and --phi scale the box; with -n alone check phi */
+    /* geometry: -n scales the box (aspect kept) to give phi, the default phi
+     * too; only -n with --box and no --phi keeps the box, and phi follows */
     struct sf_pack_params *p = &o->pack;
     if (o->count > 0) {
         size_t n = (size_t)o->count, n_large = sf_pack_n_large(n, p->large_fraction);
         double V = p->box[0] * p->box[1] * p->box[2];
-        if (o->have_phi) {
+        if (o->have_phi || !o->have_box) {
             double c = cbrt(sf_pack_phi(n, n_large, p->ratio, V) / p->phi);
             for (int d = 0; d < 3; d++) p->box[d] *= c;
             V = p->box[0] * p->box[1] * p->box[2];
@@ -254,7 +270,8 @@ static int on_progress(void *ctx, const struct sf_pack_status *s)
     if (s->step == 0)
         sf_log_verbose("stage %d/%d: phi %.6f, largest overlap %.3g a after %ld steps so far", s->stage, s->n_stages,
                        s->phi, s->max_overlap, s->total_steps);
-    if (sf_tool_now() - pc->start >= 1.0 && sf_tool_progress_due())
+    (void)pc;
+    if (sf_tool_progress_due())
         sf_tool_progress("stage %d/%d, phi %.4f, step %ld, largest overlap %.3g a", s->stage, s->n_stages, s->phi, s->step,
                          s->max_overlap);
     return 0;
@@ -285,6 +302,7 @@ static enum sf_err set_metadata(struct sf_frame *f, const struct options *o, con
     if (!e) e = sf_frame_meta_set(f, "sf.init.flow", o->flow_name);
     if (!e) e = meta_number(f, "sf.init.shear_rate", o->have_shear_rate ? o->shear_rate : 0);
     if (!e) e = meta_number(f, "sf.init.amplitude", o->have_amplitude ? o->amplitude : 0);
+    if (!e && o->modes) e = sf_frame_meta_set(f, "sf.init.modes", o->modes);
     return e;
 }
 
@@ -295,8 +313,10 @@ static void set_velocities(struct sf_frame *f, const struct options *o)
     if (!strcmp(o->flow_name, "shear")) { kind = SF_FLOW_SHEAR; rate = o->shear_rate; }
     if (!strcmp(o->flow_name, "kolmogorov")) { kind = SF_FLOW_KOLMOGOROV; rate = o->amplitude; }
     if (!strcmp(o->flow_name, "sin3")) { kind = SF_FLOW_SIN3; rate = o->amplitude; }
+    if (!strcmp(o->flow_name, "harmonics")) { kind = SF_FLOW_HARMONICS; rate = o->amplitude; }
     struct sf_flow flow;
     sf_flow_init(&flow, kind, rate, f->box[1]);
+    if (kind == SF_FLOW_HARMONICS) sf_flow_set_harmonics(&flow, o->modes, "--modes"); /* checked when parsed */
     const double *x = sf_frame_f64(f, SF_FIELD_POSITION, 3);
     double *u = sf_frame_f64(f, SF_FIELD_VELOCITY, 3);
     for (size_t i = 0; i < f->n_particles; i++) {

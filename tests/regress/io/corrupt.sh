@@ -26,11 +26,11 @@ if sf-fluct -e 1 cut0.sf > out.sf 2> err; then echo "sf-fluct accepted cut0.sf" 
 grep -q "^sf-fluct: warning: cut0.sf: frame 0 is incomplete" err && grep -q "^sf-fluct: error: cut0.sf: no frames" err ||
     { cat err >&2; exit 1; }
 # flip one byte in the second frame's data
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 import sys; b = bytearray(open('a.sf','rb').read()); b[$one + ($size - $one) // 2] ^= 4
 open('flip.sf','wb').write(b)"
 expect_fail flip.sf "flip.sf: frame 1: CRC-32 mismatch"
-/usr/bin/python3 -c "
+"$SF_PYTHON" -c "
 b = bytearray(open('a.sf','rb').read()); b[$one] = ord('X'); open('magic.sf','wb').write(b)"
 expect_fail magic.sf "magic.sf: frame 1: wrong magic"
 printf 'SFFRAMX 1\n' > magic0.sf

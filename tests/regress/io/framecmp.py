@@ -7,21 +7,21 @@ Exits 1 with a message on a difference."""
 import os
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "lib"))
-import sfstream  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "python"))
+import sfio  # noqa: E402
 
 
 def main():
     if sys.argv[1] == "laststep":
         last = None
-        for f in sfstream.frames(sys.argv[2], raw=True):
+        for f in sfio.frames(sys.argv[2], raw=True):
             last = f["step"]
         if last is not None:
             print(last)
         return
-    ref = {f["step"]: f for f in sfstream.frames(sys.argv[2], raw=True)}
+    ref = {f["step"]: f for f in sfio.frames(sys.argv[2], raw=True)}
     n = 0
-    for f in sfstream.frames(sys.argv[3], raw=True):
+    for f in sfio.frames(sys.argv[3], raw=True):
         r = ref.get(f["step"])
         if r is None:
             sys.exit("framecmp: %s: step %s is not in %s" % (sys.argv[3], f["step"], sys.argv[2]))

@@ -11,18 +11,19 @@ sf-init -q --phi 0.55 --box 7,14,7 --seed 3 --flow kolmogorov --amplitude 0.2 \
   | sf-run -q -j 1 -n 3000 --every 500 kol.scene \
   | sf-fluct -q | sf-bin -q -o pipe.tsv
 sf-fit -q --law paper -o law.txt
-sf-predict -q --law law.txt --forcing sin --Ly 14 --phi 0.55 --least-squares --compare pipe.tsv -o pred.tsv
+sf-predict -q --law law.txt --least-squares --compare pipe.tsv -o pred.tsv
 grep -q '^# compare_phi rms' pred.tsv
-[ "$(grep -vc '^#' pipe.tsv)" -eq 14 ]
+[ "$(tail -n +2 pipe.tsv | grep -vc '^#')" -eq 14 ]
 # 2. the make chain
 make --no-print-directory -C "$SF_TOP" -f pipelines/demo.mk SIZE=tiny OUT="$PWD/o" QUIET=-q > log1.txt 2>&1 || { cat log1.txt; exit 1; }
 for f in hom/phi0.58.tsv kol/L14-phi0.55.tsv val/L14-phi0.55.tsv fit/law.txt fit/collapse.tsv \
-         val/pred-L14-phi0.55.tsv val/comparison.tsv figures/fig1.png figures/fig2.png figures/fig3.png; do
+         val/pred-L14-phi0.55.tsv val/comparison.tsv figures/fig1.png figures/fig2.png figures/fig3.png \
+         figures/slice.png figures/last.lammpstrj; do
     [ -s "o/$f" ] || { echo "missing o/$f"; cat log1.txt; exit 1; }
 done
 [ "$(grep -c '^run ' log1.txt)" -eq 6 ]            # 3 cases x 2 realizations
 grep -q 'figures in' log1.txt
-[ "$(grep -vc '^#' o/val/comparison.tsv)" -eq 1 ]
+[ "$(awk 'NR > 1 && !/^#/' o/val/comparison.tsv | wc -l)" -eq 1 ]
 for f in o/figures/*.png; do [ "$(wc -c < $f)" -gt 20000 ]; done
 # each run recorded its wall and CPU time
 awk 'NF != 3 {exit 1}' o/kol/L14-phi0.55/r1.sf.time
