@@ -187,6 +187,37 @@ static void block_mean(const double *v, int n_fine, int ratio, int j, double *ou
     *out = s / ratio;
 }
 
+/* A sum of squares, also kept as scale^2 ssq (as LAPACK's dnrm2) so that
+ * values near the largest double do not overflow it into inf; the plain sum
+ * is used whenever it is finite (the results of every ordinary profile stay
+ * as they were, to the last bit). */
+struct sumsq { double sum, scale, ssq; };
+
+static void sumsq_add(struct sumsq *s, double x)
+{
+    double a = fabs(x);
+    s->sum += x * x;
+    if (a == 0) return;
+    if (a > s->scale) {
+        s->ssq = 1 + s->ssq * (s->scale / a) * (s->scale / a);
+        s->scale = a;
+    } else {
+        s->ssq += (a / s->scale) * (a / s->scale);
+    }
+}
+
+static double sumsq_rms(const struct sumsq *s, long n)
+{
+    return isfinite(s->sum) ? sqrt(s->sum / (double)n) : s->scale * sqrt(s->ssq / (double)n);
+}
+
+/* sqrt(a / b) of two sums of squares */
+static double sumsq_ratio(const struct sumsq *a, const struct sumsq *b)
+{
+    if (isfinite(a->sum) && isfinite(b->sum) && b->sum > 0) return sqrt(a->sum / b->sum);
+    return a->scale == 0 ? 0 : a->scale / b->scale * sqrt(a->ssq / b->ssq);
+}
+
 enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_view *v, struct sf_compare_result *r)
 {
     memset(r, 0, sizeof *r);
@@ -234,6 +265,7 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
     static const char *col[SF_COMPARE_NQ] = {"phi", "J", "mu", "Theta", "ux"};
     const double *pred[SF_COMPARE_NQ] = {r->phi, r->J, r->mu, r->Theta, r->u};
     for (int q = 0; q < SF_COMPARE_NQ; q++) {
+        r->rms[q] = r->max[q] = r->nrms[q] = r->rel_rms[q] = r->rel_max[q] = NAN; /* undefined until measured */
         r->inside[q] = r->overlap[q] = NAN;
         int c = sf_table_column(&p->t, col[q]);
         char ename[32];
@@ -242,19 +274,23 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
         if (c < 0) continue;
         double scale = q == SF_COMPARE_U ? p->amplitude : 1.0;
         if (q == SF_COMPARE_U && !(isfinite(scale) && scale != 0)) continue;
-        double s2 = 0, mx = 0, rs2 = 0, rmx = 0, m2 = 0;
+        struct sumsq s2 = {0, 0, 0}, rs2 = {0, 0, 0}, m2 = {0, 0, 0};
+        double mx = 0, rmx = 0;
         long cnt = 0, rel = 0, in = 0, ov = 0, nband = 0;
         for (int j = 0; j < nb; j++) {
             double m = sf_table_get(&p->t, j, c) / scale, err = ce >= 0 ? sf_table_get(&p->t, j, ce) / fabs(scale) : 0;
             if (!isfinite(m)) continue;
-            double d = m - pred[q][j];
-            s2 += d * d;
-            m2 += m * m;
+            double d = m - pred[q][j], rd = m > 0 ? -d / m : 0;
+            if (!isfinite(d) || !isfinite(rd)) /* no table or header gets an inf */
+                return sf_err_set(SF_ERR_FORMAT, "--compare: %s: y = %g: %s = %g, whose error against the prediction "
+                                                 "(%g) is not a finite number: not a profile of this flow",
+                                  p->path, (j + 0.5) * p->width, col[q], m * scale, pred[q][j] * scale);
+            sumsq_add(&s2, d);
+            sumsq_add(&m2, m);
             mx = fmax(mx, fabs(d));
             cnt++;
             if (q != SF_COMPARE_PHI && q != SF_COMPARE_U && m > 0) {
-                double rd = -d / m;
-                rs2 += rd * rd;
+                sumsq_add(&rs2, rd);
                 rmx = fmax(rmx, fabs(rd));
                 rel++;
             }
@@ -273,10 +309,11 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
             }
         }
         r->n[q] = cnt;
-        r->rms[q] = cnt ? sqrt(s2 / cnt) : NAN;
-        r->nrms[q] = cnt && m2 > 0 ? sqrt(s2 / m2) : NAN;
+        r->rms[q] = cnt ? sumsq_rms(&s2, cnt) : NAN;
+        r->nrms[q] = cnt && m2.scale > 0 ? sumsq_ratio(&s2, &m2) : NAN;
+        if (!isfinite(r->nrms[q])) r->nrms[q] = NAN; /* measured values ~ 0: no scale to normalise by */
         r->max[q] = cnt ? mx : NAN;
-        r->rel_rms[q] = rel ? sqrt(rs2 / rel) : NAN;
+        r->rel_rms[q] = rel ? sumsq_rms(&rs2, rel) : NAN;
         r->rel_max[q] = rel ? rmx : NAN;
         if (nband) {
             r->inside[q] = (double)in / nband;
