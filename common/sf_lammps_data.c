@@ -113,7 +113,8 @@ enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t 
     enum sf_err e = SF_OK;
     struct atom *atoms = NULL;
     int64_t n_atoms = -1;
-    size_t n = 0;
+    size_t n = 0, n_cap = 0;
+    int in_atoms = 0; /* the Atoms section has started */
     double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, tilt[3] = {0, 0, 0};
     int have_box[3] = {0, 0, 0}, triclinic = 0, have_vel = 0, have_omega = 0;
     int64_t step = 0;
@@ -142,12 +143,11 @@ enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t 
                     BAD("%s:%zu: Atoms section of style '%s': sf reads atom_style sphere only", name, lineno,
                         strip(style + 1));
                 section = ATOMS;
-                if (!atoms && !(atoms = calloc(n_atoms ? (size_t)n_atoms : 1, sizeof *atoms)))
-                    BAD("%s: out of memory for %lld atoms", name, (long long)n_atoms);
+                in_atoms = 1;
             } else if (!strcmp(s, "Velocities")) {
-                if (!atoms) BAD("%s:%zu: Velocities before the Atoms section", name, lineno);
+                if (!in_atoms) BAD("%s:%zu: Velocities before the Atoms section", name, lineno);
                 section = VELOCITIES;
-                qsort(atoms, n, sizeof *atoms, by_id);
+                if (n) qsort(atoms, n, sizeof *atoms, by_id);
             } else {
                 section = SKIP;
             }
@@ -174,6 +174,14 @@ enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t 
         if (section == ATOMS) {
             if (nt != 7 && nt != 10) BAD("%s:%zu: expected 'id type diameter density x y z [ix iy iz]' (atom_style sphere), got %zu values", name, lineno, nt);
             if (n == (size_t)n_atoms) BAD("%s:%zu: more atoms than the %lld of the header", name, lineno, (long long)n_atoms);
+            if (n == n_cap) { /* grown as the lines come: a count the file does not hold allocates nothing */
+                size_t c = n_cap ? 2 * n_cap : 1024;
+                struct atom *g = realloc(atoms, c * sizeof *atoms);
+                if (!g) BAD("%s: out of memory for %zu atoms", name, c);
+                memset(g + n_cap, 0, (c - n_cap) * sizeof *g);
+                atoms = g;
+                n_cap = c;
+            }
             struct atom *a = &atoms[n];
             int64_t type;
             double rho;
@@ -186,7 +194,7 @@ enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t 
             if (nt != 4 && nt != 7) BAD("%s:%zu: expected 'id vx vy vz [wx wy wz]', got %zu values", name, lineno, nt);
             int64_t id;
             if (!integer(tok[0], &id)) BAD("%s:%zu: expected an atom id, got '%s'", name, lineno, tok[0]);
-            struct atom key = {.id = id}, *a = bsearch(&key, atoms, n, sizeof *atoms, by_id);
+            struct atom key = {.id = id}, *a = n ? bsearch(&key, atoms, n, sizeof *atoms, by_id) : NULL;
             if (!a) BAD("%s:%zu: velocity of atom %lld, which the Atoms section does not have", name, lineno, (long long)id);
             for (int d = 0; d < 3; d++)
                 if (!num(tok[1 + d], &a->v[d]) || (nt == 7 && !num(tok[4 + d], &a->w[d])))
@@ -202,7 +210,7 @@ enum sf_err sf_lammps_data_read(struct sf_reader *r, struct sf_frame *f, size_t 
     for (int d = 0; d < 3; d++)
         if (!have_box[d] || !(hi[d] > lo[d])) BAD("%s: no positive %clo %chi box line", name, "xyz"[d], "xyz"[d]);
     if (n != (size_t)n_atoms) BAD("%s: the header says %lld atoms, the Atoms section has %zu", name, (long long)n_atoms, n);
-    if (!have_vel) qsort(atoms, n, sizeof *atoms, by_id);
+    if (!have_vel && n) qsort(atoms, n, sizeof *atoms, by_id);
     for (size_t i = 1; i < n; i++)
         if (atoms[i].id == atoms[i - 1].id) BAD("%s: atom id %lld appears twice", name, (long long)atoms[i].id);
     if ((e = sf_frame_resize(f, n)) || (e = sf_frame_add_standard(f))) goto done;

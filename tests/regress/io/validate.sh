@@ -42,6 +42,11 @@ printf '%s\nITEM: ATOMS id type radius xs ys zs vx vy vz\n1 1 1 1e308 0.1 0.1 0 
 refuse big.dump "big.dump: frame 0: atom id 1: its coordinates give a non-finite position$"
 printf '%s\nITEM: ATOMS id type radius x y z vx vy vz\n4 1 1 1 1 1 0 0 0\n4 1 1 5 5 5 0 0 0\n' "$head" > dup.dump
 refuse dup.dump "dup.dump: frame 0: particles 0 and 1 have the same id 4$"
+# a LAMMPS data file that declares more atoms than it holds: refused for
+# the count, nothing allocated for the atoms it does not have (it used to
+# allocate the declared count first)
+printf 'LAMMPS data file\n\n1000000000 atoms\n1 atom types\n\n0 10 xlo xhi\n0 10 ylo yhi\n0 10 zlo zhi\n\nAtoms # sphere\n\n1 1 1 1 1 1 1\n2 1 1 1 5 5 5\n' > huge.data
+(ulimit -v 1000000; refuse huge.data "huge.data: the header says 1000000000 atoms, the Atoms section has 2$")
 # H5MD: what the stream cannot carry, a count the file cannot hold, a checksum
 cat > s.scene <<'S'
 flow shear
