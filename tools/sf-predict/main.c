@@ -274,7 +274,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         if (sf_tool_common_option(c, &fin)) {
             if (fin) {
                 if (c == SF_OPT_HELP) usage(stdout);
-                exit(sf_io_close_stdout() ? 1 : 0);
+                exit(sf_tool_exit_stdout());
             }
             continue;
         }
@@ -764,5 +764,5 @@ int main(int argc, char **argv)
     if (have_flow == 1) sf_flow_free(&flow);
     if (o.compare) sf_profile_free(&prof);
     sf_law_free(&law);
-    return sf_io_close_stdout() ? 1 : 0;
+    return sf_tool_exit_stdout();
 }

@@ -35,7 +35,7 @@ if mknod full c 1 7 2>/dev/null; then
     if sf-init -q -n 30 -p 0.3 -s 1 -o full 2> err; then echo "sf-init: full device accepted" >&2; exit 1; fi
     [ "$(cat err)" = "sf-init: error: full: write failed: No space left on device" ] || { cat err >&2; exit 1; }
     [ -c full ] || { echo "the device was replaced" >&2; exit 1; }
-    for tool in sf-init sf-run sf-fluct sf-bin sf-fit; do
+    for tool in sf-init sf-run sf-fluct sf-bin sf-fit sf-predict; do
         for opt in --help --version; do
             if $tool $opt > full 2> err; then echo "$tool $opt: a full stdout went unnoticed" >&2; exit 1; else rc=$?; fi
             [ "$rc" -eq 1 ] && grep -q "^$tool: error: <stdout>: write failed: No space left on device$" err ||
