@@ -17,10 +17,16 @@
 /* Wrap y into [0, Ly); returns the number of periods removed. */
 static double wrap_y(double y, double Ly, double *periods)
 {
-    double n = floor(y / Ly);
-    double w = y - n * Ly;
-    if (w >= Ly) { w -= Ly; n += 1; }
-    if (w < 0) w = 0;
+    double n = floor(y / Ly), w;
+    if (fabs(n) <= 2) {
+        w = y - n * Ly;
+        if (w >= Ly) { w -= Ly; n += 1; }
+        if (w < 0) w = 0;
+    } else { /* many periods away, y - n Ly keeps none of y's digits (y = 1e300 gave 1e47): fmod is exact */
+        w = fmod(y, Ly);
+        if (w < 0) w += Ly;
+        if (!(w < Ly)) w = 0;
+    }
     *periods = n;
     return w;
 }
@@ -590,6 +596,10 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
                               what, i, rad[i], b->cfg.assign == SF_BIN_ASSIGN_VOLUME ? "volume" : "kernel");
         if (rad[i] > a_max) a_max = rad[i];
     }
+    if (a_max > b->box[1]) /* its blocks would not be counted in a size_t, nor its weights held */
+        return sf_err_set(SF_ERR_FORMAT, "%s: a particle has radius %g, more than Ly = %g: the %s assignment needs "
+                                         "spheres that fit the box", what, a_max, b->box[1],
+                          b->cfg.assign == SF_BIN_ASSIGN_VOLUME ? "volume" : "kernel");
     size_t need = weights_capacity(b, a_max);
     if (need > b->w_cap) {
         struct wgt *nw = realloc(b->w, need * sizeof *nw);

@@ -686,6 +686,42 @@ static void test_bad_config(void)
     sf_frame_free(&f);
 }
 
+/* 19. positions many periods away (finite, so the frame is valid): y = +-1e20
+ *     and 1.82e78 with Ly = 6 land in the block of fmod(y, Ly), 4, 2 and 2,
+ *     with every assignment (y - n Ly kept none of the digits: block 0 here,
+ *     and 2e62 cast to a block index for Ly = 7.3, which the frames fuzzer
+ *     found); a sphere larger than Ly is refused by the assignments that
+ *     spread it */
+static void test_far_positions(void)
+{
+    double L[3] = {3, 6, 3}, ys[3] = {1e20, -1e20, 1.82071804e78};
+    struct sf_frame f;
+    struct sf_table t;
+    for (int s = 0; s < 3; s++) {
+        double y = ys[s], r = 0.4, w = fmod(y, L[1]);
+        if (w < 0) w += L[1];
+        spheres_at(&f, 1, L, &y, &r);
+        for (size_t c = 0; c < N_CASES; c++) {
+            bin_one(&cases[c], 1.0, NULL, &f, &t);
+            double n = 0;
+            for (size_t k = 0; k < 6; k++) n += col(&t, k, "N");
+            CHECK_CLOSE(n, 1, 1e-14, 0);
+            if (c == 0) CHECK(col(&t, (size_t)floor(w), "N") == 1);
+            sf_table_free(&t);
+        }
+        sf_frame_free(&f);
+    }
+    double y = 3, r = 6.5;
+    spheres_at(&f, 1, L, &y, &r);
+    for (size_t c = 1; c < N_CASES; c++) {
+        struct sf_bin *b = bin_with(NULL, cases[c].as, cases[c].k, cases[c].W, SF_BIN_WEIGHT_NUMBER, 1.0);
+        CHECK(sf_bin_add(b, &f, 0, "big") == SF_ERR_FORMAT);
+        CHECK(strstr(sf_err_message(), "big: a particle has radius 6.5, more than Ly = 6") != NULL);
+        sf_bin_free(b);
+    }
+    sf_frame_free(&f);
+}
+
 int main(void)
 {
     const double L[3] = {4, 6, 4};
@@ -1019,5 +1055,6 @@ int main(void)
     test_blocking_ar1();
     test_blocking_realizations();
     test_bad_config();
+    test_far_positions();
     CHECK_DONE();
 }
