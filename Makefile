@@ -4,7 +4,7 @@
 #   make demo       install missing packages, build, run the default pipeline end to end
 #   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
 #   make validate   slow physics checks (tests/validate/)
-#   make fuzz       coverage-guided fuzzing of the parsers for FUZZ_SECONDS each
+#   make fuzz       coverage-guided fuzzing of the readers for FUZZ_SECONDS each (FUZZ_RUNS=N: N executions)
 #   make install    PREFIX=/usr/local DESTDIR= : tools, man pages, and under
 #                   PREFIX/share/sf scenes/, pipelines/ (make files, plots/), python/sfio.py
 include config.mk
@@ -98,7 +98,7 @@ validate: test-deps
 
 FUZZ_SECONDS ?= 60
 fuzz: all
-	@sh tests/fuzz/run $(FUZZ_SECONDS)
+	@FUZZ_RUNS="$(FUZZ_RUNS)" FUZZ_TARGETS="$(FUZZ_TARGETS)" sh tests/fuzz/run $(FUZZ_SECONDS)
 
 SHARE := $(DESTDIR)$(PREFIX)/share/sf
 install: all

@@ -49,6 +49,7 @@ struct sf_fluct_options {
 enum sf_err sf_bin_fluct(struct sf_frame *f, const struct sf_fluct_options *opt, double *mean_n);
 
 /* ---- profiles ---- */
+#define SF_BIN_MAX_BLOCKS 100000000L /* blocks along y (--blocks has the same bound) */
 enum sf_bin_assign { SF_BIN_ASSIGN_CENTRE = 0, SF_BIN_ASSIGN_VOLUME, SF_BIN_ASSIGN_KERNEL };
 enum sf_bin_kernel { SF_BIN_KERNEL_LUCY = 0, SF_BIN_KERNEL_GAUSS };
 enum sf_bin_weight { SF_BIN_WEIGHT_NUMBER = 0, SF_BIN_WEIGHT_VOLUME };

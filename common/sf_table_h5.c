@@ -106,12 +106,13 @@ enum sf_err sf_table_write_h5(const char *path, const char *group, const struct 
     for (size_t c = 0; c < t->n_columns; c++)
         if (strchr(t->names[c], '/') || !strcmp(t->names[c], "."))
             return sf_err_set(SF_ERR_USAGE, "%s: column '%s' cannot be an HDF5 dataset name", path, t->names[c]);
-    char *tmp = sf_io_temp_name(path);
-    if (!tmp) return sf_err_set(SF_ERR_NOMEM, "out of memory");
+    struct sf_output out; /* PATH.part, locked, renamed into place (sf_output.c) */
+    enum sf_err e = sf_output_open(&out, path, SF_OUTPUT_SEEKABLE);
+    if (e) return e;
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t file = H5Fcreate(out.part, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     if (file < 0) {
-        free(tmp);
+        sf_output_abort(&out);
         return sf_err_set(SF_ERR_IO, "%s: cannot create the HDF5 file", path);
     }
     hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE); /* attributes in creation order: the header's order */
@@ -121,17 +122,21 @@ enum sf_err sf_table_write_h5(const char *path, const char *group, const struct 
     int ok = g >= 0 && put_string(g, "sf_table", "2") && put_strings(g, "columns", t->n_columns, t->names);
     double *col = malloc((t->n_rows ? t->n_rows : 1) * sizeof *col);
     ok = ok && col;
-    hsize_t dims[1] = {t->n_rows};
+    hsize_t dims[1] = {t->n_rows}, chunk[1] = {t->n_rows};
+    /* chunked, for the Fletcher32 checksum (a table without rows has no chunk) */
+    hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (dcpl < 0 || (t->n_rows && (H5Pset_chunk(dcpl, 1, chunk) < 0 || H5Pset_fletcher32(dcpl) < 0))) ok = 0;
     for (size_t c = 0; ok && c < t->n_columns; c++) {
         for (size_t r = 0; r < t->n_rows; r++) col[r] = t->data[r * t->n_columns + c];
         hid_t space = H5Screate_simple(1, dims, NULL);
-        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        hid_t d = H5Dcreate2(g, t->names[c], H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
         ok = d >= 0 && H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, col) >= 0 &&
              put_string(d, "unit", t->units && t->units[c] ? t->units[c] : "-");
         if (d >= 0) H5Dclose(d);
         H5Sclose(space);
     }
     free(col);
+    if (dcpl >= 0) H5Pclose(dcpl);
     for (size_t i = 0; ok && i < t->n_meta; i++) {
         const char *key = t->meta[i].key;
         int seen = !strcmp(key, "sf_table") || !strcmp(key, "columns") || !strcmp(key, "undefined") || !key[0];
@@ -153,13 +158,11 @@ enum sf_err sf_table_write_h5(const char *path, const char *group, const struct 
     if (ok) ok = put_string(g, "undefined", "NaN marks an undefined value ('nan' in the text table)");
     if (g >= 0) H5Gclose(g);
     if (H5Fclose(file) < 0) ok = 0;
-    if (!ok || rename(tmp, path) != 0) {
-        unlink(tmp);
-        free(tmp);
+    if (!ok) {
+        sf_output_abort(&out);
         return sf_err_set(SF_ERR_IO, "%s: cannot write the HDF5 table", path);
     }
-    free(tmp);
-    return SF_OK;
+    return sf_output_commit(&out);
 }
 
 struct names { char **v; size_t n, cap; };

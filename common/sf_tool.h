@@ -85,6 +85,10 @@ void sf_tool_progress_upstream(const char *input);
 /* "ETA 1 h 2 min", "ETA 42 s" for a number of seconds (buf of 32 bytes). */
 const char *sf_tool_eta(double seconds, char buf[32]);
 
+/* Close stdout before a successful exit: 0, or 1 after printing why the
+ * data could not be written (a full disk, a closed pipe). */
+int sf_tool_exit_stdout(void);
+
 /* Monotonic wall clock in seconds. */
 double sf_tool_now(void);
 

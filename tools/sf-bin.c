@@ -133,14 +133,14 @@ int main(int argc, char **argv)
         if (sf_tool_common_option(c, &finished)) {
             if (finished) {
                 if (c == SF_OPT_HELP) usage(stdout);
-                return sf_io_close_stdout() ? 1 : 0;
+                return sf_tool_exit_stdout();
             }
             continue;
         }
         enum sf_err pe = SF_OK;
         switch (c) {
         case 'w': pe = sf_parse_positive(optarg, "--block-width", &cfg.block_width); break;
-        case 'n': pe = sf_parse_long(optarg, 1, 100000000L, "--blocks", &cfg.n_blocks); break;
+        case 'n': pe = sf_parse_long(optarg, 1, SF_BIN_MAX_BLOCKS, "--blocks", &cfg.n_blocks); break;
         case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &skip); break;
         case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &skip_strain); break;
         case O_UNTIL: pe = sf_parse_positive(optarg, "--until-strain", &until_strain); break;
@@ -249,7 +249,7 @@ int main(int argc, char **argv)
     sf_frame_init(&f);
     char *history = NULL, *frame_scene = NULL;
     size_t realization = 0, total = 0;
-    int interrupted = 0;
+    int interrupted = 0; /* 1 + the input being read when interrupted */
     double rate = NAN, t_start = sf_tool_now();
     for (int in = 0; in < n_inputs && !e && !interrupted; in++) {
         struct sf_source *src = NULL;
@@ -257,9 +257,10 @@ int main(int argc, char **argv)
         if (e) break;
         size_t index = 0, used = 0;
         for (;;) {
-            if (sf_tool_interrupted()) { interrupted = 1; break; }
+            if (sf_tool_interrupted()) { interrupted = in + 1; break; }
             e = sf_source_next(src, &f);
             if (e == SF_EOF) { e = SF_OK; break; }
+            if (e == SF_ERR_INTERRUPTED) { e = SF_OK; interrupted = in + 1; break; } /* inside a read */
             if (e) break;
             char what[512];
             snprintf(what, sizeof what, "%s: frame %zu", sf_source_name(src), index);
@@ -310,6 +311,14 @@ int main(int argc, char **argv)
             snprintf(buf, sizeof buf, "%.17g", until_strain);
             e = sf_bin_table_meta(&t, "until_strain", buf);
         }
+        if (!e && interrupted) {
+            /* a table from part of the frames must say so */
+            char why[600];
+            snprintf(why, sizeof why, "interrupted after %zu frames, in input %d of %d (%.400s): averages over those frames only",
+                     total, interrupted, n_inputs, inputs[interrupted - 1]);
+            e = sf_bin_table_meta(&t, "partial", why);
+            if (!e) sf_log_warn("%s", why);
+        }
         for (int in = 0; !e && in < n_inputs; in++) e = sf_bin_table_meta(&t, "input", inputs[in]);
         const char *sc = scene_text ? scene_text : frame_scene;
         if (!e && sc) e = sf_bin_table_meta(&t, "scene", sc);
@@ -354,5 +363,5 @@ int main(int argc, char **argv)
                     sum.n_few, sum.n_series, SF_BIN_FEW_SAMPLES, ne, tf);
     }
     if (interrupted) return 130;
-    return sf_io_close_stdout() ? 1 : 0;
+    return sf_tool_exit_stdout();
 }
