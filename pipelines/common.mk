@@ -167,6 +167,9 @@ FIG1_LY         ?= 100
 FIG1_PHI        ?= 0.60
 FIT_FLAGS       ?= -b 200 --sigma bootstrap
 FIT_FALLBACK    ?= none
+# the homogeneous laws predict (measured on the sin^3 phi 0.57 case: rms phi
+# 0.0045, mu 4.6%; relations (1)-(3) fitted with the Kolmogorov runs: 0.007-0.009, 17-39%)
+PREDICT_FLAGS   ?= --closure-form homogeneous
 else
 $(error SIZE must be tiny, demo, small, paper or production, not '$(SIZE)')
 endif
