@@ -294,8 +294,16 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
         for (int j = 0; j < nb; j++) {
             memcpy(col, Js + (size_t)j * ns, sizeof(double) * ns);
             qsort(col, (size_t)ns, sizeof *col, cmp_double);
-            r->lo[SF_COMPARE_J][j] = quantile_sorted(col, ns, 0.15865525393145707);
-            r->hi[SF_COMPARE_J][j] = quantile_sorted(col, ns, 0.84134474606854293);
+            double level = v->band_level > 0 ? v->band_level : 0.68268949213708585;
+            double lo = quantile_sorted(col, ns, 0.5 * (1 - level)), hi = quantile_sorted(col, ns, 0.5 * (1 + level));
+            if (v->J_widen > 0 && r->J[j] > 0 && lo > 0 && hi > 0) {
+                double l = log(r->J[j] / lo), h = log(hi / r->J[j]);
+                l = sqrt(l * l + v->J_widen * v->J_widen);
+                h = sqrt(h * h + v->J_widen * v->J_widen);
+                lo = r->J[j] * exp(-l), hi = r->J[j] * exp(h);
+            }
+            r->lo[SF_COMPARE_J][j] = lo;
+            r->hi[SF_COMPARE_J][j] = hi;
         }
         free(ub);
         free(Js);

@@ -50,6 +50,8 @@ struct sf_prediction_view {
      * block velocities as the prediction's J is (J_lo, J_hi unused) */
     const double *u_samples;
     int n_samples;
+    double band_level;  /* central probability of the bands (0: one sigma) */
+    double J_widen;     /* added in quadrature to J's band, in ln J (the model error times its quantile) */
 };
 
 enum { SF_COMPARE_PHI = 0, SF_COMPARE_J, SF_COMPARE_MU, SF_COMPARE_THETA, SF_COMPARE_U, SF_COMPARE_NQ };

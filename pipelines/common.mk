@@ -170,6 +170,10 @@ FIT_FALLBACK    ?= none
 # the homogeneous laws predict (measured on the sin^3 phi 0.57 case: rms phi
 # 0.0045, mu 4.6%; relations (1)-(3) fitted with the Kolmogorov runs: 0.007-0.009, 17-39%)
 PREDICT_FLAGS   ?= --closure-form homogeneous
+# bands that should hold the simulation in 90% of blocks: 90% intervals with
+# the law's discrepancy on the (sin) Kolmogorov flows, which are not fitted
+BAND_LEVEL      ?= 0.9
+MODEL_ERROR     ?= calibrated
 else
 $(error SIZE must be tiny, demo, small, paper or production, not '$(SIZE)')
 endif
@@ -222,6 +226,10 @@ FIT_FLAGS    ?=
 # paper's constants and say so; none: fail.
 FIT_FALLBACK ?= paper
 PREDICT_FLAGS ?= --least-squares
+# the bands: their central probability, and whether they carry the law's
+# discrepancy calibrated on the Kolmogorov flows (MODEL_ERROR=calibrated)
+BAND_LEVEL   ?= 0.6827
+MODEL_ERROR  ?=
 
 # the two-harmonic validation forcing: kappa sum A_m sin(2 pi n_m y/Ly + P_m)
 HARM_PHI_LIST ?=

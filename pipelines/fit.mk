@@ -56,6 +56,40 @@ $(COLLAPSE): $(LAW)
 
 endif
 
+# The law's discrepancy on the flows it can be calibrated on without seeing
+# the validation forcings: the Kolmogorov runs predicted from their forcing
+# alone (as the validation cases are), the rms over all their blocks of
+# phi_sim - phi_pred, ln J_sim - ln J_pred and ln mu_sim - ln mu_pred (J and mu
+# as compared: on the blocks, J from block velocities). sf-predict
+# --model-error adds it to the bands (MODEL_ERROR=calibrated in validate.mk).
+# A law fitted elsewhere (FIT_LAW) brings its own calibration, beside it.
+ifneq ($(FIT_LAW),)
+MODEL_ERR ?= $(dir $(FIT_LAW))model-error.txt
+else
+MODEL_ERR ?= $(FIT_DIR)/model-error.txt
+endif
+ifndef SF_TABLES_ONLY
+ifeq ($(FIT_LAW),)
+$(MODEL_ERR): $(LAW) $(KOL_TABLES)
+	@mkdir -p $(FIT_DIR)/calibration
+	@echo "fit     $@  (the law's discrepancy on $(words $(KOL_TABLES)) Kolmogorov flows)"
+	@test -n "$(strip $(KOL_TABLES))" || { echo "fit: $@ needs Kolmogorov tables (KOL_LY_LIST, KOL_PHI_LIST)" >&2; exit 1; }
+	@for t in $(KOL_TABLES); do \
+	  c=$(FIT_DIR)/calibration/cmp-$$(basename $$t); \
+	  $(NICE) $(SF_PREDICT) -q --law $(LAW) $(PREDICT_FLAGS) --compare $$t --comparison $$c \
+	    -o $(FIT_DIR)/calibration/pred-$$(basename $$t) || exit 1; \
+	done
+	@awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$$i] = i; nf++; next} /^#/ {next} \
+	  {n++; d = $$c["phi_sim"] - $$c["phi_pred"]; sp += d*d; \
+	   if ($$c["J_sim"] > 0 && $$c["J_pred"] > 0) {d = log($$c["J_sim"] / $$c["J_pred"]); sj += d*d; nj++} \
+	   if ($$c["mu_sim"] > 0 && $$c["mu_pred"] > 0) {d = log($$c["mu_sim"] / $$c["mu_pred"]); sm += d*d; nm++}} \
+	  END {printf "# the law'"'"'s discrepancy, one sigma, on %d blocks of %d Kolmogorov flows predicted from their forcing alone\n", n, nf; \
+	       printf "# (rms of phi_sim - phi_pred; of ln J_sim - ln J_pred over %d blocks; of ln mu over %d): sf-predict --model-error\n", nj, nm; \
+	       printf "phi=%.6g,J=%.6g,mu=%.6g\n", sqrt(sp/n), sqrt(sj/nj), sqrt(sm/nm)}' \
+	  $(foreach t,$(KOL_TABLES),$(FIT_DIR)/calibration/cmp-$(notdir $(t))) > $@.tmp && mv $@.tmp $@
+endif
+endif
+
 .PHONY: fit
 fit: $(LAW) $(COLLAPSE)
 

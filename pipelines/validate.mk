@@ -31,11 +31,14 @@ $(foreach p,$(HARM_PHI_LIST),$(eval $(call profile_template,$(VAL_DIR)/harm-L$(H
 # box's actual mean phi, the forcing, the drag and the block width from the
 # profile's header; bands only when the law carries uncertainties. The
 # block-by-block comparison goes to cmp-*.tsv.
-$(PRED_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW)
+# MODEL_ERROR=calibrated: the bands also carry the law's discrepancy on the
+# Kolmogorov flows ($(FIT_DIR)/model-error.txt, fit.mk), at BAND_LEVEL
+$(PRED_DIR)/pred-%.tsv: $(VAL_DIR)/%.tsv $(LAW) $(if $(filter calibrated,$(MODEL_ERROR)),$(MODEL_ERR))
 	@mkdir -p $(@D)
 	@echo "predict $@"
 	@bands=$$(awk '($$4=="+-" && $$5+0 > 0) || ($$1 ~ /^(phi_power|mu_J)\.[a-zA-Z_]+\.sigma$$/ && $$3+0 > 0) {print "--bands $(BANDS)"; exit}' $(LAW)); \
-	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) $$bands $(PREDICT_FLAGS) \
+	me=$(if $(filter calibrated,$(MODEL_ERROR)),"--model-error $$(grep -v '^#' $(MODEL_ERR))"); \
+	$(NICE) $(SF_PREDICT) $(QUIET) --law $(LAW) $$bands --band-level $(BAND_LEVEL) $$me $(PREDICT_FLAGS) \
 	  --compare $< --comparison $(PRED_DIR)/cmp-$*.tsv -o $@
 
 $(VAL_COMPARISON): $(VAL_PREDS) $(PIPE)/comparison.sh

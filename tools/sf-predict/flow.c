@@ -178,7 +178,7 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
         }
     }
     if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
-    band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
+    band_quantiles(samples, n_ok, nq * n + 1, o->band_level, lo, hi);
     /* each sample's velocity, so that a comparison can band J the way it
      * measures it (from block velocities), not by the local J's quantiles */
     if (n_ok >= 2 && (out->band_u = malloc(sizeof(double) * (size_t)n_ok * n))) {
@@ -195,7 +195,7 @@ static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, co
     meta_num(meta, "bands_seed", (double)o->seed);
     meta_num(meta, "bands_solved", n_ok);
     meta_num(meta, "bands_failed", n_fail);
-    meta_add(meta, "bands_quantiles", "0.1587 0.8413 (one sigma)");
+    meta_add(meta, "bands_quantiles", "%.4g %.4g (central %.4g)", 0.5 * (1 - o->band_level), 0.5 * (1 + o->band_level), o->band_level);
     meta_num(meta, "Lambda_lo", lo[nq * n]);
     meta_num(meta, "Lambda_hi", hi[nq * n]);
     free(samples);

@@ -15,6 +15,7 @@
 #include <gsl/gsl_linalg.h>
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
+#include <gsl/gsl_cdf.h>
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>
 #include <stdarg.h>
@@ -64,6 +65,9 @@ static void usage(FILE *fp)
             "                           when it has at most 401 unknowns)\n"
             "      --bands N            N samples of the law's parameters (covariance) -> _lo/_hi columns\n"
             "      --seed S             random seed for --bands (default 1)\n"
+            "      --band-level P       central probability of the bands (default 0.6827: one sigma)\n"
+            "      --model-error LIST   the law's discrepancy, one sigma, added to the bands in\n"
+            "                           quadrature: phi=X (absolute), J=Y, mu=Z (in ln J, ln mu)\n"
             "      --compare TABLE      errors against an sf-bin profile, on its blocks; Ly, MEAN, the\n"
             "                           forcing, the drag and the block width come from its header\n"
             "      --comparison FILE    with --compare: the block-by-block comparison as a table\n"
@@ -203,13 +207,69 @@ void law_sampler_free(struct law_sampler *ls)
     free(ls);
 }
 
+/* --model-error phi=X,J=Y,mu=Z: one sigma of the law's discrepancy, absolute
+ * in phi, in ln J and ln mu (each optional; >= 0) */
+static int parse_model_error(const char *arg, double out[3])
+{
+    static const char *names[3] = {"phi", "J", "mu"};
+    char buf[256];
+    if (strlen(arg) >= sizeof buf) {
+        fprintf(stderr, PROG ": error: --model-error: '%s' is too long\n", arg);
+        return 1;
+    }
+    strcpy(buf, arg);
+    out[0] = out[1] = out[2] = 0;
+    for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(t, '=');
+        int k = -1;
+        if (eq) {
+            *eq = '\0';
+            for (int i = 0; i < 3; i++)
+                if (!strcmp(t, names[i])) k = i;
+        }
+        if (k < 0) {
+            fprintf(stderr, PROG ": error: --model-error: expected phi=X, J=Y or mu=Z (comma-separated), got '%s'\n", t);
+            return 1;
+        }
+        if (sf_parse_double(eq + 1, 0, 10, "--model-error", &out[k])) {
+            fprintf(stderr, PROG ": error: %s\n", sf_err_message());
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* the model error added to the bands in quadrature: absolute in phi, in
+ * the logarithm for J and mu (half-widths on each side of the nominal) */
+static void widen_bands(struct pr_out *r, const double err[3], double zq)
+{
+    double *nom[3] = {r->phi, r->J, r->mu};
+    for (int q = 0; q < 3; q++) {
+        double d = zq * err[q];
+        if (!(d > 0)) continue;
+        for (int k = 0; k < r->n; k++) {
+            double x = nom[q][k], lo = r->lo[q][k], hi = r->hi[q][k];
+            if (!isfinite(lo) || !isfinite(hi)) continue;
+            if (q == 0) {
+                double l = x - lo, h = hi - x;
+                r->lo[q][k] = x - sqrt(l * l + d * d);
+                r->hi[q][k] = x + sqrt(h * h + d * d);
+            } else if (x > 0 && lo > 0 && hi > 0) {
+                double l = log(x / lo), h = log(hi / x);
+                r->lo[q][k] = x * exp(-sqrt(l * l + d * d));
+                r->hi[q][k] = x * exp(sqrt(h * h + d * d));
+            }
+        }
+    }
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
     return (x > y) - (x < y);
 }
 
-void band_quantiles(const double *samples, int n_ok, int w, double *lo, double *hi)
+void band_quantiles(const double *samples, int n_ok, int w, double level, double *lo, double *hi)
 {
     double *col = n_ok >= 2 ? malloc((size_t)n_ok * sizeof *col) : NULL;
     for (int q = 0; q < w; q++) {
@@ -219,8 +279,8 @@ void band_quantiles(const double *samples, int n_ok, int w, double *lo, double *
         }
         for (int s = 0; s < n_ok; s++) col[s] = samples[(size_t)s * w + q];
         qsort(col, (size_t)n_ok, sizeof *col, cmp_double);
-        lo[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)n_ok, 0.15865525393145707);
-        hi[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)n_ok, 0.84134474606854293);
+        lo[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)n_ok, 0.5 * (1 - level));
+        hi[q] = gsl_stats_quantile_from_sorted_data(col, 1, (size_t)n_ok, 0.5 * (1 + level));
     }
     free(col);
 }
@@ -240,7 +300,8 @@ char *history_line(void)
 static enum sf_err parse_args(int argc, char **argv, struct opts *o)
 {
     enum { O_CENTRING = 0x2000, O_PHILO, O_PHIHI, O_MASSTOL, O_MAXIT, O_NOCONT, O_LSQ, O_BANDS, O_SEED,
-           O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON, O_CFORM };
+           O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON, O_CFORM,
+           O_BAND_LEVEL, O_MODEL_ERR };
     static const struct option longs[] = {
         {"law", required_argument, 0, 'l'},         {"forcing", required_argument, 0, 'f'},
         {"Ly", required_argument, 0, 'L'},          {"phi", required_argument, 0, 'p'},
@@ -251,6 +312,7 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         {"mass-tolerance", required_argument, 0, O_MASSTOL},
         {"max-iter", required_argument, 0, O_MAXIT}, {"no-continuation", no_argument, 0, O_NOCONT},
         {"least-squares", no_argument, 0, O_LSQ},   {"bands", required_argument, 0, O_BANDS},
+        {"band-level", required_argument, 0, O_BAND_LEVEL}, {"model-error", required_argument, 0, O_MODEL_ERR},
         {"seed", required_argument, 0, O_SEED},     {"compare", required_argument, 0, O_COMPARE},
         {"derive-forcing", required_argument, 0, O_DERIVE},
         {"formulation", required_argument, 0, O_FORMULATION}, {"domain", required_argument, 0, O_DOMAIN},
@@ -334,6 +396,13 @@ static enum sf_err parse_args(int argc, char **argv, struct opts *o)
         case O_COND: o->conditioning = 1; break;
         case O_BANDS: NUM(sf_parse_long(optarg, 2, 100000, "--bands", &lv)); o->bands = (int)lv; break;
         case O_SEED: NUM(sf_parse_long(optarg, 0, 4294967295L, "--seed", &lv)); o->seed = (unsigned long)lv; break;
+        case O_BAND_LEVEL:
+            NUM(sf_parse_double(optarg, 1e-6, 1 - 1e-6, "--band-level", &o->band_level));
+            break;
+        case O_MODEL_ERR:
+            if (parse_model_error(optarg, o->model_err)) bad = 1;
+            else o->have_model_err = 1;
+            break;
         case O_COMPARE: o->compare = optarg; break;
         case O_COMPARISON: o->comparison = optarg; break;
         case O_DERIVE: o->derive = optarg; break;
@@ -692,7 +761,7 @@ int main(int argc, char **argv)
     sf_tool_init(PROG, argc, argv);
     gsl_set_error_handler_off();
     struct opts o = {.law = "paper", .forcing = "sin", .Ly = 100, .phibar = 0.55, .dy = 1, .drag = 1.2 / 1.872,
-                     .drag_name = "bidisperse", .mass_tol = 1e-10, .closure = -1, .max_iter = 500, .continuation = 1, .seed = 1,
+                     .drag_name = "bidisperse", .mass_tol = 1e-10, .closure = -1, .max_iter = 500, .continuation = 1, .seed = 1, .band_level = 0.68268949213708585,
                      .starts = 3, .conditioning = -1};
     if (parse_args(argc, argv, &o)) {
         fprintf(stderr, "usage: " PROG " [options] (see --help)\n");
@@ -738,6 +807,15 @@ int main(int argc, char **argv)
         if (!isfinite(r.phi[k]) || !isfinite(r.J[k]) || !isfinite(r.mu[k]) || !isfinite(r.Theta[k]) ||
             !isfinite(r.u[k]) || !isfinite(r.Lambda))
             return sf_log_fail(sf_err_set(SF_ERR_NUMERIC, "non-finite value in the prediction at y = %g", r.y[k]));
+    double zq = gsl_cdf_ugaussian_Pinv(0.5 * (1 + o.band_level));
+    if (o.have_model_err) {
+        if (!r.have_bands)
+            return sf_log_fail(sf_err_set(SF_ERR_USAGE, "--model-error widens the bands: give --bands N too"));
+        widen_bands(&r, o.model_err, zq);
+        meta_add(&meta, "model_error", "phi %.6g, ln J %.6g, ln mu %.6g (one sigma; added to the bands in quadrature, "
+                                       "times %.4g)", o.model_err[0], o.model_err[1], o.model_err[2], zq);
+    }
+    meta_num(&meta, "band_level", o.band_level);
     if (o.compare) {
         struct sf_prediction_view v = {.n = r.n, .dy = r.dy, .Lambda = r.Lambda, .phi = r.phi, .tau = r.tau,
                                        .Theta = r.Theta, .u = r.u};
@@ -745,6 +823,7 @@ int main(int argc, char **argv)
             v.phi_lo = r.lo[0], v.phi_hi = r.hi[0], v.J_lo = r.lo[1], v.J_hi = r.hi[1];
             v.mu_lo = r.lo[2], v.mu_hi = r.hi[2], v.Theta_lo = r.lo[3], v.Theta_hi = r.hi[3];
             v.u_samples = r.band_u, v.n_samples = r.n_band;
+            v.band_level = o.band_level, v.J_widen = o.have_model_err ? zq * o.model_err[1] : 0;
         }
         struct sf_compare_result c;
         if ((e = sf_compare(&prof, &v, &c))) return sf_log_fail(e);

@@ -78,7 +78,7 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
         }
     }
     if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
-    band_quantiles(samples, n_ok, nq * n + 1, lo, hi);
+    band_quantiles(samples, n_ok, nq * n + 1, o->band_level, lo, hi);
     for (int q = 0; q < nq; q++)
         for (int k = 0; k < n; k++) {
             out->lo[q][k] = lo[q * n + k];
@@ -88,7 +88,7 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
     meta_num(meta, "bands_seed", (double)o->seed);
     meta_num(meta, "bands_solved", n_ok);
     meta_num(meta, "bands_failed", n_fail);
-    meta_add(meta, "bands_quantiles", "0.1587 0.8413 (one sigma)");
+    meta_add(meta, "bands_quantiles", "%.4g %.4g (central %.4g)", 0.5 * (1 - o->band_level), 0.5 * (1 + o->band_level), o->band_level);
     meta_num(meta, "Lambda_lo", lo[nq * n]);
     meta_num(meta, "Lambda_hi", hi[nq * n]);
     free(samples);

@@ -83,6 +83,9 @@ struct opts {
     int hom_form;   /* --closure-form homogeneous: the homogeneous laws, not relations (1)-(3) */
     int have_Ly, have_phi, have_dy, have_drag, have_forcing, have_phi_lo, have_phi_hi;
     unsigned long seed;
+    double band_level;     /* --band-level: the central probability of the bands (default one sigma) */
+    double model_err[3];   /* --model-error: the law's discrepancy (one sigma) in phi, ln J, ln mu; 0: none */
+    int have_model_err;
 };
 
 /* header lines collected by a formulation, written by the shared writer */
@@ -115,8 +118,8 @@ struct law_sampler;
 enum sf_err law_sampler_create(struct law_sampler **ls, const struct sf_law *law, unsigned long seed);
 void law_sampler_next(struct law_sampler *ls, struct sf_law *out);
 void law_sampler_free(struct law_sampler *ls);
-/* one-sigma quantiles of samples (n_ok rows of width w) into lo, hi (w each) */
-void band_quantiles(const double *samples, int n_ok, int w, double *lo, double *hi);
+/* the central `level` quantiles of samples (n_ok rows of width w) into lo, hi (w each) */
+void band_quantiles(const double *samples, int n_ok, int w, double level, double *lo, double *hi);
 
 /* the two formulations: fill out (and meta); return 0, or an exit status */
 int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl, const struct sf_flow *shape,

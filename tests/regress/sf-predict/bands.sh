@@ -27,3 +27,23 @@ sf-predict --law law.txt --phi 0.57 --bands 20 --seed 7 --compare p.tsv --compar
 awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$i] = i; next} /^#/ {next}
     {n++; j = $c["J_pred"]; if (j >= $c["J_pred_lo"] - 1e-12 && j <= $c["J_pred_hi"] + 1e-12) in_++}
     END {print in_ "/" n " blocks hold the predicted J in its band"; if (n < 50 || in_ < 0.9 * n) exit 1}' cmp.tsv
+# --band-level: 90% bands hold the one-sigma ones; --model-error adds the
+# law's discrepancy in quadrature (phi absolute, J and mu in the logarithm)
+sf-predict --law law.txt --phi 0.57 --bands 20 --seed 7 -o s1.tsv
+sf-predict --law law.txt --phi 0.57 --bands 20 --seed 7 --band-level 0.9 -o s9.tsv
+sf-predict --law law.txt --phi 0.57 --bands 20 --seed 7 --band-level 0.9 --model-error phi=0.01,mu=0.1 -o sm.tsv
+grep -q '^# bands_quantiles 0.05 0.95 (central 0.9)$' s9.tsv
+grep -q '^# model_error phi 0.01, ln J 0, ln mu 0.1 ' sm.tsv
+for f in s1 s9 sm; do grep -v '^#' $f.tsv > $f.dat; done
+paste s1.dat s9.dat sm.dat | awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) if (!c[$i]) c[$i] = i; w = NF / 3; next} /^#/ {next}
+    {p = $c["phi"]; l1 = $c["phi_lo"]; h1 = $c["phi_hi"]; l9 = $(c["phi_lo"] + w); h9 = $(c["phi_hi"] + w)
+     lm = $(c["phi_lo"] + 2 * w); hm = $(c["phi_hi"] + 2 * w); m = $c["mu"]; mlo = $(c["mu_lo"] + 2 * w)
+     if (l9 > l1 + 1e-12 || h9 < h1 - 1e-12) {print "y " $1 ": the 90% band is inside the one-sigma band"; exit 1}
+     if (p - lm < 1.6448 * 0.01 - 1e-9 || hm - p < 1.6448 * 0.01 - 1e-9) {print "y " $1 ": phi band narrower than the model error"; exit 1}
+     if (log(m / mlo) < 1.6448 * 0.1 - 1e-9) {print "y " $1 ": mu band narrower than the model error"; exit 1}}'
+! sf-predict --law law.txt --phi 0.57 --model-error phi=0.01 -o x.tsv 2> err
+grep -q 'give --bands' err
+! sf-predict --law law.txt --phi 0.57 --bands 4 --model-error theta=1 -o x.tsv 2> err
+grep -q "model-error: expected phi=X" err
+! sf-predict --law law.txt --phi 0.57 --bands 4 --band-level 1.5 -o x.tsv 2> err
+grep -q "band-level" err
