@@ -114,7 +114,7 @@ install: all
 	install -m 644 pipelines/plots/*.gp $(SHARE)/pipelines/plots
 	install -d $(SHARE)/pipelines/states/val/L100-phi0.57 $(SHARE)/pipelines/results/production
 	install -m 644 pipelines/states/val/L100-phi0.57/*.lammpstrj.gz $(SHARE)/pipelines/states/val/L100-phi0.57
-	install -m 644 pipelines/results/production/law.txt $(SHARE)/pipelines/results/production
+	install -m 644 pipelines/results/production/law.txt pipelines/results/production/model-error.txt $(SHARE)/pipelines/results/production
 	install -m 644 python/sfio.py $(SHARE)/python
 
 clean:

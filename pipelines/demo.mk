@@ -31,6 +31,10 @@ demo:
 	@awk -F'\t' 'NR == 1 {for (i = 1; i <= NF; i++) c[$$i] = i; next} /^#/ {next} \
 	  {printf "  %s: rms log10 J %.3f, mu %.1f%% (nrms), P %+.1f%%; targets: %s\n", $$c["case"], $$c["log10_J_rms"], \
 	   100*$$c["mu_nrms"], 100*$$c["P_rel_err"], $$c["targets"]}' $(OUT)/val/comparison.tsv
-	@$(if $(filter demo,$(SIZE)),echo "  (the demo samples 2 realizations x $$(awk 'BEGIN{print $(KOL_STRAIN) - $(KOL_SKIP_STRAIN)}') strain: its error bars are wide and"; \
-	  echo "  its bands are the law's alone; the production study, 4 x 20 strain, is in pipelines/results/production)")
+	@awk '$$1 == "#" && $$2 ~ /^compare_(phi|J|mu)_in_band$$/ {sub(/^compare_/, "", $$2); sub(/_in_band$$/, "", $$2); \
+	  printf "  the %s band holds the simulation in %.0f%% of blocks (%.0f%% with its error bar)\n", $$2, 100*$$3, 100*$$NF}' \
+	  $$(ls $(OUT)/val/pred-*.tsv | head -n 1)
+	@$(if $(filter demo,$(SIZE)),echo "  (the demo samples 2 realizations x $$(awk 'BEGIN{print $(KOL_STRAIN) - $(KOL_SKIP_STRAIN)}') strain, so its error bars are wide;"; \
+	  echo "  the bands are 90%: the law's constants and its discrepancy on the production Kolmogorov flows;"; \
+	  echo "  the production study, 4 x 20 strain, is in pipelines/results/production)")
 	@echo "the last configuration: $(abspath $(OUT))/figures/slice.png, $(abspath $(OUT))/figures/last.lammpstrj (OVITO)"

@@ -1,4 +1,4 @@
-# pipelines/plots/fig3.gp — Fig. 3: predicted (lines, with the one-sigma band
+# pipelines/plots/fig3.gp — Fig. 3: predicted (lines, with the band
 # from the law's uncertainties when present) against simulated (points with
 # error bars) phi, J, mu and Theta for forcings not used in the fit.
 #   gnuplot -e "sim='val1.tsv val2.tsv'; pred='pred1.tsv pred2.tsv'; out='fig3.png'" fig3.gp
@@ -33,9 +33,11 @@ label(i) = sprintf("{/Symbol f} = %.3f: rms {/Symbol Df} %s, rms {/Symbol D}log_
                    cmpv(word(pred, i), "log10_J", "rms")[1:5], cmpv(word(pred, i), "mu", "nrms")[1:5])
 Ly = real(hdr(p0, "Ly"))
 
+blev = hdr(p0, "band_level"); blev = (strlen(blev) > 0) ? real(blev) : 0.6827
+bandtxt = sprintf(", %.0f%% band%s", 100*blev, (strlen(hdrline(p0, "model_error")) > 0) ? " (the law's constants and its discrepancy on the Kolmogorov flows)" : " (the law's constants)")
 title = sprintf("%s forcing, L_y = %g a: simulation (points, block width %s a) and prediction (lines%s%s)\nlaw: %s", \
                 fname, Ly, hdr(p0, "compare_block_width"), exists("cmp") ? " on the same blocks, J from block velocities" : "", \
-                hasband ? ", one-sigma band" : "", lawtext)
+                hasband ? bandtxt : "", lawtext)
 if (strlen(note) > 0) { title = title . "\n" . note }
 set multiplot layout 2,2 title title font ",10"
 set grid; set key top right font ",7" spacing 0.9 opaque; set xlabel "y / a"; set xrange [0:Ly]
