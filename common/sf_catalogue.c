@@ -1,8 +1,8 @@
 /* The catalogue: every flow, integrator and effect a scene may name, with its
  * parameter table. man/sf-effects.7 and `sf-run --list-effects` are generated
- * from / checked against this list. Adding a component = one table + one line
- * in `catalogue[]`. */
-#include "sf_scene.h"
+ * from / checked against this list. Flows and integrators are listed here;
+ * the effects follow, each from its own descriptor (common/effects/list.h). */
+#include "sf_engine.h"
 
 #include <math.h>
 #include <string.h>
@@ -53,21 +53,6 @@ static const struct sf_param_desc overdamped_params[] = {
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };
 
-static const struct sf_param_desc contact_params[] = {
-    {"stiffness", SF_PARAM_NUMBER, "eta*a/time", "1e4", 0, 1e-300, INF, NULL, "Hookean normal stiffness k"},
-};
-static const struct sf_param_desc lubrication_params[] = {
-    {"h_c", SF_PARAM_NUMBER, "a", "0.001", 0, 1e-12, 1, NULL, "gap below which the resistance saturates (h_eff = max(h, h_c))"},
-    {"h_max", SF_PARAM_NUMBER, "a", "0.05", 0, 1e-12, 10, NULL, "gap beyond which no lubrication force acts"},
-    {"cutoff", SF_PARAM_CHOICE, "", "hard", 0, 0, 0, "hard|smooth", "hard: paper-literal 1/h_eff; smooth: 1/h_eff - 1/h_max"},
-};
-static const struct sf_param_desc tangential_params[] = {
-    {"pump", SF_PARAM_BOOL, "", "on", 0, 0, 0, NULL, "also apply the rotational pump (Y^C) log term (on: what LAMMPS flaglog 1 carries, and what reproduces the paper; off gives a J 12-20% higher)"},
-};
-static const struct sf_param_desc drag_params[] = {
-    {"radius", SF_PARAM_CHOICE, "", "own", 0, 0, 0, "own|small", "drag radius: the particle's own (Ness) or the small radius (paper text)"},
-};
-
 static const struct sf_component_desc catalogue[] = {
     {"scene", "scene", NULL, NULL, "global physical constants and run guards", scene_params, N(scene_params)},
     {"flow", "shear", NULL, NULL, "simple shear with Lees-Edwards boundaries", shear_params, N(shear_params)},
@@ -78,22 +63,23 @@ static const struct sf_component_desc catalogue[] = {
     {"flow", "rest", NULL, NULL, "quiescent fluid, u_inf = 0", NULL, 0},
     {"integrator", "verlet", NULL, NULL, "velocity Verlet with particle inertia (LAMMPS nve/sphere order)", verlet_params, N(verlet_params)},
     {"integrator", "overdamped", NULL, NULL, "inertia-free: solve the resistance problem each step", overdamped_params, N(overdamped_params)},
-    {"effect", "contact", "contact", NULL, "frictionless Hookean normal contact", contact_params, N(contact_params)},
-    {"effect", "lubrication", "lubrication", NULL, "squeeze lubrication 6 pi eta a*^2 / h_eff", lubrication_params, N(lubrication_params)},
-    {"effect", "lubrication_tangential", "lubrication_tangential", "lubrication",
-     "log-singular shear lubrication with torques; turns on rotation and rotational drag", tangential_params, N(tangential_params)},
-    {"effect", "drag", "drag", NULL, "Stokes drag -6 pi eta a_i (u_i - u_inf(y_i)) toward the flow", drag_params, N(drag_params)},
 };
 
-size_t sf_catalogue_count(void) { return N(catalogue); }
+size_t sf_catalogue_count(void) { return N(catalogue) + sf_effect_count(); }
 
 const struct sf_component_desc *sf_catalogue_get(size_t i)
 {
-    return i < N(catalogue) ? &catalogue[i] : NULL;
+    if (i < N(catalogue)) return &catalogue[i];
+    const struct sf_effect_desc *d = sf_effect_get(i - N(catalogue));
+    return d ? &d->about : NULL;
 }
 
 const struct sf_component_desc *sf_catalogue_find(const char *kind, const char *name)
 {
+    if (!strcmp(kind, "effect")) {
+        const struct sf_effect_desc *d = sf_effect_find(name);
+        return d ? &d->about : NULL;
+    }
     for (size_t i = 0; i < N(catalogue); i++)
         if (!strcmp(catalogue[i].kind, kind) && !strcmp(catalogue[i].name, name)) return &catalogue[i];
     return NULL;

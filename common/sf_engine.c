@@ -17,6 +17,20 @@ double sf_engine_tau_lub(double density, double viscosity, double h_c, double ai
     return 2.0 / 9.0 * density / viscosity * h_c * ai * aj * (ai + aj) * (ai + aj) / (ai * ai * ai + aj * aj * aj);
 }
 
+void sf_engine_timescales(const struct sf_engine *e, struct sf_timescales *t)
+{
+    const double a = e->a_small;
+    t->a = a;
+    t->mass = 4.0 / 3.0 * M_PI * e->density * a * a * a;
+    t->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, 0.001 * a, a, a);
+    t->inertial = HUGE_VAL;
+    snprintf(t->inertial_by, sizeof t->inertial_by, "none");
+    t->stiffness = 0;
+    t->resistance = 0;
+    for (size_t k = 0; k < e->n_effects; k++)
+        if (e->effects[k].desc->timescale) e->effects[k].desc->timescale(e->effects[k].state, e, t);
+}
+
 double sf_engine_u_inf(const struct sf_engine *e, size_t i)
 {
     if (e->flow.kind == SF_FLOW_REST) return 0.0;
@@ -524,6 +538,27 @@ static enum sf_err put_field(struct sf_frame *fr, const char *name, int comps, c
     return SF_OK;
 }
 
+/* Every registered effect's metadata keys, in registry order: the scene's
+ * value while the effect is on, the effect's `off` text otherwise. */
+static enum sf_err stamp_effects(const struct sf_engine *e, struct sf_frame *fr)
+{
+    for (size_t k = 0; k < sf_effect_count(); k++) {
+        const struct sf_effect_desc *d = sf_effect_get(k);
+        const struct sf_scene_component *c = sf_scene_effect(e->scene, d->about.name);
+        for (size_t m = 0; m < d->n_meta; m++) {
+            const struct sf_effect_meta *mk = &d->meta[m];
+            const struct sf_scene_value *v = c ? sf_scene_get(c, mk->param) : NULL;
+            enum sf_err err;
+            if (!v || !v->text) err = sf_frame_meta_setf(fr, mk->key, "%s", mk->off);
+            else if (v->desc->type == SF_PARAM_NUMBER || v->desc->type == SF_PARAM_INTEGER)
+                err = sf_frame_meta_setf(fr, mk->key, "%.17g", sf_scene_number(c, mk->param));
+            else err = sf_frame_meta_setf(fr, mk->key, "%s", v->text);
+            if (err) return err;
+        }
+    }
+    return SF_OK;
+}
+
 enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
 {
     enum sf_err err;
@@ -558,12 +593,7 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     if ((err = sf_frame_meta_setf(fr, "sf.run.a_small", "%.17g", e->a_small))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.rotation", "%s", e->rotation ? "on" : "off"))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.max_overlap", "%.17g", e->max_overlap))) return err;
-    const struct sf_scene_component *c = sf_scene_effect(e->scene, "contact");
-    if ((err = sf_frame_meta_setf(fr, "sf.run.stiffness", "%.17g", c ? sf_scene_number(c, "stiffness") : 0.0))) return err;
-    const struct sf_scene_component *l = sf_scene_effect(e->scene, "lubrication");
-    if ((err = sf_frame_meta_setf(fr, "sf.run.h_c", "%.17g", l ? sf_scene_number(l, "h_c") : 0.0))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.h_max", "%.17g", l ? sf_scene_number(l, "h_max") : 0.0))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.lubrication_cutoff", "%s", l ? sf_scene_text(l, "cutoff") : "none"))) return err;
+    if ((err = stamp_effects(e, fr))) return err;
     if (e->integrator->to_frame && (err = e->integrator->to_frame(e, fr))) return err;
     return SF_OK;
 }

@@ -130,10 +130,47 @@ static inline void sf_pair_virial(double S[9], const struct sf_pair *p, const do
     }
 }
 
-/* An effect (common/effects/NAME.c). name matches the catalogue entry, whose
- * parameter table the scene was validated against. */
+/* What the switched-on effects tell the integrators about time scales, for
+ * two small particles (radius a_small) in contact. sf_engine_timescales
+ * fills it: defaults first, then every effect's `timescale` hook in scene
+ * order. */
+struct sf_timescales {
+    double a;            /* [a] a_small (input) */
+    double mass;         /* [rho*a^3] 4/3 pi rho a_small^3 (input) */
+    double tau_lub;      /* [time] small-small lubrication time; the default is
+                            that of h_c = 0.001 a, the lubrication effect sets its own */
+    double inertial;     /* [time] smallest limit of an explicit inertial step (HUGE_VAL: none) */
+    char inertial_by[64]; /* what sets it ("none" when nothing does) */
+    double stiffness;    /* [eta*a/time] summed contact stiffness k */
+    double resistance;   /* [eta*a] summed resistance of the pair's relative motion
+                            along the line of centres, in contact (explicit overdamped bound) */
+};
+/* Lower t->inertial to value (named by) when it is smaller. */
+static inline void sf_timescales_limit(struct sf_timescales *t, double value, const char *by)
+{
+    if (value < t->inertial) {
+        t->inertial = value;
+        size_t k = 0;
+        for (; by[k] && k + 1 < sizeof t->inertial_by; k++) t->inertial_by[k] = by[k];
+        t->inertial_by[k] = '\0';
+    }
+}
+
+/* A key an effect writes into every frame's metadata: the scene parameter's
+ * value (numbers as %.17g, other types as their text) while the effect is
+ * on, else `off`. */
+struct sf_effect_meta {
+    const char *key;     /* e.g. "sf.run.h_c" */
+    const char *param;   /* the parameter of the effect's table */
+    const char *off;     /* written while the effect is off */
+};
+
+/* An effect (common/effects/NAME.c), registered by one SF_EFFECT(NAME) line in
+ * common/effects/list.h. `about` is its catalogue entry: the scene is
+ * validated against its parameter table, and `sf-run --list-effects` and
+ * man/sf-effects.7 print it. */
 struct sf_effect_desc {
-    const char *name;
+    struct sf_component_desc about; /* kind "effect", name, slot, requires, purpose, parameters */
     int classes;          /* SF_EFFECT_CONSERVATIVE or SF_EFFECT_RESISTIVE */
     int pairwise;         /* acts on pairs */
     int torque;           /* makes torques: rotation is carried when on */
@@ -156,8 +193,16 @@ struct sf_effect_desc {
      * `diagonal`. A pair effect without it makes the overdamped solver fall
      * back to the matrix-free product (exact, only slower). */
     void (*offdiagonal)(const void *state, const struct sf_engine *e, double *blocks);
+    /* Optional: this effect's part of the timestep limits (sf_timescales_limit
+     * for the inertial one, added stiffness or resistance, tau_lub). An
+     * effect without it limits nothing. */
+    void (*timescale)(const void *state, const struct sf_engine *e, struct sf_timescales *t);
+    /* Keys written into every frame (whether the effect is on or off), in order. */
+    const struct sf_effect_meta *meta;
+    size_t n_meta;
 };
-/* The registered effects (common/sf_effect.c). */
+/* The registered effects (common/sf_effect.c, from common/effects/list.h),
+ * in list order. */
 size_t sf_effect_count(void);
 const struct sf_effect_desc *sf_effect_get(size_t i);
 const struct sf_effect_desc *sf_effect_find(const char *name);
@@ -285,6 +330,9 @@ enum sf_err sf_engine_check_finite(const struct sf_engine *e);
 /* Write the state into frame (fields position, velocity, [angular_velocity],
  * stress, force, [torque], step, time, LE offset, sf.run.* metadata). */
 enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *frame);
+
+/* The time scales of the effects that are on (see struct sf_timescales). */
+void sf_engine_timescales(const struct sf_engine *e, struct sf_timescales *t);
 
 /* tau_lub = (2/9)(rho/eta) h_c a_i a_j (a_i+a_j)^2/(a_i^3+a_j^3) (SPEC §2.2). */
 double sf_engine_tau_lub(double density, double viscosity, double h_c, double ai, double aj);

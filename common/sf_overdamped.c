@@ -879,8 +879,13 @@ static void overdamped_free(struct sf_engine *e)
 
 static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_component *c)
 {
-    const struct sf_scene_component *drag = sf_scene_effect(e->scene, "drag");
-    if (!drag)
+    /* a one-body resistance (drag) resists rigid translations */
+    int one_body = 0;
+    for (size_t k = 0; k < e->n_effects; k++) {
+        const struct sf_effect_desc *d = e->effects[k].desc;
+        if ((d->classes & SF_EFFECT_RESISTIVE) && !d->pairwise) one_body = 1;
+    }
+    if (!one_body)
         return sf_err_set(SF_ERR_USAGE, "integrator overdamped needs effect drag (without it the resistance matrix "
                                         "is singular: nothing resists a rigid translation)");
     struct overdamped *s = calloc(1, sizeof *s);
@@ -924,18 +929,15 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     bad |= !(s->dpos = calloc(n ? n : 1, sizeof(size_t)));
     if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
 
-    /* stability of the explicit position update (SPEC §2.3) */
-    const double a = e->a_small;
-    const struct sf_scene_component *lub = sf_scene_effect(e->scene, "lubrication");
-    double h_c = (lub ? sf_scene_number(lub, "h_c") : 0.001) * a;
-    e->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, h_c, a, a);
+    /* stability of the explicit position update (SPEC §2.3): 0.5 (c_d + 2 c(h_c))/k,
+     * the resistances and the stiffness as the effects' timescale hooks state them */
+    struct sf_timescales t;
+    sf_engine_timescales(e, &t);
+    e->tau_lub = t.tau_lub;
     e->dt_limit = HUGE_VAL;
     snprintf(e->limit_name, sizeof e->limit_name, "none");
-    const struct sf_scene_component *con = sf_scene_effect(e->scene, "contact");
-    if (con) {
-        double c_d = 6 * M_PI * e->viscosity * a;
-        double c_hc = lub ? 6 * M_PI * e->viscosity * 0.25 * a * a / h_c : 0.0;
-        e->dt_limit = 0.5 * (c_d + 2 * c_hc) / sf_scene_number(con, "stiffness");
+    if (t.stiffness > 0) {
+        e->dt_limit = 0.5 * t.resistance / t.stiffness;
         snprintf(e->limit_name, sizeof e->limit_name, "contact relaxation (overdamped)");
     }
     /* unset dt_max: a fraction of that limit (without contacts nothing sets a

@@ -8,11 +8,12 @@
  * velocity, force and torque fields, so a restart continues bit for bit.
  *
  * Timestep (SPEC §2.2): dt = dt_over_tau_lub * tau_lub unless dt is given.
- * The limit is the smallest of
- *   tau_lub (caged bound; lubrication on),
- *   2/omega_max with omega_max = sqrt(2 Z k / m_small), Z = 6 (contact on),
- *   2 tau_d = 2 m / (6 pi eta a_d) (drag on; forward-Euler bound b < 2),
- *   2 tau_r = 2 I / (8 pi eta a^3) (rotation on),
+ * The limit is the smallest inertial limit of the effects that are on
+ * (sf_engine_timescales; each effect's `timescale` hook states its own:
+ *   tau_lub (caged bound; lubrication),
+ *   2/omega_max with omega_max = sqrt(2 Z k / m_small), Z = 6 (contact),
+ *   2 tau_d = 2 m / (6 pi eta a_d) (drag; forward-Euler bound b < 2),
+ *   2 tau_r = 2 I / (8 pi eta a^3) (lubrication_tangential's rotational drag)),
  * and dt above it is refused unless --force. */
 #include "sf_engine.h"
 
@@ -20,29 +21,13 @@
 #include <stdio.h>
 #include <string.h>
 
-static void limit(struct sf_engine *e, double value, const char *name)
-{
-    if (value < e->dt_limit) {
-        e->dt_limit = value;
-        snprintf(e->limit_name, sizeof e->limit_name, "%s", name);
-    }
-}
-
 static enum sf_err verlet_init(struct sf_engine *e, const struct sf_scene_component *c)
 {
-    const double a = e->a_small;
-    const double m = 4.0 / 3.0 * M_PI * e->density * a * a * a;
-    const struct sf_scene_component *lub = sf_scene_effect(e->scene, "lubrication");
-    double h_c = (lub ? sf_scene_number(lub, "h_c") : 0.001) * a;
-    e->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, h_c, a, a);
-    e->dt_limit = HUGE_VAL;
-    snprintf(e->limit_name, sizeof e->limit_name, "none");
-    if (lub) limit(e, e->tau_lub, "tau_lub");
-    const struct sf_scene_component *con = sf_scene_effect(e->scene, "contact");
-    if (con) limit(e, 2.0 / sqrt(2.0 * 6.0 * sf_scene_number(con, "stiffness") / m), "contact");
-    const struct sf_scene_component *drag = sf_scene_effect(e->scene, "drag");
-    if (drag) limit(e, 2.0 * m / (6 * M_PI * e->viscosity * a), "drag");
-    if (e->rotation) limit(e, 2.0 * 0.4 * m * a * a / (8 * M_PI * e->viscosity * a * a * a), "rotational drag");
+    struct sf_timescales t;
+    sf_engine_timescales(e, &t);
+    e->tau_lub = t.tau_lub;
+    e->dt_limit = t.inertial;
+    snprintf(e->limit_name, sizeof e->limit_name, "%s", t.inertial_by);
     if (e->dt_override > 0) e->dt = e->dt_override;
     else if (sf_scene_is_set(c, "dt")) e->dt = sf_scene_number(c, "dt");
     else e->dt = sf_scene_number(c, "dt_over_tau_lub") * e->tau_lub;

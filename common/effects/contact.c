@@ -3,6 +3,7 @@
  * Position-only (conservative class); adds 1/2 r_ij (x) F_ij to the stress. */
 #include "sf_engine.h"
 
+#include <math.h>
 #include <stdlib.h>
 
 struct contact { double k; };
@@ -49,7 +50,27 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     }
 }
 
+/* Verlet: 2/omega_max, omega_max = sqrt(2 Z k / m_small), Z = 6 neighbours;
+ * overdamped: its stiffness k against the resistances */
+static void timescale(const void *state, const struct sf_engine *e, struct sf_timescales *t)
+{
+    (void)e;
+    const struct contact *s = state;
+    sf_timescales_limit(t, 2.0 / sqrt(2.0 * 6.0 * s->k / t->mass), "contact");
+    t->stiffness += s->k;
+}
+
+static const struct sf_param_desc params[] = {
+    {"stiffness", SF_PARAM_NUMBER, "eta*a/time", "1e4", 0, 1e-300, HUGE_VAL, NULL, "Hookean normal stiffness k"},
+};
+static const struct sf_effect_meta meta[] = {
+    {"sf.run.stiffness", "stiffness", "0"},
+};
+
 const struct sf_effect_desc sf_effect_contact = {
-    .name = "contact", .classes = SF_EFFECT_CONSERVATIVE, .pairwise = 1, .torque = 0,
-    .init = init, .compute = compute, .free = free,
+    .about = {"effect", "contact", "contact", NULL, "frictionless Hookean normal contact", params,
+              sizeof params / sizeof *params},
+    .classes = SF_EFFECT_CONSERVATIVE, .pairwise = 1, .torque = 0,
+    .init = init, .compute = compute, .free = free, .timescale = timescale,
+    .meta = meta, .n_meta = sizeof meta / sizeof *meta,
 };

@@ -47,7 +47,23 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
     }
 }
 
+/* Verlet: the forward-Euler bound 2 tau_d = 2 m / (6 pi eta a); overdamped:
+ * the resistance c_d = 6 pi eta a (small particles, whatever `radius`) */
+static void timescale(const void *state, const struct sf_engine *e, struct sf_timescales *t)
+{
+    (void)state;
+    const double a = t->a;
+    sf_timescales_limit(t, 2.0 * t->mass / (6 * M_PI * e->viscosity * a), "drag");
+    t->resistance += 6 * M_PI * e->viscosity * a;
+}
+
+static const struct sf_param_desc params[] = {
+    {"radius", SF_PARAM_CHOICE, "", "own", 0, 0, 0, "own|small", "drag radius: the particle's own (Ness) or the small radius (paper text)"},
+};
+
 const struct sf_effect_desc sf_effect_drag = {
-    .name = "drag", .classes = SF_EFFECT_RESISTIVE, .pairwise = 0, .torque = 0,
-    .init = init, .compute = compute, .free = free, .diagonal = diagonal,
+    .about = {"effect", "drag", "drag", NULL, "Stokes drag -6 pi eta a_i (u_i - u_inf(y_i)) toward the flow", params,
+              sizeof params / sizeof *params},
+    .classes = SF_EFFECT_RESISTIVE, .pairwise = 0, .torque = 0,
+    .init = init, .compute = compute, .free = free, .diagonal = diagonal, .timescale = timescale,
 };

@@ -118,7 +118,32 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
     }
 }
 
+/* tau_lub of two small particles at h_c, which is also the Verlet limit (caged
+ * bound); overdamped: the resistance 2 c(h_c) = 2 * 6 pi eta (a/2)^2 / h_c */
+static void timescale(const void *state, const struct sf_engine *e, struct sf_timescales *t)
+{
+    const struct lubrication *s = state;
+    const double a = t->a;
+    t->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, s->h_c, a, a);
+    sf_timescales_limit(t, t->tau_lub, "tau_lub");
+    t->resistance += 2 * (6 * M_PI * e->viscosity * 0.25 * a * a / s->h_c);
+}
+
+static const struct sf_param_desc params[] = {
+    {"h_c", SF_PARAM_NUMBER, "a", "0.001", 0, 1e-12, 1, NULL, "gap below which the resistance saturates (h_eff = max(h, h_c))"},
+    {"h_max", SF_PARAM_NUMBER, "a", "0.05", 0, 1e-12, 10, NULL, "gap beyond which no lubrication force acts"},
+    {"cutoff", SF_PARAM_CHOICE, "", "hard", 0, 0, 0, "hard|smooth", "hard: paper-literal 1/h_eff; smooth: 1/h_eff - 1/h_max"},
+};
+static const struct sf_effect_meta meta[] = {
+    {"sf.run.h_c", "h_c", "0"},
+    {"sf.run.h_max", "h_max", "0"},
+    {"sf.run.lubrication_cutoff", "cutoff", "none"},
+};
+
 const struct sf_effect_desc sf_effect_lubrication = {
-    .name = "lubrication", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 0,
+    .about = {"effect", "lubrication", "lubrication", NULL, "squeeze lubrication 6 pi eta a*^2 / h_eff", params,
+              sizeof params / sizeof *params},
+    .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 0,
     .init = init, .compute = compute, .free = free, .diagonal = diagonal, .offdiagonal = offdiagonal,
+    .timescale = timescale, .meta = meta, .n_meta = sizeof meta / sizeof *meta,
 };

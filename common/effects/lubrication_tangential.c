@@ -199,7 +199,23 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
     }
 }
 
+/* Verlet: the rotational drag's forward-Euler bound 2 tau_r = 2 I / (8 pi eta a^3) */
+static void timescale(const void *state, const struct sf_engine *e, struct sf_timescales *t)
+{
+    (void)state;
+    const double a = t->a, m = t->mass;
+    sf_timescales_limit(t, 2.0 * 0.4 * m * a * a / (8 * M_PI * e->viscosity * a * a * a), "rotational drag");
+}
+
+static const struct sf_param_desc params[] = {
+    {"pump", SF_PARAM_BOOL, "", "on", 0, 0, 0, NULL, "also apply the rotational pump (Y^C) log term (on: what LAMMPS flaglog 1 carries, and what reproduces the paper; off gives a J 12-20% higher)"},
+};
+
 const struct sf_effect_desc sf_effect_lubrication_tangential = {
-    .name = "lubrication_tangential", .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 1, .pair_once = 1,
+    .about = {"effect", "lubrication_tangential", "lubrication_tangential", "lubrication",
+              "log-singular shear lubrication with torques; turns on rotation and rotational drag", params,
+              sizeof params / sizeof *params},
+    .classes = SF_EFFECT_RESISTIVE, .pairwise = 1, .torque = 1, .pair_once = 1,
     .init = init, .compute = compute, .free = free, .diagonal = diagonal, .offdiagonal = offdiagonal,
+    .timescale = timescale,
 };
