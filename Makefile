@@ -5,6 +5,7 @@
 #   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
 #   make validate   slow physics checks (tests/validate/)
 #   make fuzz       coverage-guided fuzzing of the parsers for FUZZ_SECONDS each
+#   make man        regenerate man/sf-effects.7's catalogue from `sf-run --list-effects`
 #   make install    PREFIX=/usr/local DESTDIR= : tools, man pages, and under
 #                   PREFIX/share/sf scenes/, pipelines/ (make files, plots/), python/sfio.py
 include config.mk
@@ -23,7 +24,7 @@ ASAN_BIN  := $(UNIT_SRC:tests/unit/%.c=build/asan/tests/%)
 ASAN_OBJ  := $(LIB_SRC:%.c=build/asan/%.o)
 ASAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
-.PHONY: all deps test-deps check unit asan regress demo bench validate fuzz install clean figures accuracy
+.PHONY: all deps test-deps check unit asan regress demo bench validate fuzz install clean figures accuracy man
 all: $(TOOLS)
 
 deps:
@@ -99,6 +100,15 @@ validate: test-deps
 FUZZ_SECONDS ?= 60
 fuzz: all
 	@sh tests/fuzz/run $(FUZZ_SECONDS)
+
+# The catalogue sections of man/sf-effects.7 (from .Sh GLOBAL KEYS up to .Sh
+# SEE ALSO) are generated from the registry: after adding an effect or a flow,
+# `make man` rewrites them (regress/sf-run/effects-man checks they agree).
+man: bin/sf-run
+	bin/sf-run --list-effects | python3 tests/regress/sf-run/effects-man.py > build/sf-effects.body
+	awk 'FNR == NR { body = body $$0 "\n"; next } /^\.Sh GLOBAL KEYS/ { printf "%s", body; skip = 1 } \
+	     /^\.Sh SEE ALSO/ { skip = 0 } !skip' build/sf-effects.body man/sf-effects.7 > build/sf-effects.7
+	mv build/sf-effects.7 man/sf-effects.7
 
 SHARE := $(DESTDIR)$(PREFIX)/share/sf
 install: all
