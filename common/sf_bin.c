@@ -454,10 +454,10 @@ static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const c
             b->forcing = sf_scene_number(&b->scene.flow, b->forcing_key);
         }
     } else if (f->boundary == SF_BOUNDARY_LEES_EDWARDS) {
-        sf_flow_init(&b->flow, SF_FLOW_SHEAR, f->shear_rate, Ly);
+        sf_flow_init(&b->flow, &sf_flow_shear, f->shear_rate, Ly);
         b->has_flow = 1;
-        snprintf(b->flow_name, sizeof b->flow_name, "shear");
-        snprintf(b->forcing_key, sizeof b->forcing_key, "shear_rate");
+        snprintf(b->flow_name, sizeof b->flow_name, "%s", sf_flow_shear.about.name);
+        snprintf(b->forcing_key, sizeof b->forcing_key, "%s", sf_flow_shear.rate_param);
         b->forcing = f->shear_rate;
     } else {
         sf_log_warn("%s: no scene: the flow is unknown, so drag and sigma_xy_drag are undefined (give --scene)", what);
@@ -1072,8 +1072,8 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         for (size_t c = 0; c < NEXTRA; c++) row[1 + 2 * NCOL + c] = extra[c * nb + k];
     }
     {
-        const char *kind = !strcmp(b->flow_name, "shear") ? "homogeneous"
-                           : !strcmp(b->flow_name, "unknown") ? "unknown" : "inhomogeneous";
+        const struct sf_flow_desc *fd = sf_flow_find(b->flow_name);
+        const char *kind = !fd ? "unknown" : fd->homogeneous ? "homogeneous" : "inhomogeneous";
         double vol = 0;
         for (size_t k = 0; k < nb; k++) vol += b->total.q[k * NQ + Q_VOL];
         double phi_mean = vol / ((double)b->total.n_frames * b->box[0] * b->box[1] * b->box[2]);
@@ -1081,8 +1081,10 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         e = sf_bin_table_meta(t, "kind", kind);
         if (!e) e = sf_bin_table_meta(t, "flow", b->flow_name);
         if (!e && b->forcing_key[0]) e = meta_num(t, b->forcing_key, b->forcing);
-        if (!e && b->has_flow && b->scene.flow.desc && !strcmp(b->scene.flow.desc->name, "harmonics"))
-            e = sf_bin_table_meta(t, "modes", sf_scene_text(&b->scene.flow, "modes"));
+        /* a shape given as data (modes), not as a file, travels with the table */
+        const struct sf_scene_value *shape = b->has_flow && fd && fd->shape_param && b->scene.flow.desc
+                                             ? sf_scene_get(&b->scene.flow, fd->shape_param) : NULL;
+        if (!e && shape && shape->desc->type == SF_PARAM_HARMONICS) e = sf_bin_table_meta(t, fd->shape_param, shape->text);
         if (!e) e = meta_num(t, "phi_mean", phi_mean);
         if (!e) e = meta_num(t, "Lx", b->box[0]);
         if (!e) e = meta_num(t, "Ly", b->box[1]);

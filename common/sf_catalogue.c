@@ -1,7 +1,8 @@
 /* The catalogue: every flow, integrator and effect a scene may name, with its
  * parameter table. man/sf-effects.7 and `sf-run --list-effects` are generated
- * from / checked against this list. Flows and integrators are listed here;
- * the effects follow, each from its own descriptor (common/effects/list.h). */
+ * from / checked against this list: the global keys and the integrators are
+ * listed here; flows and effects come from their own descriptors
+ * (common/flows/list.h, common/effects/list.h). */
 #include "sf_engine.h"
 
 #include <math.h>
@@ -15,24 +16,6 @@ static const struct sf_param_desc scene_params[] = {
     {"density", SF_PARAM_NUMBER, "rho", "1", 0, 1e-300, INF, NULL, "particle (= fluid) density rho"},
     {"overlap_warn", SF_PARAM_NUMBER, "a", "0.05", 0, 0, INF, NULL, "warn when the largest overlap exceeds this"},
     {"overlap_abort", SF_PARAM_NUMBER, "a", "0.2", 0, 0, INF, NULL, "stop with an error when the largest overlap exceeds this"},
-};
-
-static const struct sf_param_desc shear_params[] = {
-    {"shear_rate", SF_PARAM_NUMBER, "1/time", NULL, 1, -INF, INF, NULL, "imposed shear rate; u_inf = shear_rate (y - Ly/2) x"},
-};
-static const struct sf_param_desc kolmogorov_params[] = {
-    {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sin(2 pi y / Ly) x"},
-};
-static const struct sf_param_desc sin3_params[] = {
-    {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sin^3(2 pi y / Ly) x"},
-};
-static const struct sf_param_desc harmonics_params[] = {
-    {"amplitude", SF_PARAM_NUMBER, "a/time", NULL, 1, -INF, INF, NULL, "kappa in u_inf = kappa sum_m A_m sin(2 pi n_m y / Ly + P_m) x"},
-    {"modes", SF_PARAM_HARMONICS, "", NULL, 1, 0, 0, NULL, "the harmonics as N:A[:P],... (wavenumber N in 1-32, amplitude A, phase P in degrees, default 0), e.g. 1:1,2:0.3"},
-};
-static const struct sf_param_desc table_params[] = {
-    {"file", SF_PARAM_PATH, "", NULL, 1, 0, 0, NULL, "two columns y [a] and u_x [a/time], periodic in y, linearly interpolated"},
-    {"scale", SF_PARAM_NUMBER, "", "1", 0, -INF, INF, NULL, "factor applied to the tabulated velocity"},
 };
 
 static const struct sf_param_desc verlet_params[] = {
@@ -53,34 +36,39 @@ static const struct sf_param_desc overdamped_params[] = {
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };
 
-static const struct sf_component_desc catalogue[] = {
-    {"scene", "scene", NULL, NULL, "global physical constants and run guards", scene_params, N(scene_params)},
-    {"flow", "shear", NULL, NULL, "simple shear with Lees-Edwards boundaries", shear_params, N(shear_params)},
-    {"flow", "kolmogorov", NULL, NULL, "Kolmogorov flow kappa sin(2 pi y/Ly), periodic", kolmogorov_params, N(kolmogorov_params)},
-    {"flow", "sin3", NULL, NULL, "Kolmogorov-type flow kappa sin^3(2 pi y/Ly), periodic", sin3_params, N(sin3_params)},
-    {"flow", "harmonics", NULL, NULL, "a sum of harmonics kappa sum_m A_m sin(2 pi n_m y/Ly + P_m), periodic", harmonics_params, N(harmonics_params)},
-    {"flow", "table", NULL, NULL, "u_x(y) from a two-column table, periodic", table_params, N(table_params)},
-    {"flow", "rest", NULL, NULL, "quiescent fluid, u_inf = 0", NULL, 0},
+static const struct sf_component_desc globals = {"scene", "scene", NULL, NULL, "global physical constants and run guards",
+                                                 scene_params, N(scene_params)};
+static const struct sf_component_desc integrators[] = {
     {"integrator", "verlet", NULL, NULL, "velocity Verlet with particle inertia (LAMMPS nve/sphere order)", verlet_params, N(verlet_params)},
     {"integrator", "overdamped", NULL, NULL, "inertia-free: solve the resistance problem each step", overdamped_params, N(overdamped_params)},
 };
 
-size_t sf_catalogue_count(void) { return N(catalogue) + sf_effect_count(); }
+size_t sf_catalogue_count(void) { return 1 + sf_flow_count() + N(integrators) + sf_effect_count(); }
 
 const struct sf_component_desc *sf_catalogue_get(size_t i)
 {
-    if (i < N(catalogue)) return &catalogue[i];
-    const struct sf_effect_desc *d = sf_effect_get(i - N(catalogue));
+    if (i == 0) return &globals;
+    i--;
+    if (i < sf_flow_count()) return &sf_flow_get(i)->about;
+    i -= sf_flow_count();
+    if (i < N(integrators)) return &integrators[i];
+    i -= N(integrators);
+    const struct sf_effect_desc *d = sf_effect_get(i);
     return d ? &d->about : NULL;
 }
 
 const struct sf_component_desc *sf_catalogue_find(const char *kind, const char *name)
 {
+    if (!strcmp(kind, "scene")) return !strcmp(name, "scene") ? &globals : NULL;
+    if (!strcmp(kind, "flow")) {
+        const struct sf_flow_desc *f = sf_flow_find(name);
+        return f ? &f->about : NULL;
+    }
     if (!strcmp(kind, "effect")) {
         const struct sf_effect_desc *d = sf_effect_find(name);
         return d ? &d->about : NULL;
     }
-    for (size_t i = 0; i < N(catalogue); i++)
-        if (!strcmp(catalogue[i].kind, kind) && !strcmp(catalogue[i].name, name)) return &catalogue[i];
+    for (size_t i = 0; i < N(integrators); i++)
+        if (!strcmp(integrators[i].kind, kind) && !strcmp(integrators[i].name, name)) return &integrators[i];
     return NULL;
 }

@@ -62,26 +62,17 @@ static enum sf_err flow_from_scene_lines(struct sf_profile *p)
         sf_scene_free(&sc);
         return sf_err_set(SF_ERR_FORMAT, "%s: the scene in the header does not parse", p->path);
     }
+    /* the flow's shape at unit rate; its forcing is named by sf-predict's
+     * name for it, else by the parameter that fixes the shape (modes, file) */
     const char *name = sc.flow.desc ? sc.flow.desc->name : "rest";
-    if (!strcmp(name, "kolmogorov")) {
-        snprintf(p->forcing, sizeof p->forcing, "sin");
-        sf_flow_init(&p->flow, SF_FLOW_KOLMOGOROV, 1.0, p->Ly);
-    } else if (!strcmp(name, "sin3")) {
-        snprintf(p->forcing, sizeof p->forcing, "sin3");
-        sf_flow_init(&p->flow, SF_FLOW_SIN3, 1.0, p->Ly);
-    } else if (!strcmp(name, "harmonics")) {
-        snprintf(p->forcing, sizeof p->forcing, "%s", sf_scene_text(&sc.flow, "modes"));
-        sf_flow_init(&p->flow, SF_FLOW_HARMONICS, 1.0, p->Ly);
-        if ((e = sf_flow_set_harmonics(&p->flow, p->forcing, "modes"))) goto done;
-    } else if (!strcmp(name, "table")) {
-        snprintf(p->forcing, sizeof p->forcing, "%s", sf_scene_text(&sc.flow, "file"));
-        e = sf_flow_from_scene(&p->flow, &sc, p->Ly);
-        if (e) goto done;
-        p->flow.rate = 1.0;
-    } else {
+    const struct sf_flow_desc *d = sf_flow_find(name);
+    if (!d || !(d->forcing || d->shape_param)) {
         snprintf(p->forcing, sizeof p->forcing, "%s", name);
         goto done; /* shear or rest: no periodic forcing to predict */
     }
+    snprintf(p->forcing, sizeof p->forcing, "%s", d->forcing ? d->forcing : sf_scene_text(&sc.flow, d->shape_param));
+    if ((e = sf_flow_from_scene(&p->flow, &sc, p->Ly))) goto done;
+    p->flow.rate = 1.0;
     p->have_flow = 1;
     if (sc.flow.desc && sc.flow.desc->n_params && !strcmp(sc.flow.desc->params[0].name, "amplitude"))
         p->amplitude = sf_scene_number(&sc.flow, "amplitude");
@@ -126,10 +117,10 @@ enum sf_err sf_profile_read(const char *path, struct sf_profile *p)
     const char *tool = sf_table_meta(&p->t, "tool");
     if (tool && !strcmp(tool, "sf-predict") && fname) {
         snprintf(p->forcing, sizeof p->forcing, "%s", fname);
-        if (!strcmp(fname, "sin")) sf_flow_init(&p->flow, SF_FLOW_KOLMOGOROV, 1.0, p->Ly), p->have_flow = 1;
-        else if (!strcmp(fname, "sin3")) sf_flow_init(&p->flow, SF_FLOW_SIN3, 1.0, p->Ly), p->have_flow = 1;
+        const struct sf_flow_desc *d = sf_flow_forcing(fname);
+        if (d) sf_flow_init(&p->flow, d, 1.0, p->Ly), p->have_flow = 1;
         else if (strchr(fname, ':')) {
-            sf_flow_init(&p->flow, SF_FLOW_HARMONICS, 1.0, p->Ly);
+            sf_flow_init(&p->flow, &sf_flow_harmonics, 1.0, p->Ly);
             if (sf_flow_set_harmonics(&p->flow, fname, "forcing") == SF_OK) p->have_flow = 1;
         }
         const char *drag = sf_table_meta(&p->t, "drag");

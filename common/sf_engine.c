@@ -33,15 +33,14 @@ void sf_engine_timescales(const struct sf_engine *e, struct sf_timescales *t)
 
 double sf_engine_u_inf(const struct sf_engine *e, size_t i)
 {
-    if (e->flow.kind == SF_FLOW_REST) return 0.0;
-    if (e->flow.kind == SF_FLOW_SHEAR) return e->flow.rate * (e->x[3 * i + 1] - 0.5 * e->box[1]);
+    if (e->flow.desc->at_rest) return 0.0;
     if (e->flow_cache && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 1];
     return sf_flow_velocity(&e->flow, e->x[3 * i + 1]);
 }
 
 double sf_engine_omega_inf_z(const struct sf_engine *e, size_t i)
 {
-    if (e->flow.kind == SF_FLOW_REST) return 0.0;
+    if (e->flow.desc->at_rest) return 0.0;
     if (e->flow_cache && e->rotation && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 2];
     return -0.5 * sf_flow_gradient(&e->flow, e->x[3 * i + 1]);
 }
@@ -55,28 +54,6 @@ static void update_flow_cache(struct sf_engine *e)
     if (!c) return;
     const size_t n = e->n;
     const int rot = e->rotation;
-    if (e->flow.kind == SF_FLOW_KOLMOGOROV) {
-        /* sf_flow_velocity / sf_flow_gradient written out (same expressions, same values) */
-        const double k = 2 * M_PI / e->flow.Ly, rate = e->flow.rate;
-        if (rot) {
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-            for (size_t i = 0; i < n; i++) {
-                double y = e->x[3 * i + 1];
-                c[3 * i + 1] = rate * sin(k * y);
-                c[3 * i + 2] = -0.5 * (rate * k * cos(k * y));
-                c[3 * i] = y;
-            }
-        } else {
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-            for (size_t i = 0; i < n; i++) {
-                double y = e->x[3 * i + 1];
-                c[3 * i + 1] = rate * sin(k * y);
-                c[3 * i + 2] = 0.0;
-                c[3 * i] = y;
-            }
-        }
-        return;
-    }
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         double y = e->x[3 * i + 1];
@@ -160,7 +137,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     e->viscosity = sf_scene_number(&scene->globals, "viscosity");
     e->density = sf_scene_number(&scene->globals, "density");
     if ((err = sf_flow_from_scene(&e->flow, scene, e->box[1]))) goto fail;
-    if (e->flow.kind == SF_FLOW_SHEAR) {
+    if (e->flow.desc->lees_edwards) {
         e->lees_edwards = 1;
         e->shear_rate = e->flow.rate;
         e->le_velocity = e->shear_rate * e->box[1];
@@ -179,7 +156,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     e->pair_count = xcalloc(n, sizeof(int32_t), &failed);
     e->active_start = xcalloc(n + 1, sizeof(size_t), &failed);
     e->pair_cursor = xcalloc(n, sizeof(int32_t), &failed);
-    if (e->flow.kind != SF_FLOW_REST && e->flow.kind != SF_FLOW_SHEAR) e->flow_cache = xcalloc(3 * n, sizeof(double), &failed);
+    if (!e->flow.desc->direct) e->flow_cache = xcalloc(3 * n, sizeof(double), &failed);
     if (failed) { err = sf_err_set(SF_ERR_NOMEM, "out of memory for %zu particles", n); goto fail; }
     e->a_small = HUGE_VAL;
     for (size_t i = 0; i < n; i++) {

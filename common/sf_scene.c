@@ -1,5 +1,7 @@
 #include "sf_scene.h"
 
+#include "sf_flow.h"
+
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -237,7 +239,10 @@ enum sf_err sf_scene_parse(const char *text, const char *source, struct sf_scene
         v->line = lineno;
     }
     free(copy);
-    if (!s->flow.desc) problem(s, source, 0, "no 'flow' section (one of: shear, kolmogorov, sin3, table, rest)");
+    if (!s->flow.desc) {
+        char names[512];
+        problem(s, source, 0, "no 'flow' section (one of: %s)", sf_flow_names(names, sizeof names, NULL, ", "));
+    }
     if (!s->integrator.desc) {
         const struct sf_component_desc *d = sf_catalogue_find("integrator", "verlet");
         if (d && !component_start(&s->integrator, d, 0)) {}

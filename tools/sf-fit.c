@@ -12,6 +12,7 @@
 #include "sf_closure.h"
 #include "sf_err.h"
 #include "sf_fit.h"
+#include "sf_flow.h"
 #include "sf_frame.h"
 #include "sf_io.h"
 #include "sf_law.h"
@@ -434,7 +435,7 @@ static enum sf_err read_group(const char *path, const char *mu_column, struct gr
     if (kind && !strcmp(kind, "homogeneous")) g->homogeneous = 1;
     else if (kind && !strcmp(kind, "inhomogeneous")) g->homogeneous = 0;
     else if (kind) return sf_err_set(SF_ERR_FORMAT, "%s: kind '%s': expected homogeneous or inhomogeneous", path, kind);
-    else g->homogeneous = g->flow && !strcmp(g->flow, "shear");
+    else g->homogeneous = g->flow && sf_flow_find(g->flow) && sf_flow_find(g->flow)->homogeneous;
     if (!g->flow) g->flow = "-";
     g->phi_mean = meta_number(t, "phi_mean");
     g->Ly = meta_number(t, "Ly");

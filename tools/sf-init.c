@@ -21,8 +21,30 @@
 
 #define PHI_LIMIT 0.74
 
+/* The flows sf-init can start: every required parameter is one of its
+ * options (--shear-rate, --amplitude, --modes). */
+static int has_param(const struct sf_flow_desc *d, const char *name)
+{
+    for (size_t p = 0; p < d->about.n_params; p++)
+        if (!strcmp(d->about.params[p].name, name)) return 1;
+    return 0;
+}
+static int takes_shear_rate(const struct sf_flow_desc *d) { return has_param(d, "shear_rate"); }
+static int takes_amplitude(const struct sf_flow_desc *d) { return has_param(d, "amplitude"); }
+static int takes_modes(const struct sf_flow_desc *d) { return has_param(d, "modes"); }
+static int startable(const struct sf_flow_desc *d)
+{
+    for (size_t p = 0; p < d->about.n_params; p++) {
+        const char *name = d->about.params[p].name;
+        if (d->about.params[p].required && strcmp(name, "shear_rate") && strcmp(name, "amplitude") && strcmp(name, "modes"))
+            return 0;
+    }
+    return 1;
+}
+
 static void usage(FILE *fp)
 {
+    char flows[256];
     fprintf(fp,
             "usage: sf-init [options] [-o FILE]\n"
             "Build a periodic box of bidisperse spheres (radii 1 and R, in units of the\n"
@@ -40,7 +62,7 @@ static void usage(FILE *fp)
             "      --phi-start PHI0     volume fraction of the random start (default 0.30)\n"
             "      --growth-step DPHI   volume fraction added per growth stage (default 0.01)\n"
             "      --max-steps M        relaxation iterations allowed per stage (default 100000)\n"
-            "      --flow NAME          initial velocities: rest, shear, kolmogorov, sin3 or harmonics\n"
+            "      --flow NAME          initial velocities: %s\n"
             "                           (default rest, or shear when --shear-rate is given)\n"
             "      --shear-rate G       u_x = G (y - Ly/2); Lees-Edwards boundary, offset 0\n"
             "      --amplitude K        kolmogorov: u_x = K sin(2 pi y/Ly); sin3: K sin^3; harmonics:\n"
@@ -48,7 +70,8 @@ static void usage(FILE *fp)
             "      --modes N:A[:P],...  harmonics: the modes (e.g. 1:1,2:0.3; phase P in degrees)\n"
             "  -o, --output FILE        output file (default stdout; .h5: H5MD; .lammpstrj, .xyz:\n"
             "                           LAMMPS dump, extended XYZ)\n"
-            "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP);
+            "  -z, --gzip               gzip the stream\n" SF_TOOL_COMMON_HELP,
+            sf_flow_names(flows, sizeof flows, startable, " or "));
 }
 
 enum {
@@ -137,6 +160,7 @@ static int parse(int argc, char **argv, struct options *o)
     memset(o, 0, sizeof *o);
     sf_pack_defaults(&o->pack);
     int n_errors = 0, finished = 0, opt;
+    char names[256];
     double x;
     opterr = 0;
     while ((opt = getopt_long(argc, argv, ":b:p:n:r:f:s:o:z" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
@@ -172,15 +196,16 @@ static int parse(int argc, char **argv, struct options *o)
         }
         case OPT_GROWTH_STEP: note(sf_parse_double(optarg, 1e-6, 1, "--growth-step", &o->pack.growth_step), &n_errors); break;
         case OPT_MAX_STEPS: note(sf_parse_long(optarg, 1, 1000000000, "--max-steps", &o->pack.max_steps), &n_errors); break;
-        case OPT_FLOW:
-            if (strcmp(optarg, "rest") && strcmp(optarg, "shear") && strcmp(optarg, "kolmogorov") && strcmp(optarg, "sin3") &&
-                strcmp(optarg, "harmonics")) {
-                sf_log_error("--flow: expected rest, shear, kolmogorov, sin3 or harmonics, got '%s'", optarg);
+        case OPT_FLOW: {
+            const struct sf_flow_desc *d = sf_flow_find(optarg);
+            if (!d || !startable(d)) {
+                sf_log_error("--flow: expected %s, got '%s'", sf_flow_names(names, sizeof names, startable, " or "), optarg);
                 n_errors++;
             } else {
                 o->flow_name = optarg;
             }
             break;
+        }
         case OPT_SHEAR_RATE:
             note(sf_parse_double(optarg, -INFINITY, INFINITY, "--shear-rate", &o->shear_rate), &n_errors);
             o->have_shear_rate = 1;
@@ -210,27 +235,32 @@ static int parse(int argc, char **argv, struct options *o)
     }
     /* flow consistency */
     if (!o->flow_name) o->flow_name = o->have_shear_rate ? "shear" : "rest";
-    int shear = !strcmp(o->flow_name, "shear");
-    int harmonics = !strcmp(o->flow_name, "harmonics");
-    int wave = !strcmp(o->flow_name, "kolmogorov") || !strcmp(o->flow_name, "sin3") || harmonics;
+    const struct sf_flow_desc *flow = sf_flow_find(o->flow_name);
+    int shear = takes_shear_rate(flow), wave = takes_amplitude(flow), harmonics = takes_modes(flow);
     if (o->have_shear_rate && !shear) {
-        sf_log_error("--shear-rate: only for --flow shear, not --flow %s", o->flow_name);
+        sf_log_error("--shear-rate: only for --flow %s, not --flow %s",
+                     sf_flow_names(names, sizeof names, takes_shear_rate, " or "), o->flow_name);
         n_errors++;
     }
     if (shear && !o->have_shear_rate) {
-        sf_log_error("--flow: shear needs --shear-rate");
+        sf_log_error("--flow: %s needs --shear-rate", o->flow_name);
         n_errors++;
     }
     if (o->have_amplitude && !wave) {
-        sf_log_error("--amplitude: only for --flow kolmogorov, sin3 or harmonics, not --flow %s", o->flow_name);
+        sf_log_error("--amplitude: only for --flow %s, not --flow %s",
+                     sf_flow_names(names, sizeof names, takes_amplitude, " or "), o->flow_name);
         n_errors++;
     }
     if (wave && !o->have_amplitude) {
         sf_log_error("--flow: %s needs --amplitude", o->flow_name);
         n_errors++;
     }
-    if (harmonics != (o->modes != NULL)) {
-        sf_log_error(harmonics ? "--flow: harmonics needs --modes" : "--modes: only for --flow harmonics, not --flow %s",
+    if (harmonics && !o->modes) {
+        sf_log_error("--flow: %s needs --modes", o->flow_name);
+        n_errors++;
+    }
+    if (!harmonics && o->modes) {
+        sf_log_error("--modes: only for --flow %s, not --flow %s", sf_flow_names(names, sizeof names, takes_modes, " or "),
                      o->flow_name);
         n_errors++;
     }
@@ -311,24 +341,20 @@ static enum sf_err set_metadata(struct sf_frame *f, const struct options *o, con
 
 static void set_velocities(struct sf_frame *f, const struct options *o)
 {
-    enum sf_flow_kind kind = SF_FLOW_REST;
-    double rate = 0;
-    if (!strcmp(o->flow_name, "shear")) { kind = SF_FLOW_SHEAR; rate = o->shear_rate; }
-    if (!strcmp(o->flow_name, "kolmogorov")) { kind = SF_FLOW_KOLMOGOROV; rate = o->amplitude; }
-    if (!strcmp(o->flow_name, "sin3")) { kind = SF_FLOW_SIN3; rate = o->amplitude; }
-    if (!strcmp(o->flow_name, "harmonics")) { kind = SF_FLOW_HARMONICS; rate = o->amplitude; }
+    const struct sf_flow_desc *d = sf_flow_find(o->flow_name); /* checked when parsed */
+    double rate = takes_shear_rate(d) ? o->shear_rate : takes_amplitude(d) ? o->amplitude : 0;
     struct sf_flow flow;
-    sf_flow_init(&flow, kind, rate, f->box[1]);
-    if (kind == SF_FLOW_HARMONICS) sf_flow_set_harmonics(&flow, o->modes, "--modes"); /* checked when parsed */
+    sf_flow_init(&flow, d, rate, f->box[1]);
+    if (takes_modes(d)) sf_flow_set_harmonics(&flow, o->modes, "--modes"); /* checked when parsed */
     const double *x = sf_frame_f64(f, SF_FIELD_POSITION, 3);
     double *u = sf_frame_f64(f, SF_FIELD_VELOCITY, 3);
     for (size_t i = 0; i < f->n_particles; i++) {
-        u[3 * i] = kind == SF_FLOW_REST ? 0.0 : sf_flow_velocity(&flow, x[3 * i + 1]);
+        u[3 * i] = d->at_rest ? 0.0 : sf_flow_velocity(&flow, x[3 * i + 1]);
         u[3 * i + 1] = 0;
         u[3 * i + 2] = 0;
     }
     sf_flow_free(&flow);
-    if (kind == SF_FLOW_SHEAR) {
+    if (d->lees_edwards) {
         f->boundary = SF_BOUNDARY_LEES_EDWARDS;
         f->shear_rate = o->shear_rate;
         f->le_offset = 0;

@@ -34,16 +34,16 @@ static void test_closed_forms(void)
 {
     struct sf_flow f;
     const double L = 100, k = 2 * M_PI / L;
-    sf_flow_init(&f, SF_FLOW_KOLMOGOROV, 0.2, L);
+    sf_flow_init(&f, &sf_flow_kolmogorov, 0.2, L);
     CHECK_CLOSE(sf_flow_velocity(&f, 25), 0.2, 1e-15, 0);
     CHECK_CLOSE(sf_flow_max_gradient(&f), 0.2 * k, 1e-15, 0);
     check_gradient_consistent(&f);
-    sf_flow_init(&f, SF_FLOW_SIN3, 0.2, L);
+    sf_flow_init(&f, &sf_flow_sin3, 0.2, L);
     CHECK_CLOSE(sf_flow_velocity(&f, 75), -0.2, 1e-15, 0);
     CHECK_CLOSE(sf_flow_max_gradient(&f), 0.2 * k * 2 / sqrt(3.0), 1e-15, 0);
     CHECK_CLOSE(sf_flow_max_gradient(&f), sampled_max_gradient(&f), 1e-8, 0);
     check_gradient_consistent(&f);
-    sf_flow_init(&f, SF_FLOW_SHEAR, 0.01, L);
+    sf_flow_init(&f, &sf_flow_shear, 0.01, L);
     CHECK_CLOSE(sf_flow_velocity(&f, 0), -0.5, 1e-15, 0);
     CHECK_CLOSE(sf_flow_gradient(&f, 3), 0.01, 0, 0);
 }
@@ -52,10 +52,10 @@ static void test_harmonics(void)
 {
     struct sf_flow f;
     const double L = 100, k = 2 * M_PI / L, kappa = 0.3;
-    sf_flow_init(&f, SF_FLOW_HARMONICS, kappa, L);
+    sf_flow_init(&f, &sf_flow_harmonics, kappa, L);
     CHECK(sf_flow_set_harmonics(&f, "1:1,2:0.3", "modes") == SF_OK);
     CHECK(f.n_modes == 2);
-    CHECK(!strcmp(sf_flow_name(f.kind), "harmonics"));
+    CHECK(!strcmp(f.desc->about.name, "harmonics"));
     for (int i = 0; i < 10; i++) {
         double y = 7.3 * i;
         CHECK_CLOSE(sf_flow_velocity(&f, y), kappa * (sin(k * y) + 0.3 * sin(2 * k * y)), 1e-14, 1e-16);
@@ -94,7 +94,7 @@ static void test_scene(void)
     CHECK(sf_scene_parse("flow harmonics\n  amplitude 0.5\n  modes 1:1,2:0.3\n", "h.scene", &s) == SF_OK);
     struct sf_flow f;
     CHECK(sf_flow_from_scene(&f, &s, 50) == SF_OK);
-    CHECK(f.kind == SF_FLOW_HARMONICS && f.n_modes == 2);
+    CHECK(f.desc == &sf_flow_harmonics && f.n_modes == 2);
     CHECK_CLOSE(sf_flow_velocity(&f, 12.5), 0.5 * (1 + 0.3 * sin(M_PI)), 1e-14, 0);
     sf_flow_free(&f);
     sf_scene_free(&s);

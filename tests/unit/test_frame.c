@@ -112,15 +112,15 @@ static void test_flow(void)
 {
     struct sf_flow f;
     double Ly = 100, k = 2 * M_PI / Ly;
-    sf_flow_init(&f, SF_FLOW_SHEAR, 0.01, Ly);
+    sf_flow_init(&f, &sf_flow_shear, 0.01, Ly);
     CHECK_CLOSE(sf_flow_velocity(&f, 75), 0.25, 1e-15, 0);
     CHECK_CLOSE(sf_flow_gradient(&f, 3), 0.01, 0, 0);
-    sf_flow_init(&f, SF_FLOW_SIN3, 0.1, Ly);
+    sf_flow_init(&f, &sf_flow_sin3, 0.1, Ly);
     CHECK_CLOSE(sf_flow_velocity(&f, 25), 0.1, 1e-15, 0);
     CHECK_CLOSE(sf_flow_max_gradient(&f), 2 / sqrt(3.0) * 0.1 * k, 1e-15, 0);
     double y0 = 12.3, hh = 1e-5;
     CHECK_CLOSE(sf_flow_gradient(&f, y0), (sf_flow_velocity(&f, y0 + hh) - sf_flow_velocity(&f, y0 - hh)) / (2 * hh), 1e-7, 0);
-    sf_flow_init(&f, SF_FLOW_TABLE, 2, Ly);
+    sf_flow_init(&f, &sf_flow_table, 2, Ly);
     double ty[] = {75, 25}, tu[] = {-1, 1}; /* unsorted on purpose: a triangle wave */
     CHECK(sf_flow_set_table(&f, 2, ty, tu, "tri") == SF_OK);
     CHECK_CLOSE(sf_flow_velocity(&f, 50), 0, 0, 1e-15);

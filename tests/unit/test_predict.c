@@ -105,11 +105,11 @@ static void test_cases(void)
 {
     const double drag = 1.2 / 1.872, L = 100;
     struct {
-        enum sf_flow_kind kind;
+        const struct sf_flow_desc *kind;
         const char *modes;
         double Lambda; /* measured when the formulation was written (2026-12-15) */
-    } cases[] = {{SF_FLOW_KOLMOGOROV, NULL, 1.4456838250}, {SF_FLOW_SIN3, NULL, 1.5184315066},
-                 {SF_FLOW_HARMONICS, "1:1,2:0.3", 1.2848652308}};
+    } cases[] = {{&sf_flow_kolmogorov, NULL, 1.4456838250}, {&sf_flow_sin3, NULL, 1.5184315066},
+                 {&sf_flow_harmonics, "1:1,2:0.3", 1.2848652308}};
     for (int c = 0; c < 3; c++) {
         struct sf_flow f;
         sf_flow_init(&f, cases[c].kind, 1.0, L);
@@ -179,7 +179,7 @@ static void test_manufactured(void)
 {
     const double L = 100, drag = 1.2 / 1.872;
     struct sf_flow f;
-    sf_flow_init(&f, SF_FLOW_KOLMOGOROV, 1.0, L);
+    sf_flow_init(&f, &sf_flow_kolmogorov, 1.0, L);
     struct sf_predict_problem p;
     CHECK(sf_predict_problem_init(&p, &pl, &f, L, 1.0, drag, 0.5, 0) == SF_OK);
     int n = p.n, m = 2 * n + 1;
@@ -238,7 +238,7 @@ static void test_no_solution(void)
 {
     /* sin at mean phi 0.55 needs |sigma_xy|/P above mu_max: not admissible */
     struct sf_flow f;
-    sf_flow_init(&f, SF_FLOW_KOLMOGOROV, 1.0, 100);
+    sf_flow_init(&f, &sf_flow_kolmogorov, 1.0, 100);
     struct sf_predict_problem p;
     CHECK(sf_predict_problem_init(&p, &pl, &f, 100, 1.0, 1.2 / 1.872, 0.55, 0) == SF_OK);
     struct sf_predict_solution s;
@@ -260,7 +260,7 @@ static void test_no_solution(void)
     CHECK(sf_predict_problem_init(&p, &pl, &f, 100, 3.0, 1, 0.57, 0) == SF_ERR_USAGE);
     CHECK(sf_predict_problem_init(&p, &pl, &f, 50, 1.0, 1, 0.57, 1) == SF_ERR_USAGE); /* 50/4 not whole */
     struct sf_flow h;
-    sf_flow_init(&h, SF_FLOW_HARMONICS, 1.0, 100);
+    sf_flow_init(&h, &sf_flow_harmonics, 1.0, 100);
     sf_flow_set_harmonics(&h, "1:1,2:0.3", "m");
     CHECK(sf_predict_problem_init(&p, &pl, &h, 100, 1.0, 1, 0.57, 1) == SF_ERR_USAGE); /* no quarter symmetry */
 }
@@ -269,7 +269,7 @@ static void test_odd_even(void)
 {
     /* the admissibility measure sees a zig-zag */
     struct sf_flow f;
-    sf_flow_init(&f, SF_FLOW_KOLMOGOROV, 1.0, 100);
+    sf_flow_init(&f, &sf_flow_kolmogorov, 1.0, 100);
     struct sf_predict_problem p;
     CHECK(sf_predict_problem_init(&p, &pl, &f, 100, 1.0, 1.2 / 1.872, 0.57, 0) == SF_OK);
     struct sf_predict_solution s;
@@ -308,7 +308,7 @@ static void test_hom(void)
     }
     /* and a flow solves with it (sin, mean phi 0.60, Ly 100a) */
     struct sf_flow f;
-    sf_flow_init(&f, SF_FLOW_KOLMOGOROV, 1.0, 100);
+    sf_flow_init(&f, &sf_flow_kolmogorov, 1.0, 100);
     struct sf_predict_problem p;
     CHECK(sf_predict_problem_init(&p, &hl, &f, 100, 1.0, 1.2 / 1.872, 0.60, 0) == SF_OK);
     check_jacobian(&p, 21);

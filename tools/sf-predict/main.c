@@ -25,14 +25,29 @@
 
 #define PROG "sf-predict"
 
+/* the forcing names of the registered flows, "sin, sin3" (sep ", ") or "sin|sin3" */
+static const char *forcing_names(char *buf, size_t size, const char *sep)
+{
+    size_t len = 0;
+    buf[0] = '\0';
+    for (size_t i = 0; i < sf_flow_count() && len < size; i++) {
+        const char *name = sf_flow_get(i)->forcing;
+        if (!name) continue;
+        int w = snprintf(buf + len, size - len, "%s%s", len ? sep : "", name);
+        if (w > 0) len += (size_t)w;
+    }
+    return buf;
+}
+
 static void usage(FILE *fp)
 {
+    char names[128];
     fprintf(fp,
             "usage: " PROG " [options] [-o FILE]\n"
             "Predict steady profiles phi, J, mu, Theta, u and the forcing amplitude Lambda\n"
             "of a periodic forcing from a scaling law and the momentum balance.\n"
             "  -l, --law paper|FILE     law constants (default paper; man sf-law.5)\n"
-            "  -f, --forcing sin|sin3|N:A[:P],...|FILE  forcing shape: sin(2 pi y/Ly), sin^3,\n"
+            "  -f, --forcing %s|N:A[:P],...|FILE  forcing shape: sin(2 pi y/Ly), sin^3,\n"
             "                           harmonics sum A sin(2 pi N y/Ly + P degrees), or a\n"
             "                           periodic two-column table y u (default sin)\n"
             "  -L, --Ly LENGTH          box height [a] (default 100)\n"
@@ -69,7 +84,8 @@ static void usage(FILE *fp)
             "      --comparison FILE    with --compare: the block-by-block comparison as a table\n"
             "      --derive-forcing TABLE  paper: write the forcing y u that balances the profile\n"
             "                           phi(y) of TABLE (manufactured solutions), then exit\n"
-            "  -o, --output FILE        output table (default stdout; .h5: HDF5)\n" SF_TOOL_COMMON_HELP);
+            "  -o, --output FILE        output table (default stdout; .h5: HDF5)\n" SF_TOOL_COMMON_HELP,
+            forcing_names(names, sizeof names, "|"));
 }
 
 /* ---- small shared pieces ------------------------------------------------------ */
@@ -451,7 +467,7 @@ static enum sf_err read_forcing_table(const char *path, double Ly, struct sf_flo
     }
     if (!e && n < 2) e = sf_err_set(SF_ERR_FORMAT, "%s: a forcing table needs at least 2 rows in [0, Ly)", path);
     if (!e) {
-        sf_flow_init(flow, SF_FLOW_TABLE, 1.0, Ly);
+        sf_flow_init(flow, &sf_flow_table, 1.0, Ly);
         e = sf_flow_set_table(flow, n, y, u, path);
     }
     free(y);
@@ -461,21 +477,19 @@ static enum sf_err read_forcing_table(const char *path, double Ly, struct sf_flo
 
 static enum sf_err make_forcing(const char *spec, double Ly, struct sf_flow *flow)
 {
-    if (!strcmp(spec, "sin")) {
-        sf_flow_init(flow, SF_FLOW_KOLMOGOROV, 1.0, Ly);
-        return SF_OK;
-    }
-    if (!strcmp(spec, "sin3")) {
-        sf_flow_init(flow, SF_FLOW_SIN3, 1.0, Ly);
+    const struct sf_flow_desc *d = sf_flow_forcing(spec);
+    if (d) {
+        sf_flow_init(flow, d, 1.0, Ly);
         return SF_OK;
     }
     if (strchr(spec, ':') && access(spec, F_OK) != 0) {
-        sf_flow_init(flow, SF_FLOW_HARMONICS, 1.0, Ly);
+        sf_flow_init(flow, &sf_flow_harmonics, 1.0, Ly);
         return sf_flow_set_harmonics(flow, spec, "--forcing");
     }
+    char names[128];
     if (access(spec, F_OK) != 0)
-        return sf_err_set(SF_ERR_USAGE, "--forcing: expected sin, sin3, harmonics N:A[:P],... or a file of two columns "
-                                        "y u, got '%s' (no such name or file)", spec);
+        return sf_err_set(SF_ERR_USAGE, "--forcing: expected %s, harmonics N:A[:P],... or a file of two columns "
+                                        "y u, got '%s' (no such name or file)", forcing_names(names, sizeof names, ", "), spec);
     return sf_err_wrap(read_forcing_table(spec, Ly, flow), "--forcing");
 }
 

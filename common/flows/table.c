@@ -1,0 +1,120 @@
+/* table: u = scale * the periodic linear interpolation of (y, u) rows of a
+ * two-column file (sf_flow_set_table holds them sorted in [0, Ly)). */
+#include "sf_flow.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static enum sf_err read_table(struct sf_flow *flow, const char *path)
+{
+    FILE *fp = fopen(path, "r");
+    if (!fp) return sf_err_set(SF_ERR_USAGE, "%s: cannot open flow table: %s", path, strerror(errno));
+    size_t n = 0, cap = 0;
+    double *y = NULL, *u = NULL;
+    char line[1024];
+    int lineno = 0;
+    enum sf_err e = SF_OK;
+    while (fgets(line, sizeof line, fp)) {
+        lineno++;
+        char *p = line;
+        while (*p == ' ' || *p == '\t') p++;
+        if (*p == '#' || *p == '\n' || *p == '\0') continue;
+        double a, b;
+        char extra;
+        if (sscanf(p, "%lf %lf %c", &a, &b, &extra) != 2 || !isfinite(a) || !isfinite(b)) {
+            e = sf_err_set(SF_ERR_USAGE, "%s:%d: expected two numbers 'y u'", path, lineno);
+            break;
+        }
+        if (n == cap) {
+            cap = cap ? 2 * cap : 64;
+            double *ny = realloc(y, cap * sizeof *y), *nu = ny ? realloc(u, cap * sizeof *u) : NULL;
+            if (ny) y = ny;
+            if (nu) u = nu;
+            if (!ny || !nu) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); break; }
+        }
+        y[n] = a;
+        u[n] = b;
+        n++;
+    }
+    fclose(fp);
+    if (!e) e = sf_flow_set_table(flow, n, y, u, path);
+    free(y);
+    free(u);
+    return e;
+}
+
+static enum sf_err setup(struct sf_flow *f, const struct sf_scene_component *c)
+{
+    return read_table(f, sf_scene_text(c, "file"));
+}
+
+static double wrap(double y, double L)
+{
+    double w = fmod(y, L);
+    return w < 0 ? w + L : w;
+}
+
+/* index of the table interval containing y, and the fraction along it (periodic) */
+static void locate(const struct sf_flow *f, double y, size_t *i0, size_t *i1, double *t, double *width)
+{
+    size_t n = f->n_table;
+    if (y < f->table_y[0] || y >= f->table_y[n - 1]) { /* wrap-around interval */
+        *i0 = n - 1;
+        *i1 = 0;
+        *width = f->table_y[0] + f->Ly - f->table_y[n - 1];
+        double d = y >= f->table_y[n - 1] ? y - f->table_y[n - 1] : y + f->Ly - f->table_y[n - 1];
+        *t = d / *width;
+        return;
+    }
+    size_t lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+        size_t mid = (lo + hi) / 2;
+        if (f->table_y[mid] <= y) lo = mid; else hi = mid;
+    }
+    *i0 = lo;
+    *i1 = hi;
+    *width = f->table_y[hi] - f->table_y[lo];
+    *t = (y - f->table_y[lo]) / *width;
+}
+
+static double velocity(const struct sf_flow *f, double y)
+{
+    size_t i0, i1;
+    double t, w;
+    locate(f, wrap(y, f->Ly), &i0, &i1, &t, &w);
+    return f->rate * ((1 - t) * f->table_u[i0] + t * f->table_u[i1]);
+}
+
+static double gradient(const struct sf_flow *f, double y)
+{
+    size_t i0, i1;
+    double t, w;
+    locate(f, wrap(y, f->Ly), &i0, &i1, &t, &w);
+    return f->rate * (f->table_u[i1] - f->table_u[i0]) / w;
+}
+
+static double max_gradient(const struct sf_flow *f)
+{
+    double m = 0;
+    for (size_t i = 0; i < f->n_table; i++) {
+        size_t j = (i + 1) % f->n_table;
+        double w = j ? f->table_y[j] - f->table_y[i] : f->table_y[0] + f->Ly - f->table_y[i];
+        double g = fabs(f->table_u[j] - f->table_u[i]) / w;
+        if (g > m) m = g;
+    }
+    return fabs(f->rate) * m;
+}
+
+static const struct sf_param_desc params[] = {
+    {"file", SF_PARAM_PATH, "", NULL, 1, 0, 0, NULL, "two columns y [a] and u_x [a/time], periodic in y, linearly interpolated"},
+    {"scale", SF_PARAM_NUMBER, "", "1", 0, -HUGE_VAL, HUGE_VAL, NULL, "factor applied to the tabulated velocity"},
+};
+
+const struct sf_flow_desc sf_flow_table = {
+    .about = {"flow", "table", NULL, NULL, "u_x(y) from a two-column table, periodic", params, sizeof params / sizeof *params},
+    .rate_param = "scale", .shape_param = "file",
+    .setup = setup, .velocity = velocity, .gradient = gradient, .max_gradient = max_gradient,
+};
