@@ -5,6 +5,7 @@
 #   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
 #   make validate   slow physics checks (tests/validate/)
 #   make fuzz       coverage-guided fuzzing of the readers for FUZZ_SECONDS each (FUZZ_RUNS=N: N executions)
+#   make man        regenerate man/sf-effects.7's catalogue from `sf-run --list-effects`
 #   make install    PREFIX=/usr/local DESTDIR= : tools, man pages, and under
 #                   PREFIX/share/sf scenes/, pipelines/ (make files, plots/), python/sfio.py
 include config.mk
@@ -12,7 +13,7 @@ include config.mk
 VERSION := 0.1.0
 CPPFLAGS += -DSF_VERSION='"$(VERSION)"' -DSF_DATADIR='"$(PREFIX)/share/sf"'
 
-LIB_SRC   := $(sort $(wildcard common/*.c common/effects/*.c))
+LIB_SRC   := $(sort $(wildcard common/*.c common/effects/*.c common/flows/*.c))
 LIB_OBJ   := $(LIB_SRC:%.c=build/%.o)
 TOOL_SRC  := $(sort $(wildcard tools/*.c))
 TOOL_DIRS := $(sort $(patsubst %/,%,$(dir $(wildcard tools/*/*.c))))
@@ -23,7 +24,7 @@ ASAN_BIN  := $(UNIT_SRC:tests/unit/%.c=build/asan/tests/%)
 ASAN_OBJ  := $(LIB_SRC:%.c=build/asan/%.o)
 ASAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
-.PHONY: all deps test-deps check unit asan regress demo bench validate fuzz install clean figures accuracy
+.PHONY: all deps test-deps check unit asan regress demo bench validate fuzz install clean figures accuracy man
 all: $(TOOLS)
 
 deps:
@@ -31,7 +32,7 @@ deps:
 test-deps:
 	@sh .ci/deps test
 
-build/%.o: %.c $(wildcard common/*.h common/effects/*.h) config.mk
+build/%.o: %.c $(wildcard common/*.h common/effects/*.h common/flows/*.h) config.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
@@ -52,7 +53,7 @@ build/tests/%: tests/unit/%.c tests/unit/check.h build/libsf.a
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Itests/unit $(CFLAGS) $< build/libsf.a $(LDLIBS) -o $@
 
-build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h) config.mk
+build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h common/flows/*.h) config.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -O1 $(ASAN_FLAGS) -c $< -o $@
 
@@ -99,6 +100,15 @@ validate: test-deps
 FUZZ_SECONDS ?= 60
 fuzz: all
 	@FUZZ_RUNS="$(FUZZ_RUNS)" FUZZ_TARGETS="$(FUZZ_TARGETS)" sh tests/fuzz/run $(FUZZ_SECONDS)
+
+# The catalogue sections of man/sf-effects.7 (from .Sh GLOBAL KEYS up to .Sh
+# SEE ALSO) are generated from the registry: after adding an effect or a flow,
+# `make man` rewrites them (regress/sf-run/effects-man checks they agree).
+man: bin/sf-run
+	bin/sf-run --list-effects | python3 tests/regress/sf-run/effects-man.py > build/sf-effects.body
+	awk 'FNR == NR { body = body $$0 "\n"; next } /^\.Sh GLOBAL KEYS/ { printf "%s", body; skip = 1 } \
+	     /^\.Sh SEE ALSO/ { skip = 0 } !skip' build/sf-effects.body man/sf-effects.7 > build/sf-effects.7
+	mv build/sf-effects.7 man/sf-effects.7
 
 SHARE := $(DESTDIR)$(PREFIX)/share/sf
 install: all

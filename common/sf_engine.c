@@ -17,17 +17,30 @@ double sf_engine_tau_lub(double density, double viscosity, double h_c, double ai
     return 2.0 / 9.0 * density / viscosity * h_c * ai * aj * (ai + aj) * (ai + aj) / (ai * ai * ai + aj * aj * aj);
 }
 
+void sf_engine_timescales(const struct sf_engine *e, struct sf_timescales *t)
+{
+    const double a = e->a_small;
+    t->a = a;
+    t->mass = 4.0 / 3.0 * M_PI * e->density * a * a * a;
+    t->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, 0.001 * a, a, a);
+    t->inertial = HUGE_VAL;
+    snprintf(t->inertial_by, sizeof t->inertial_by, "none");
+    t->stiffness = 0;
+    t->resistance = 0;
+    for (size_t k = 0; k < e->n_effects; k++)
+        if (e->effects[k].desc->timescale) e->effects[k].desc->timescale(e->effects[k].state, e, t);
+}
+
 double sf_engine_u_inf(const struct sf_engine *e, size_t i)
 {
-    if (e->flow.kind == SF_FLOW_REST) return 0.0;
-    if (e->flow.kind == SF_FLOW_SHEAR) return e->flow.rate * (e->x[3 * i + 1] - 0.5 * e->box[1]);
+    if (e->flow.desc->at_rest) return 0.0;
     if (e->flow_cache && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 1];
     return sf_flow_velocity(&e->flow, e->x[3 * i + 1]);
 }
 
 double sf_engine_omega_inf_z(const struct sf_engine *e, size_t i)
 {
-    if (e->flow.kind == SF_FLOW_REST) return 0.0;
+    if (e->flow.desc->at_rest) return 0.0;
     if (e->flow_cache && e->rotation && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 2];
     return -0.5 * sf_flow_gradient(&e->flow, e->x[3 * i + 1]);
 }
@@ -41,28 +54,6 @@ static void update_flow_cache(struct sf_engine *e)
     if (!c) return;
     const size_t n = e->n;
     const int rot = e->rotation;
-    if (e->flow.kind == SF_FLOW_KOLMOGOROV) {
-        /* sf_flow_velocity / sf_flow_gradient written out (same expressions, same values) */
-        const double k = 2 * M_PI / e->flow.Ly, rate = e->flow.rate;
-        if (rot) {
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-            for (size_t i = 0; i < n; i++) {
-                double y = e->x[3 * i + 1];
-                c[3 * i + 1] = rate * sin(k * y);
-                c[3 * i + 2] = -0.5 * (rate * k * cos(k * y));
-                c[3 * i] = y;
-            }
-        } else {
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-            for (size_t i = 0; i < n; i++) {
-                double y = e->x[3 * i + 1];
-                c[3 * i + 1] = rate * sin(k * y);
-                c[3 * i + 2] = 0.0;
-                c[3 * i] = y;
-            }
-        }
-        return;
-    }
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
     for (size_t i = 0; i < n; i++) {
         double y = e->x[3 * i + 1];
@@ -146,7 +137,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     e->viscosity = sf_scene_number(&scene->globals, "viscosity");
     e->density = sf_scene_number(&scene->globals, "density");
     if ((err = sf_flow_from_scene(&e->flow, scene, e->box[1]))) goto fail;
-    if (e->flow.kind == SF_FLOW_SHEAR) {
+    if (e->flow.desc->lees_edwards) {
         e->lees_edwards = 1;
         e->shear_rate = e->flow.rate;
         e->le_velocity = e->shear_rate * e->box[1];
@@ -165,7 +156,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     e->pair_count = xcalloc(n, sizeof(int32_t), &failed);
     e->active_start = xcalloc(n + 1, sizeof(size_t), &failed);
     e->pair_cursor = xcalloc(n, sizeof(int32_t), &failed);
-    if (e->flow.kind != SF_FLOW_REST && e->flow.kind != SF_FLOW_SHEAR) e->flow_cache = xcalloc(3 * n, sizeof(double), &failed);
+    if (!e->flow.desc->direct) e->flow_cache = xcalloc(3 * n, sizeof(double), &failed);
     if (failed) { err = sf_err_set(SF_ERR_NOMEM, "out of memory for %zu particles", n); goto fail; }
     e->a_small = HUGE_VAL;
     for (size_t i = 0; i < n; i++) {
@@ -531,6 +522,27 @@ static enum sf_err put_field(struct sf_frame *fr, const char *name, int comps, c
     return SF_OK;
 }
 
+/* Every registered effect's metadata keys, in registry order: the scene's
+ * value while the effect is on, the effect's `off` text otherwise. */
+static enum sf_err stamp_effects(const struct sf_engine *e, struct sf_frame *fr)
+{
+    for (size_t k = 0; k < sf_effect_count(); k++) {
+        const struct sf_effect_desc *d = sf_effect_get(k);
+        const struct sf_scene_component *c = sf_scene_effect(e->scene, d->about.name);
+        for (size_t m = 0; m < d->n_meta; m++) {
+            const struct sf_effect_meta *mk = &d->meta[m];
+            const struct sf_scene_value *v = c ? sf_scene_get(c, mk->param) : NULL;
+            enum sf_err err;
+            if (!v || !v->text) err = sf_frame_meta_setf(fr, mk->key, "%s", mk->off);
+            else if (v->desc->type == SF_PARAM_NUMBER || v->desc->type == SF_PARAM_INTEGER)
+                err = sf_frame_meta_setf(fr, mk->key, "%.17g", sf_scene_number(c, mk->param));
+            else err = sf_frame_meta_setf(fr, mk->key, "%s", v->text);
+            if (err) return err;
+        }
+    }
+    return SF_OK;
+}
+
 enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
 {
     enum sf_err err;
@@ -568,12 +580,7 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     if ((err = sf_frame_meta_setf(fr, "sf.run.a_small", "%.17g", e->a_small))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.rotation", "%s", e->rotation ? "on" : "off"))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.max_overlap", "%.17g", e->max_overlap))) return err;
-    const struct sf_scene_component *c = sf_scene_effect(e->scene, "contact");
-    if ((err = sf_frame_meta_setf(fr, "sf.run.stiffness", "%.17g", c ? sf_scene_number(c, "stiffness") : 0.0))) return err;
-    const struct sf_scene_component *l = sf_scene_effect(e->scene, "lubrication");
-    if ((err = sf_frame_meta_setf(fr, "sf.run.h_c", "%.17g", l ? sf_scene_number(l, "h_c") : 0.0))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.h_max", "%.17g", l ? sf_scene_number(l, "h_max") : 0.0))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.lubrication_cutoff", "%s", l ? sf_scene_text(l, "cutoff") : "none"))) return err;
+    if ((err = stamp_effects(e, fr))) return err;
     if (e->integrator->to_frame && (err = e->integrator->to_frame(e, fr))) return err;
     return SF_OK;
 }
