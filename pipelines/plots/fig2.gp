@@ -46,17 +46,17 @@ stats collapse u (column(ch) == 1 ? 1 : 0) nooutput; nhom = STATS_sum
 stats collapse u cg nooutput; ngroups = int(STATS_max)
 ghom(g) = real(system(sprintf("awk -F'\t' 'NR > 1 && !/^#/ && $%d == %d {print $%d; exit}' '%s'", cg, g, ch, collapse)))
 glabel(g) = system(sprintf("awk -F'\t' 'NR > 1 && !/^#/ && $%d == %d {printf \"L=%%s {/Symbol f}=%%.2f\", $%d, $%d; exit}' '%s'", cg, g, cgl, cgp, collapse))
-homplot(c) = (nhom > 0) ? sprintf("collapse u cp:(column(ch) == 1 ? column(%d) : 1/0) w p pt 9 lc 'black' ps 0.7 t 'homogeneous', ", c) : ""
+homplot(x, c) = (nhom > 0) ? sprintf("collapse u %s:(column(ch) == 1 ? column(%d) : 1/0) w p pt 9 lc 'black' ps 0.7 t 'homogeneous', ", x, c) : ""
 inhplot(x, c, keyed) = sprintf("for [g=1:ngroups] collapse u %s:(column(cg) == g && column(ch) == 0 ? column(%d) : 1/0) w p pt 7 lc g+1 ps 0.4 t (%d && ghom(g) == 0 ? glabel(g) : ''), ", x, c, keyed)
-set key top right
+set key bottom left
 unset logscale x; set format x "%g"; set xlabel "{/Symbol f}"; set xrange [0.4:0.68]
 set ylabel "J/{/Symbol m}"
-eval "plot ".homplot(l1).inhplot("cp", l1, 1)."rel1(x) w l lw 2 lc 'red' t sprintf('%.3g ({/Symbol f}_J - {/Symbol f})^2, {/Symbol f}_J = %.4f', alpha, phiJ)"
+eval "plot ".homplot("cp", l1).inhplot("cp", l1, 1)."rel1(x) w l lw 2 lc 'red' t sprintf('%.3g ({/Symbol f}_J - {/Symbol f})^2, {/Symbol f}_J = %.4f', alpha, phiJ)"
 set xrange [*:*]; set logscale x; set format x "10^{%L}"; set xlabel "J"
 set ylabel "{/Symbol Q}^a {/Symbol m}^b"
-eval "plot ".homplot(l2).inhplot("cj", l2, 0)."rel2(x) w l lw 2 lc 'red' t 'relation (2)'"
+eval "plot ".homplot("cj", l2).inhplot("cj", l2, 0)."rel2(x) w l lw 2 lc 'red' t 'relation (2)'"
 unset logscale x; set format x "%g"; set xlabel "{/Symbol f}"; set xrange [0.4:0.68]
 unset logscale y; set format y "%g"
 set ylabel "J / ({/Symbol Q}^p {/Symbol m}^q)"
-eval "plot ".homplot(l3).inhplot("cp", l3, 0)."F2(x) w l lw 2 lc 'red' t 'F_2({/Symbol f})'"
+eval "plot ".homplot("cp", l3).inhplot("cp", l3, 0)."F2(x) w l lw 2 lc 'red' t 'F_2({/Symbol f})'"
 unset multiplot
