@@ -34,9 +34,9 @@ label(i) = sprintf("{/Symbol f} = %.3f: rms {/Symbol Df} %s, rms {/Symbol D}log_
 Ly = real(hdr(p0, "Ly"))
 
 blev = hdr(p0, "band_level"); blev = (strlen(blev) > 0) ? real(blev) : 0.6827
-bandtxt = sprintf(", %.0f%% band%s", 100*blev, (strlen(hdrline(p0, "model_error")) > 0) ? " (the law's constants and its discrepancy on the Kolmogorov flows)" : " (the law's constants)")
-title = sprintf("%s forcing, L_y = %g a: simulation (points, block width %s a) and prediction (lines%s%s)\nlaw: %s", \
-                fname, Ly, hdr(p0, "compare_block_width"), exists("cmp") ? " on the same blocks, J from block velocities" : "", \
+bandtxt = sprintf("\nband: %.0f%%, %s", 100*blev, (strlen(hdrline(p0, "model_error")) > 0) ? "the law's constants and its discrepancy on the Kolmogorov flows" : "the law's constants")
+title = sprintf("%s forcing, L_y = %g a: simulation (points, blocks of %s a) and prediction (lines%s)%s\nlaw: %s", \
+                fname, Ly, hdr(p0, "compare_block_width"), exists("cmp") ? ", on the same blocks; J from block velocities" : "", \
                 hasband ? bandtxt : "", lawtext)
 if (strlen(note) > 0) { title = title . "\n" . note }
 set multiplot layout 2,2 title title font ",10"
@@ -48,7 +48,8 @@ do for [q in "phi J mu Theta"] {
   # y range from the values (not the error bars, which can be huge for noisy blocks)
   lo = 1e300; hi = -1e300; set yrange [*:*]; unset logscale y
   do for [i=1:n] {
-    stats word(pred, i) u cp nooutput; lo = (STATS_min < lo) ? STATS_min : lo; hi = (STATS_max > hi) ? STATS_max : hi
+    if (exists("cmp")) { stats word(cmp, i) u col(word(cmp, 1), q."_pred") nooutput } else { stats word(pred, i) u cp nooutput }
+    lo = (STATS_min < lo) ? STATS_min : lo; hi = (STATS_max > hi) ? STATS_max : hi
     stats word(sim, i) u cs nooutput; lo = (STATS_min < lo) ? STATS_min : lo; hi = (STATS_max > hi) ? STATS_max : hi
   }
   if (q eq "phi") { set format y "%g"; set ytics autofreq; set yrange [lo - 0.08*(hi-lo+1e-3):hi + 0.25*(hi-lo+1e-3)] } \
