@@ -26,7 +26,7 @@ for d in "$out"/val*; do
     [ -d "$d" ] || continue
     copy "$(basename "$d")" '*.tsv'
 done
-copy fit law.txt collapse.tsv FALLBACK
+copy fit law.txt collapse.tsv model-error.txt FALLBACK
 copy figures '*.png'
 {
     printf 'case\trealizations\twall_s\tcpu_s\n'

@@ -69,24 +69,28 @@ else
 MODEL_ERR ?= $(FIT_DIR)/model-error.txt
 endif
 ifndef SF_TABLES_ONLY
+# Calibrated on the Kolmogorov flows of the validation cases' L_y (the
+# discrepancy grows as L_y shrinks: nonlocal effects span a few a).
+MODEL_ERR_TABLES ?= $(filter $(KOL_DIR)/L$(VAL_LY)-%,$(KOL_TABLES))
 ifeq ($(FIT_LAW),)
-$(MODEL_ERR): $(LAW) $(KOL_TABLES)
+$(MODEL_ERR): $(LAW) $(MODEL_ERR_TABLES)
 	@mkdir -p $(FIT_DIR)/calibration
-	@echo "fit     $@  (the law's discrepancy on $(words $(KOL_TABLES)) Kolmogorov flows)"
-	@test -n "$(strip $(KOL_TABLES))" || { echo "fit: $@ needs Kolmogorov tables (KOL_LY_LIST, KOL_PHI_LIST)" >&2; exit 1; }
-	@for t in $(KOL_TABLES); do \
+	@echo "fit     $@  (the law's discrepancy on $(words $(MODEL_ERR_TABLES)) Kolmogorov flows)"
+	@test -n "$(strip $(MODEL_ERR_TABLES))" || { echo "fit: $@ needs Kolmogorov tables at L_y $(VAL_LY) (KOL_LY_LIST, KOL_PHI_LIST)" >&2; exit 1; }
+	@for t in $(MODEL_ERR_TABLES); do \
 	  c=$(FIT_DIR)/calibration/cmp-$$(basename $$t); \
 	  $(NICE) $(SF_PREDICT) -q --law $(LAW) $(PREDICT_FLAGS) --compare $$t --comparison $$c \
 	    -o $(FIT_DIR)/calibration/pred-$$(basename $$t) || exit 1; \
 	done
-	@awk -F'\t' 'FNR == 1 {for (i = 1; i <= NF; i++) c[$$i] = i; nf++; next} /^#/ {next} \
-	  {n++; d = $$c["phi_sim"] - $$c["phi_pred"]; sp += d*d; \
-	   if ($$c["J_sim"] > 0 && $$c["J_pred"] > 0) {d = log($$c["J_sim"] / $$c["J_pred"]); sj += d*d; nj++} \
-	   if ($$c["mu_sim"] > 0 && $$c["mu_pred"] > 0) {d = log($$c["mu_sim"] / $$c["mu_pred"]); sm += d*d; nm++}} \
+	@awk -F'\t' 'function ok(x) {return x ~ /^[0-9.eE+-]+$$/ && x + 0 > 0} \
+	  FNR == 1 {for (i = 1; i <= NF; i++) c[$$i] = i; nf++; next} /^#/ {next} \
+	  {if (ok($$c["phi_sim"]) && ok($$c["phi_pred"])) {n++; d = $$c["phi_sim"] - $$c["phi_pred"]; sp += d*d} \
+	   if (ok($$c["J_sim"]) && ok($$c["J_pred"])) {d = log($$c["J_sim"] / $$c["J_pred"]); sj += d*d; nj++} \
+	   if (ok($$c["mu_sim"]) && ok($$c["mu_pred"])) {d = log($$c["mu_sim"] / $$c["mu_pred"]); sm += d*d; nm++}} \
 	  END {printf "# the law'"'"'s discrepancy, one sigma, on %d blocks of %d Kolmogorov flows predicted from their forcing alone\n", n, nf; \
 	       printf "# (rms of phi_sim - phi_pred; of ln J_sim - ln J_pred over %d blocks; of ln mu over %d): sf-predict --model-error\n", nj, nm; \
 	       printf "phi=%.6g,J=%.6g,mu=%.6g\n", sqrt(sp/n), sqrt(sj/nj), sqrt(sm/nm)}' \
-	  $(foreach t,$(KOL_TABLES),$(FIT_DIR)/calibration/cmp-$(notdir $(t))) > $@.tmp && mv $@.tmp $@
+	  $(foreach t,$(MODEL_ERR_TABLES),$(FIT_DIR)/calibration/cmp-$(notdir $(t))) > $@.tmp && mv $@.tmp $@
 endif
 endif
 
