@@ -38,7 +38,7 @@ for v in $VARIANTS; do
         bin-*) knob=blocks; value=${v#bin-};;
     esac
     case $v in law-*) law=$LOOP/law/${v#law-}.law;; esac
-    case $v in law-fine|law-pumpoff|law-box*) dir=$LOOP/runs/${v#law-}; seeds=$(ls "$dir"/hom/phi*/r*.sf.time 2>/dev/null | sed 's|.*/r\([0-9]*\)\.sf\.time|\1|' | sort -nu | tr '\n' ' ');; esac
+    case $v in law-fine|law-pumpoff|law-box*) dir=$LOOP/runs/${v#law-}; seeds=$(ls "$dir"/hom/phi*/r*.sf.time 2>/dev/null | grep -v '\.eq\.sf\.time$' | sed 's|.*/r\([0-9]*\)\.sf\.time|\1|' | sort -nu | tr '\n' ' ');; esac
     files=; for p in $PHIS; do for s in $seeds; do files="$files $dir/hom/phi$p/r$s.sf.time"; done; done
     c=$(cpu $files); c=$(awk -v c="$c" -v f="$frac" 'BEGIN {printf "%.1f", c*f}')
     printf '%s\t%s\t%s\t%s\t%s' "$v" "$knob" "$value" "$(echo $seeds | wc -w)" "$c"
