@@ -855,6 +855,23 @@ static enum sf_err boot_column_stats(const double *samples, size_t n_ok, int nst
     return SF_OK;
 }
 
+/* the sample covariance of the first np columns of n_ok replicate rows
+ * (stride apart), between free parameters only, into cov (leading dimension ld) */
+static void boot_covariance(const double *samples, size_t n_ok, size_t stride, size_t np, const int *is_free, double *cov,
+                            size_t ld)
+{
+    double mean[SF_LAW_N_PARAMS + SF_FIT_MAX_PARAMS] = {0};
+    for (size_t r = 0; r < n_ok; r++)
+        for (size_t k = 0; k < np; k++) mean[k] += samples[r * stride + k] / (double)n_ok;
+    for (size_t i = 0; i < np; i++)
+        for (size_t j = 0; j < np; j++) {
+            if (!is_free[i] || !is_free[j]) continue;
+            double c = 0;
+            for (size_t r = 0; r < n_ok; r++) c += (samples[r * stride + i] - mean[i]) * (samples[r * stride + j] - mean[j]);
+            cov[i * ld + j] = c / (double)(n_ok - 1);
+        }
+}
+
 struct relation_boot {
     enum sf_fit_relation rel;
     const struct sf_fit_block *blocks;
@@ -897,20 +914,9 @@ enum sf_err sf_fit_bootstrap_run(enum sf_fit_relation rel, const struct sf_fit_b
     out->pooled = run.pooled;
     for (int k = 0; k < nstat && out->n_ok && !e; k++)
         e = boot_column_stats(run.samples, run.n_ok, nstat, k, &out->median[k], &out->sd[k], &out->p16[k], &out->p84[k]);
-    if (!e && out->n_ok > 1) {
-        double mean[SF_FIT_MAX_PARAMS + 1] = {0};
-        for (size_t r = 0; r < out->n_ok; r++)
-            for (int k = 0; k < np; k++) mean[k] += run.samples[r * (size_t)nstat + (size_t)k] / (double)out->n_ok;
-        for (int i = 0; i < np; i++)
-            for (int j = 0; j < np; j++) {
-                if (!base->is_free[i] || !base->is_free[j]) continue;
-                double c = 0;
-                for (size_t r = 0; r < out->n_ok; r++)
-                    c += (run.samples[r * (size_t)nstat + (size_t)i] - mean[i]) *
-                         (run.samples[r * (size_t)nstat + (size_t)j] - mean[j]);
-                out->covariance[i][j] = c / (double)(out->n_ok - 1);
-            }
-    }
+    if (!e && out->n_ok > 1)
+        boot_covariance(run.samples, out->n_ok, (size_t)nstat, (size_t)np, base->is_free, &out->covariance[0][0],
+                        SF_FIT_MAX_PARAMS);
     free(run.samples);
     return e;
 }
@@ -1223,19 +1229,7 @@ enum sf_err sf_fit_closure_bootstrap_run(const struct sf_fit_block *blocks, size
                               &out->p84[k]);
     }
     /* sample covariance of the free parameters */
-    if (!e && out->n_ok > 1) {
-        double mean[SF_LAW_N_PARAMS] = {0};
-        for (size_t r = 0; r < out->n_ok; r++)
-            for (size_t k = 0; k < N; k++) mean[k] += run.samples[r * N + k] / (double)out->n_ok;
-        for (size_t i = 0; i < N; i++)
-            for (size_t j = 0; j < N; j++) {
-                if (!base->is_free[i] || !base->is_free[j]) continue;
-                double c = 0;
-                for (size_t r = 0; r < out->n_ok; r++)
-                    c += (run.samples[r * N + i] - mean[i]) * (run.samples[r * N + j] - mean[j]);
-                out->covariance[i][j] = c / (double)(out->n_ok - 1);
-            }
-    }
+    if (!e && out->n_ok > 1) boot_covariance(run.samples, out->n_ok, N, N, base->is_free, &out->covariance[0][0], N);
     free(run.samples);
     return e;
 }

@@ -301,6 +301,27 @@ void band_quantiles(const double *samples, int n_ok, int w, double level, double
     free(col);
 }
 
+void bands_store(const struct opts *o, const double *samples, int n_ok, int n_fail, int nq, int n, double *buf,
+                 struct pr_out *out, struct meta_list *meta)
+{
+    double *lo = buf, *hi = buf + nq * n + 1;
+    if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
+    band_quantiles(samples, n_ok, nq * n + 1, o->band_level, lo, hi);
+    for (int q = 0; q < nq; q++)
+        for (int k = 0; k < n; k++) {
+            out->lo[q][k] = lo[q * n + k];
+            out->hi[q][k] = hi[q * n + k];
+        }
+    meta_num(meta, "bands", o->bands);
+    meta_num(meta, "bands_seed", (double)o->seed);
+    meta_num(meta, "bands_solved", n_ok);
+    meta_num(meta, "bands_failed", n_fail);
+    meta_add(meta, "bands_quantiles", "%.4g %.4g (central %.4g)", 0.5 * (1 - o->band_level), 0.5 * (1 + o->band_level),
+             o->band_level);
+    meta_num(meta, "Lambda_lo", lo[nq * n]);
+    meta_num(meta, "Lambda_hi", hi[nq * n]);
+}
+
 char *history_line(void)
 {
     struct sf_frame f;

@@ -38,7 +38,6 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
         free(samples), free(lo), law_sampler_free(ls);
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
-    double *hi = lo + nq * n + 1;
     int n_ok = 0, n_fail = 0;
     char path[256];
     double t_bands = sf_tool_now();
@@ -77,20 +76,7 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
                              sf_tool_eta(el / (s + 1) * (o->bands - s - 1), eta));
         }
     }
-    if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
-    band_quantiles(samples, n_ok, nq * n + 1, o->band_level, lo, hi);
-    for (int q = 0; q < nq; q++)
-        for (int k = 0; k < n; k++) {
-            out->lo[q][k] = lo[q * n + k];
-            out->hi[q][k] = hi[q * n + k];
-        }
-    meta_num(meta, "bands", o->bands);
-    meta_num(meta, "bands_seed", (double)o->seed);
-    meta_num(meta, "bands_solved", n_ok);
-    meta_num(meta, "bands_failed", n_fail);
-    meta_add(meta, "bands_quantiles", "%.4g %.4g (central %.4g)", 0.5 * (1 - o->band_level), 0.5 * (1 + o->band_level), o->band_level);
-    meta_num(meta, "Lambda_lo", lo[nq * n]);
-    meta_num(meta, "Lambda_hi", hi[nq * n]);
+    bands_store(o, samples, n_ok, n_fail, nq, n, lo, out, meta);
     free(samples);
     free(lo);
     pr_result_free(&r);

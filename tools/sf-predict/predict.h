@@ -120,6 +120,11 @@ void law_sampler_next(struct law_sampler *ls, struct sf_law *out);
 void law_sampler_free(struct law_sampler *ls);
 /* the central `level` quantiles of samples (n_ok rows of width w) into lo, hi (w each) */
 void band_quantiles(const double *samples, int n_ok, int w, double level, double *lo, double *hi);
+/* the bands of the n_ok solved samples (rows of nq*n + 1: the nq profiles,
+ * then Lambda) into out's _lo/_hi columns and their header lines into meta;
+ * buf holds 2 (nq*n + 1) doubles of scratch */
+void bands_store(const struct opts *o, const double *samples, int n_ok, int n_fail, int nq, int n, double *buf,
+                 struct pr_out *out, struct meta_list *meta);
 
 /* the two formulations: fill out (and meta); return 0, or an exit status */
 int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl, const struct sf_flow *shape,
