@@ -231,6 +231,49 @@ void sf_tool_option_error(int c, char **argv, const struct option *longopts)
                  hint[0] ? hint : " see --help");
 }
 
+static int n_problems;
+
+enum sf_err sf_tool_problem(enum sf_err e)
+{
+    if (e) {
+        sf_log_error("%s", sf_err_message());
+        n_problems++;
+    }
+    return e;
+}
+
+int sf_tool_problems(void) { return n_problems; }
+
+int sf_tool_main(const struct sf_tool_desc *tool, void *opts, int argc, char **argv)
+{
+    if (tool->openmp) sf_tool_openmp_passive(argv);
+    sf_tool_init(tool->name, argc, argv);
+    char shorts[128];
+    /* ':' first: a missing value is reported as such, whatever the tool */
+    snprintf(shorts, sizeof shorts, ":%s" SF_TOOL_SHORT_OPTIONS, tool->short_options);
+    n_problems = 0;
+    opterr = 0;
+    int c, finished;
+    while ((c = getopt_long(argc, argv, shorts, tool->long_options, NULL)) != -1) {
+        if (sf_tool_common_option(c, &finished)) {
+            if (!finished) continue;
+            if (c == SF_OPT_HELP) tool->usage(stdout);
+            return sf_tool_exit_stdout();
+        }
+        if (c == '?' || c == ':') {
+            sf_tool_option_error(c, argv, tool->long_options);
+            n_problems++;
+            continue;
+        }
+        sf_tool_problem(tool->option(opts, c, optarg));
+    }
+    if (tool->check) tool->check(opts, argc - optind, argv + optind);
+    else if (optind < argc)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: unexpected operand (%s reads no input)", argv[optind], tool->name));
+    if (n_problems) return 2;
+    return tool->run(opts);
+}
+
 enum sf_err sf_tool_check_choice_file(const char *option, const char *value, const char *expected)
 {
     struct stat st;

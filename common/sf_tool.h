@@ -1,6 +1,7 @@
-/* sf_tool: what every sf executable shares — the common options (-q, -v,
- * -vv, --help, --version), the version line with library versions, the
- * history line, signal handling for clean interruption, and progress. */
+/* sf_tool: what every sf executable shares — the skeleton of a tool and its
+ * option handling, the common options (-q, -v, -vv, --help, --version), the
+ * version line with library versions, the history line, signal handling for
+ * clean interruption, and progress. */
 #ifndef SF_TOOL_H
 #define SF_TOOL_H
 
@@ -9,7 +10,49 @@
 #include <stdio.h>
 #include "sf_err.h"
 
-/* Call first in main(). */
+/* ---- The skeleton of a tool (issue 12) --------------------------------------
+ *
+ * Every tool is written the same way:
+ *
+ *   struct options { ... };      what the command line says: defaults set in main
+ *   static enum sf_err option(void *opts, int code, const char *arg);
+ *                                one option (code: the getopt_long `val`); a
+ *                                returned error is one problem, and parsing goes on
+ *   static void check(void *opts, int n_operands, char **operands);
+ *                                the operands and what needs all options together;
+ *                                each problem through sf_tool_problem()
+ *   static int run(void *opts);  the work: returns the exit status
+ *   int main(int argc, char **argv)
+ *   {
+ *       struct options o = {defaults};
+ *       return sf_tool_main(&tool, &o, argc, argv);
+ *   }
+ *
+ * sf_tool_main does what every tool did by hand, the same way for all:
+ * sf_tool_init (and first the OpenMP re-exec when the tool threads), the
+ * getopt_long loop over the tool's table, the common options (--help prints
+ * usage() to stdout and exits 0; --version), and the bad-option behaviour:
+ * every problem reported at once, one line each, "PROG: error: --opt: what
+ * was wrong" (an unknown or ambiguous option with the nearest long option,
+ * sf_tool_option_error), then exit 2 before run() opens or writes anything. */
+struct sf_tool_desc {
+    const char *name;                   /* "sf-bin" */
+    const char *short_options;          /* getopt's string, without SF_TOOL_SHORT_OPTIONS */
+    const struct option *long_options;  /* with SF_TOOL_LONG_OPTIONS, ending {0, 0, 0, 0} */
+    void (*usage)(FILE *fp);
+    enum sf_err (*option)(void *opts, int code, const char *arg);
+    void (*check)(void *opts, int n_operands, char **operands); /* may be NULL: no operands allowed */
+    int (*run)(void *opts);
+    int openmp; /* 1: sf_tool_openmp_passive first */
+};
+int sf_tool_main(const struct sf_tool_desc *tool, void *opts, int argc, char **argv);
+/* During option() or check(): report the current sf_err message as one
+ * problem (when e != SF_OK) and go on; returns e. */
+enum sf_err sf_tool_problem(enum sf_err e);
+/* The problems reported so far (check() can skip what needs valid options). */
+int sf_tool_problems(void);
+
+/* Call first in main() (sf_tool_main does). */
 void sf_tool_init(const char *program, int argc, char **argv);
 /* A tool that threads calls this first in main(), before sf_tool_init:
  * libgomp reads OMP_WAIT_POLICY when it loads, so unless the user set a

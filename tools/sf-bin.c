@@ -95,124 +95,123 @@ static void fmt_num(char *buf, size_t n, double v)
     else snprintf(buf, n, "-");
 }
 
-int main(int argc, char **argv)
-{
-    sf_tool_init("sf-bin", argc, argv);
-    enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_DT, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT,
-           O_ERRORS, O_UNTIL };
-    static const struct option longopts[] = {
-        {"block-width", required_argument, 0, 'w'},
-        {"blocks", required_argument, 0, 'n'},
-        {"skip", required_argument, 0, 's'},
-        {"skip-strain", required_argument, 0, 'S'},
-        {"until-strain", required_argument, 0, O_UNTIL},
-        {"output", required_argument, 0, 'o'},
-        {"h5", required_argument, 0, O_H5},
-        {"scene", required_argument, 0, O_SCENE},
-        {"viscosity", required_argument, 0, O_VISC},
-        {"drag-radius", required_argument, 0, O_DRAG},
-        {"centreline", required_argument, 0, O_CENTRE},
-        {"batches", required_argument, 0, O_BATCHES},
-        {"dt", required_argument, 0, O_DT},
-        {"assign", required_argument, 0, O_ASSIGN},
-        {"kernel", required_argument, 0, O_KERNEL},
-        {"kernel-width", required_argument, 0, O_KWIDTH},
-        {"velocity-weight", required_argument, 0, O_VWEIGHT},
-        {"errors", required_argument, 0, O_ERRORS},
-        SF_TOOL_LONG_OPTIONS,
-        {0, 0, 0, 0}};
+enum { O_H5 = 0x2001, O_SCENE, O_VISC, O_DRAG, O_CENTRE, O_BATCHES, O_DT, O_ASSIGN, O_KERNEL, O_KWIDTH, O_VWEIGHT,
+       O_ERRORS, O_UNTIL };
+static const struct option longopts[] = {
+    {"block-width", required_argument, 0, 'w'},
+    {"blocks", required_argument, 0, 'n'},
+    {"skip", required_argument, 0, 's'},
+    {"skip-strain", required_argument, 0, 'S'},
+    {"until-strain", required_argument, 0, O_UNTIL},
+    {"output", required_argument, 0, 'o'},
+    {"h5", required_argument, 0, O_H5},
+    {"scene", required_argument, 0, O_SCENE},
+    {"viscosity", required_argument, 0, O_VISC},
+    {"drag-radius", required_argument, 0, O_DRAG},
+    {"centreline", required_argument, 0, O_CENTRE},
+    {"batches", required_argument, 0, O_BATCHES},
+    {"dt", required_argument, 0, O_DT},
+    {"assign", required_argument, 0, O_ASSIGN},
+    {"kernel", required_argument, 0, O_KERNEL},
+    {"kernel-width", required_argument, 0, O_KWIDTH},
+    {"velocity-weight", required_argument, 0, O_VWEIGHT},
+    {"errors", required_argument, 0, O_ERRORS},
+    SF_TOOL_LONG_OPTIONS,
+    {0, 0, 0, 0}};
+
+struct options {
     struct sf_bin_config cfg;
-    sf_bin_config_defaults(&cfg);
-    const char *output = NULL, *h5 = NULL, *scene_path = NULL;
-    long skip = 0, batches = 32;
-    double skip_strain = 0, until_strain = HUGE_VAL, lammps_dt = 0;
-    int bad = 0, c, kernel_given = 0, batches_given = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "w:n:s:S:o:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
-        int finished;
-        if (sf_tool_common_option(c, &finished)) {
-            if (finished) {
-                if (c == SF_OPT_HELP) usage(stdout);
-                return sf_tool_exit_stdout();
-            }
-            continue;
-        }
-        enum sf_err pe = SF_OK;
-        switch (c) {
-        case 'w': pe = sf_parse_positive(optarg, "--block-width", &cfg.block_width); break;
-        case 'n': pe = sf_parse_long(optarg, 1, SF_BIN_MAX_BLOCKS, "--blocks", &cfg.n_blocks); break;
-        case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &skip); break;
-        case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &skip_strain); break;
-        case O_UNTIL: pe = sf_parse_positive(optarg, "--until-strain", &until_strain); break;
-        case 'o': output = optarg; break;
-        case O_H5: h5 = optarg; break;
-        case O_SCENE: scene_path = optarg; break;
-        case O_DT: pe = sf_parse_positive(optarg, "--dt", &lammps_dt); if (!pe) sf_lammps_set_timestep(lammps_dt); break;
-        case O_VISC: pe = sf_parse_positive(optarg, "--viscosity", &cfg.viscosity); break;
-        case O_DRAG:
-            if (!strcmp(optarg, "own")) cfg.drag_small = 0;
-            else if (!strcmp(optarg, "small")) cfg.drag_small = 1;
-            else pe = sf_err_set(SF_ERR_USAGE, "--drag-radius: expected own or small, got '%s'", optarg);
-            break;
-        case O_CENTRE: pe = sf_parse_double(optarg, -HUGE_VAL, HUGE_VAL, "--centreline", &cfg.centreline); break;
-        case O_BATCHES:
-            pe = sf_parse_long(optarg, 4, 1000000, "--batches", &batches);
-            if (!pe && batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
-            batches_given = 1;
-            break;
-        case O_ASSIGN:
-            if (!strcmp(optarg, "centre") || !strcmp(optarg, "paper")) cfg.assign = SF_BIN_ASSIGN_CENTRE;
-            else if (!strcmp(optarg, "volume")) cfg.assign = SF_BIN_ASSIGN_VOLUME;
-            else if (!strcmp(optarg, "kernel")) cfg.assign = SF_BIN_ASSIGN_KERNEL;
-            else pe = sf_err_set(SF_ERR_USAGE, "--assign: expected centre, paper, volume or kernel, got '%s'", optarg);
-            break;
-        case O_KERNEL:
-            kernel_given = 1;
-            if (!strcmp(optarg, "lucy")) cfg.kernel = SF_BIN_KERNEL_LUCY;
-            else if (!strcmp(optarg, "gauss")) cfg.kernel = SF_BIN_KERNEL_GAUSS;
-            else pe = sf_err_set(SF_ERR_USAGE, "--kernel: expected lucy or gauss, got '%s'", optarg);
-            break;
-        case O_KWIDTH:
-            kernel_given = 1;
-            pe = sf_parse_positive(optarg, "--kernel-width", &cfg.kernel_width);
-            break;
-        case O_VWEIGHT:
-            if (!strcmp(optarg, "number")) cfg.velocity_weight = SF_BIN_WEIGHT_NUMBER;
-            else if (!strcmp(optarg, "volume")) cfg.velocity_weight = SF_BIN_WEIGHT_VOLUME;
-            else pe = sf_err_set(SF_ERR_USAGE, "--velocity-weight: expected number or volume, got '%s'", optarg);
-            break;
-        case O_ERRORS:
-            if (!strcmp(optarg, "auto")) cfg.errors = SF_BIN_ERRORS_AUTO;
-            else if (!strcmp(optarg, "realizations")) cfg.errors = SF_BIN_ERRORS_REALIZATIONS;
-            else if (!strcmp(optarg, "blocking")) cfg.errors = SF_BIN_ERRORS_BLOCKING;
-            else if (!strcmp(optarg, "batch")) cfg.errors = SF_BIN_ERRORS_BATCH;
-            else pe = sf_err_set(SF_ERR_USAGE, "--errors: expected auto, realizations, blocking or batch, got '%s'", optarg);
-            break;
-        default:
-            sf_tool_option_error(c, argv, longopts);
-            bad = 1;
-            break;
-        }
-        if (pe) { sf_log_fail(pe); bad = 1; }
+    const char *output, *h5, *scene_path;
+    long skip, batches;
+    double skip_strain, until_strain, lammps_dt; /* [strain], [strain], [time] */
+    int kernel_given, batches_given;
+    int n_inputs;
+    char **inputs;
+};
+
+static enum sf_err option(void *opts, int c, const char *optarg)
+{
+    struct options *o = opts;
+    struct sf_bin_config *cfg = &o->cfg;
+    enum sf_err pe = SF_OK;
+    switch (c) {
+    case 'w': pe = sf_parse_positive(optarg, "--block-width", &cfg->block_width); break;
+    case 'n': pe = sf_parse_long(optarg, 1, SF_BIN_MAX_BLOCKS, "--blocks", &cfg->n_blocks); break;
+    case 's': pe = sf_parse_long(optarg, 0, 1000000000L, "--skip", &o->skip); break;
+    case 'S': pe = sf_parse_double(optarg, 0, HUGE_VAL, "--skip-strain", &o->skip_strain); break;
+    case O_UNTIL: pe = sf_parse_positive(optarg, "--until-strain", &o->until_strain); break;
+    case 'o': o->output = optarg; break;
+    case O_H5: o->h5 = optarg; break;
+    case O_SCENE: o->scene_path = optarg; break;
+    case O_DT: pe = sf_parse_positive(optarg, "--dt", &o->lammps_dt); if (!pe) sf_lammps_set_timestep(o->lammps_dt); break;
+    case O_VISC: pe = sf_parse_positive(optarg, "--viscosity", &cfg->viscosity); break;
+    case O_DRAG:
+        if (!strcmp(optarg, "own")) cfg->drag_small = 0;
+        else if (!strcmp(optarg, "small")) cfg->drag_small = 1;
+        else pe = sf_err_set(SF_ERR_USAGE, "--drag-radius: expected own or small, got '%s'", optarg);
+        break;
+    case O_CENTRE: pe = sf_parse_double(optarg, -HUGE_VAL, HUGE_VAL, "--centreline", &cfg->centreline); break;
+    case O_BATCHES:
+        pe = sf_parse_long(optarg, 4, 1000000, "--batches", &o->batches);
+        if (!pe && o->batches % 2) pe = sf_err_set(SF_ERR_USAGE, "--batches: expected an even number, got '%s'", optarg);
+        o->batches_given = 1;
+        break;
+    case O_ASSIGN:
+        if (!strcmp(optarg, "centre") || !strcmp(optarg, "paper")) cfg->assign = SF_BIN_ASSIGN_CENTRE;
+        else if (!strcmp(optarg, "volume")) cfg->assign = SF_BIN_ASSIGN_VOLUME;
+        else if (!strcmp(optarg, "kernel")) cfg->assign = SF_BIN_ASSIGN_KERNEL;
+        else pe = sf_err_set(SF_ERR_USAGE, "--assign: expected centre, paper, volume or kernel, got '%s'", optarg);
+        break;
+    case O_KERNEL:
+        o->kernel_given = 1;
+        if (!strcmp(optarg, "lucy")) cfg->kernel = SF_BIN_KERNEL_LUCY;
+        else if (!strcmp(optarg, "gauss")) cfg->kernel = SF_BIN_KERNEL_GAUSS;
+        else pe = sf_err_set(SF_ERR_USAGE, "--kernel: expected lucy or gauss, got '%s'", optarg);
+        break;
+    case O_KWIDTH:
+        o->kernel_given = 1;
+        pe = sf_parse_positive(optarg, "--kernel-width", &cfg->kernel_width);
+        break;
+    case O_VWEIGHT:
+        if (!strcmp(optarg, "number")) cfg->velocity_weight = SF_BIN_WEIGHT_NUMBER;
+        else if (!strcmp(optarg, "volume")) cfg->velocity_weight = SF_BIN_WEIGHT_VOLUME;
+        else pe = sf_err_set(SF_ERR_USAGE, "--velocity-weight: expected number or volume, got '%s'", optarg);
+        break;
+    case O_ERRORS:
+        if (!strcmp(optarg, "auto")) cfg->errors = SF_BIN_ERRORS_AUTO;
+        else if (!strcmp(optarg, "realizations")) cfg->errors = SF_BIN_ERRORS_REALIZATIONS;
+        else if (!strcmp(optarg, "blocking")) cfg->errors = SF_BIN_ERRORS_BLOCKING;
+        else if (!strcmp(optarg, "batch")) cfg->errors = SF_BIN_ERRORS_BATCH;
+        else pe = sf_err_set(SF_ERR_USAGE, "--errors: expected auto, realizations, blocking or batch, got '%s'", optarg);
+        break;
     }
-    if (kernel_given && cfg.assign != SF_BIN_ASSIGN_KERNEL) {
-        sf_log_error("--kernel, --kernel-width: only with --assign kernel");
-        bad = 1;
-    }
+    return pe;
+}
+
+static void check(void *opts, int n_operands, char **operands)
+{
+    struct options *o = opts;
+    struct sf_bin_config *cfg = &o->cfg;
+    if (o->kernel_given && cfg->assign != SF_BIN_ASSIGN_KERNEL)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--kernel, --kernel-width: only with --assign kernel"));
     /* --batches alone asks for batch means, as it did when they were the default */
-    if (batches_given && cfg.errors == SF_BIN_ERRORS_AUTO) cfg.errors = SF_BIN_ERRORS_BATCH;
-    if (batches_given && cfg.errors != SF_BIN_ERRORS_BATCH) {
-        sf_log_error("--batches: only with --errors batch");
-        bad = 1;
-    }
-    if (cfg.errors == SF_BIN_ERRORS_REALIZATIONS && argc - optind < 2) {
-        sf_log_error("--errors realizations: needs two or more input files, got %d", argc - optind);
-        bad = 1;
-    }
-    if (bad) {
-        fprintf(stderr, "Try 'sf-bin --help'.\n");
-        return 2;
-    }
+    if (o->batches_given && cfg->errors == SF_BIN_ERRORS_AUTO) cfg->errors = SF_BIN_ERRORS_BATCH;
+    if (o->batches_given && cfg->errors != SF_BIN_ERRORS_BATCH)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--batches: only with --errors batch"));
+    if (cfg->errors == SF_BIN_ERRORS_REALIZATIONS && n_operands < 2)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--errors realizations: needs two or more input files, got %d",
+                                   n_operands));
+    o->n_inputs = n_operands;
+    o->inputs = operands;
+}
+
+static int run(void *opts)
+{
+    struct options *o = opts;
+    struct sf_bin_config cfg = o->cfg;
+    const char *output = o->output, *h5 = o->h5, *scene_path = o->scene_path;
+    long skip = o->skip, batches = o->batches;
+    double skip_strain = o->skip_strain, until_strain = o->until_strain, lammps_dt = o->lammps_dt;
     cfg.max_batches = (int)batches;
     char *scene_text = NULL;
     if (scene_path) {
@@ -236,10 +235,10 @@ int main(int argc, char **argv)
     }
     sf_tool_catch_signals();
 
-    int n_inputs = argc - optind;
-    sf_tool_progress_upstream(n_inputs ? argv[optind] : NULL);
+    int n_inputs = o->n_inputs;
+    sf_tool_progress_upstream(n_inputs ? o->inputs[0] : NULL);
     const char *stdin_name = "-";
-    const char **inputs = n_inputs ? (const char **)(argv + optind) : &stdin_name;
+    const char **inputs = n_inputs ? (const char **)o->inputs : &stdin_name;
     if (!n_inputs) n_inputs = 1;
 
     struct sf_bin *bin = NULL;
@@ -364,4 +363,12 @@ int main(int argc, char **argv)
     }
     if (interrupted) return 130;
     return sf_tool_exit_stdout();
+}
+
+int main(int argc, char **argv)
+{
+    static const struct sf_tool_desc tool = {"sf-bin", "w:n:s:S:o:", longopts, usage, option, check, run, 0};
+    struct options o = {.batches = 32, .until_strain = HUGE_VAL};
+    sf_bin_config_defaults(&o.cfg);
+    return sf_tool_main(&tool, &o, argc, argv);
 }

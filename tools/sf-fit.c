@@ -99,19 +99,12 @@ struct options {
     enum boot_unit boot_unit;
     uint64_t seed;
     int sigma_bootstrap;
+    int fit_given, objective_given; /* --fit, --objective seen */
     char **inputs;
     int n_inputs;
 };
 
 static const char *const use_names[] = {"all", "homogeneous", "inhomogeneous"};
-
-static void note(enum sf_err e, int *n_errors)
-{
-    if (e) {
-        sf_log_error("%s", sf_err_message());
-        (*n_errors)++;
-    }
-}
 
 /* (relation, parameter) of a law parameter name, or -1 */
 static int find_rel_param(const char *name, int *rel, int *k)
@@ -123,14 +116,14 @@ static int find_rel_param(const char *name, int *rel, int *k)
 }
 
 /* apply fn to each comma-separated item; counts errors */
-static void each_item(const char *list, const char *what, int *n_errors,
-                      int (*fn)(const char *item, struct options *o), struct options *o)
+static void each_item(const char *list, const char *what, int (*fn)(const char *item, struct options *o),
+                      struct options *o)
 {
     char buf[256];
-    if (strlen(list) >= sizeof buf) { sf_log_error("%s: list too long", what); (*n_errors)++; return; }
+    if (strlen(list) >= sizeof buf) { sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: list too long", what)); return; }
     strcpy(buf, list);
     for (char *save = NULL, *t = strtok_r(buf, ",", &save); t; t = strtok_r(NULL, ",", &save))
-        if (fn(t, o)) { (*n_errors)++; }
+        fn(t, o); /* each bad item is a problem of its own */
 }
 
 static int add_fit(const char *item, struct options *o)
@@ -142,7 +135,7 @@ static int add_fit(const char *item, struct options *o)
     }
     for (int r = 0; r < SF_FIT_N_RELATIONS; r++)
         if (!strcmp(item, sf_fit_relation_name(r))) { o->fit[r] = 1; return 0; }
-    sf_log_error("--fit: expected 1, 2, 3, mu_power, mu_J, phi_power, Theta_power, hom or none, got '%s'", item);
+    sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--fit: expected 1, 2, 3, mu_power, mu_J, phi_power, Theta_power, hom or none, got '%s'", item));
     return 1;
 }
 
@@ -164,7 +157,7 @@ static int add_free(const char *item, struct options *o)
             else if (!find_rel_param(item, &r, &k)) o->fo.free_param[r][k] = 1;
             return 0;
         }
-    sf_log_error("--free: expected a, b, n1, n2, J_switch, p, q or zeta, got '%s'", item);
+    sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--free: expected a, b, n1, n2, J_switch, p, q or zeta, got '%s'", item));
     return 1;
 }
 
@@ -179,7 +172,7 @@ static int add_fix(const char *item, struct options *o)
             o->co.free_param[law_index(item)] = 0;
             return 0;
         }
-    sf_log_error("--fix: expected alpha, phi_J, beta, vartheta, epsilon, phi_m, zeta or lambda, got '%s'", item);
+    sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--fix: expected alpha, phi_J, beta, vartheta, epsilon, phi_m, zeta or lambda, got '%s'", item));
     return 1;
 }
 
@@ -189,31 +182,32 @@ static void cat_list(char *dst, size_t cap, const char *item)
     if (l + strlen(item) + 2 < cap) snprintf(dst + l, cap - l, "%s%s", l ? "," : "", item);
 }
 
-static int parse(int argc, char **argv, struct options *o)
+static const struct option longopts[] = {
+    {"output", required_argument, 0, 'o'},
+    {"collapse", required_argument, 0, 'c'},
+    {"law", required_argument, 0, OPT_LAW},
+    {"fit", required_argument, 0, 'f'},
+    {"free", required_argument, 0, OPT_FREE},
+    {"fix", required_argument, 0, OPT_FIX},
+    {"set", required_argument, 0, OPT_SET},
+    {"continuous", no_argument, 0, OPT_CONTINUOUS},
+    {"mu", required_argument, 0, OPT_MU},
+    {"use", required_argument, 0, OPT_USE},
+    {"shear-snr", required_argument, 0, OPT_SHEAR_SNR},
+    {"unweighted", no_argument, 0, OPT_UNWEIGHTED},
+    {"scale-covariance", no_argument, 0, OPT_SCALE},
+    {"bootstrap", required_argument, 0, 'b'},
+    {"bootstrap-unit", required_argument, 0, OPT_BOOT_UNIT},
+    {"seed", required_argument, 0, 's'},
+    {"sigma", required_argument, 0, OPT_SIGMA},
+    {"objective", required_argument, 0, OPT_OBJECTIVE},
+    {"error-floor", required_argument, 0, OPT_ERROR_FLOOR},
+    {"phi-floor", required_argument, 0, OPT_PHI_FLOOR},
+    SF_TOOL_LONG_OPTIONS,
+    {0, 0, 0, 0}};
+
+static void set_defaults(struct options *o)
 {
-    static const struct option longs[] = {
-        {"output", required_argument, 0, 'o'},
-        {"collapse", required_argument, 0, 'c'},
-        {"law", required_argument, 0, OPT_LAW},
-        {"fit", required_argument, 0, 'f'},
-        {"free", required_argument, 0, OPT_FREE},
-        {"fix", required_argument, 0, OPT_FIX},
-        {"set", required_argument, 0, OPT_SET},
-        {"continuous", no_argument, 0, OPT_CONTINUOUS},
-        {"mu", required_argument, 0, OPT_MU},
-        {"use", required_argument, 0, OPT_USE},
-        {"shear-snr", required_argument, 0, OPT_SHEAR_SNR},
-        {"unweighted", no_argument, 0, OPT_UNWEIGHTED},
-        {"scale-covariance", no_argument, 0, OPT_SCALE},
-        {"bootstrap", required_argument, 0, 'b'},
-        {"bootstrap-unit", required_argument, 0, OPT_BOOT_UNIT},
-        {"seed", required_argument, 0, 's'},
-        {"sigma", required_argument, 0, OPT_SIGMA},
-        {"objective", required_argument, 0, OPT_OBJECTIVE},
-        {"error-floor", required_argument, 0, OPT_ERROR_FLOOR},
-        {"phi-floor", required_argument, 0, OPT_PHI_FLOOR},
-        SF_TOOL_LONG_OPTIONS,
-        {0, 0, 0, 0}};
     memset(o, 0, sizeof *o);
     sf_fit_options_default(&o->fo);
     sf_fit_closure_options_default(&o->co);
@@ -222,132 +216,123 @@ static int parse(int argc, char **argv, struct options *o)
     o->mu_column = "mu";
     o->shear_snr = 1.0;
     o->seed = 1;
-    int default_fit = 1, n_errors = 0, finished = 0, objective_given = 0, opt;
-    opterr = 0;
-    while ((opt = getopt_long(argc, argv, ":o:c:f:b:s:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
-        if (sf_tool_common_option(opt, &finished)) {
-            if (finished) {
-                if (opt == SF_OPT_HELP) usage(stdout);
-                return -1;
-            }
-            continue;
+}
+
+static enum sf_err option(void *opts, int opt, const char *optarg)
+{
+    struct options *o = opts;
+    switch (opt) {
+    case 'o': o->output = optarg; break;
+    case 'c': o->collapse = optarg; break;
+    case OPT_LAW:
+        if (!strcmp(optarg, "paper")) o->law_paper = 1;
+        else {
+            o->law_file = optarg;
+            sf_tool_problem(sf_tool_check_choice_file("--law", optarg, "paper or a law file (man sf-law.5)"));
         }
-        switch (opt) {
-        case 'o': o->output = optarg; break;
-        case 'c': o->collapse = optarg; break;
-        case OPT_LAW:
-            if (!strcmp(optarg, "paper")) o->law_paper = 1;
-            else {
-                o->law_file = optarg;
-                note(sf_tool_check_choice_file("--law", optarg, "paper or a law file (man sf-law.5)"), &n_errors);
-            }
-            break;
-        case 'f':
-            if (default_fit) { memset(o->fit, 0, sizeof o->fit); default_fit = 0; }
-            each_item(optarg, "--fit", &n_errors, add_fit, o);
-            cat_list(o->fit_text, sizeof o->fit_text, optarg);
-            break;
-        case OPT_FREE:
-            each_item(optarg, "--free", &n_errors, add_free, o);
-            cat_list(o->free_text, sizeof o->free_text, optarg);
-            break;
-        case OPT_FIX:
-            each_item(optarg, "--fix", &n_errors, add_fix, o);
-            cat_list(o->fix_text, sizeof o->fix_text, optarg);
-            break;
-        case OPT_SET: {
-            const char *eq = strchr(optarg, '=');
-            char name[64];
-            int idx = -1;
-            if (eq && (size_t)(eq - optarg) < sizeof name) {
-                memcpy(name, optarg, (size_t)(eq - optarg));
-                name[eq - optarg] = '\0';
-                for (int i = 0; i < SF_LAW_N_PARAMS; i++)
-                    if (!strcmp(name, sf_law_param_name(i))) idx = i;
-            }
-            if (idx < 0) {
-                sf_log_error("--set: expected NAME=VALUE with NAME a law parameter (alpha, phi_J, beta, vartheta, a, b, "
-                             "n1, n2, J_switch, epsilon, phi_m, zeta, lambda, p, q), got '%s'", optarg);
-                n_errors++;
-                break;
-            }
-            double v;
-            enum sf_err e = idx == SF_LAW_J_SWITCH || idx == SF_LAW_ALPHA || idx == SF_LAW_BETA || idx == SF_LAW_VARTHETA
-                                ? sf_parse_positive(eq + 1, "--set", &v)
-                                : sf_parse_double(eq + 1, -HUGE_VAL, HUGE_VAL, "--set", &v);
-            note(e, &n_errors);
-            if (!e) { o->set_value[idx] = v; o->set_given[idx] = 1; }
+        break;
+    case 'f':
+        if (!o->fit_given) { memset(o->fit, 0, sizeof o->fit); o->fit_given = 1; }
+        each_item(optarg, "--fit", add_fit, o);
+        cat_list(o->fit_text, sizeof o->fit_text, optarg);
+        break;
+    case OPT_FREE:
+        each_item(optarg, "--free", add_free, o);
+        cat_list(o->free_text, sizeof o->free_text, optarg);
+        break;
+    case OPT_FIX:
+        each_item(optarg, "--fix", add_fix, o);
+        cat_list(o->fix_text, sizeof o->fix_text, optarg);
+        break;
+    case OPT_SET: {
+        const char *eq = strchr(optarg, '=');
+        char name[64];
+        int idx = -1;
+        if (eq && (size_t)(eq - optarg) < sizeof name) {
+            memcpy(name, optarg, (size_t)(eq - optarg));
+            name[eq - optarg] = '\0';
+            for (int i = 0; i < SF_LAW_N_PARAMS; i++)
+                if (!strcmp(name, sf_law_param_name(i))) idx = i;
+        }
+        if (idx < 0) {
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--set: expected NAME=VALUE with NAME a law parameter (alpha, phi_J, beta, vartheta, a, b, "
+                         "n1, n2, J_switch, epsilon, phi_m, zeta, lambda, p, q), got '%s'", optarg));
             break;
         }
-        case OPT_CONTINUOUS: o->fo.continuous = 1; break;
-        case OPT_MU:
-            if (strcmp(optarg, "mu") && strcmp(optarg, "mu_inv")) {
-                sf_log_error("--mu: expected mu or mu_inv, got '%s'", optarg);
-                n_errors++;
-            } else o->mu_column = optarg;
-            break;
-        case OPT_USE: {
-            int k = -1;
-            for (int i = 0; i < 3; i++) if (!strcmp(optarg, use_names[i])) k = i;
-            if (k < 0) { sf_log_error("--use: expected all, homogeneous or inhomogeneous, got '%s'", optarg); n_errors++; }
-            else o->use = (enum use_kind)k;
-            break;
-        }
-        case OPT_SHEAR_SNR: note(sf_parse_double(optarg, 0, 1e6, "--shear-snr", &o->shear_snr), &n_errors); break;
-        case OPT_UNWEIGHTED: o->fo.unit_weights = 1; break;
-        case OPT_SCALE: o->fo.scale_covariance = 1; break;
-        case 'b': note(sf_parse_long(optarg, 0, 1000000, "--bootstrap", &o->n_boot), &n_errors); break;
-        case OPT_BOOT_UNIT:
-            if (!strcmp(optarg, "auto")) o->boot_unit = BOOT_AUTO;
-            else if (!strcmp(optarg, "realization")) o->boot_unit = BOOT_REALIZATION;
-            else if (!strcmp(optarg, "block")) o->boot_unit = BOOT_BLOCK;
-            else { sf_log_error("--bootstrap-unit: expected auto, realization or block, got '%s'", optarg); n_errors++; }
-            break;
-        case 's': note(sf_parse_u64(optarg, "--seed", &o->seed), &n_errors); break;
-        case OPT_SIGMA:
-            if (!strcmp(optarg, "jacobian")) o->sigma_bootstrap = 0;
-            else if (!strcmp(optarg, "bootstrap")) o->sigma_bootstrap = 1;
-            else { sf_log_error("--sigma: expected jacobian or bootstrap, got '%s'", optarg); n_errors++; }
-            break;
-        case OPT_OBJECTIVE:
-            objective_given = 1;
-            if (!strcmp(optarg, "closure")) o->objective = OBJ_CLOSURE;
-            else if (!strcmp(optarg, "relations")) o->objective = OBJ_RELATIONS;
-            else { sf_log_error("--objective: expected closure or relations, got '%s'", optarg); n_errors++; }
-            break;
-        case OPT_ERROR_FLOOR: note(sf_parse_double(optarg, 0, 10, "--error-floor", &o->co.rel_floor), &n_errors); break;
-        case OPT_PHI_FLOOR: note(sf_parse_double(optarg, 0, 1, "--phi-floor", &o->phi_floor), &n_errors); break;
-        default:
-            sf_tool_option_error(opt, argv, longs);
-            n_errors++;
-            break;
-        }
+        double v;
+        enum sf_err e = idx == SF_LAW_J_SWITCH || idx == SF_LAW_ALPHA || idx == SF_LAW_BETA || idx == SF_LAW_VARTHETA
+                            ? sf_parse_positive(eq + 1, "--set", &v)
+                            : sf_parse_double(eq + 1, -HUGE_VAL, HUGE_VAL, "--set", &v);
+        sf_tool_problem(e);
+        if (!e) { o->set_value[idx] = v; o->set_given[idx] = 1; }
+        break;
     }
-    if (default_fit) {
+    case OPT_CONTINUOUS: o->fo.continuous = 1; break;
+    case OPT_MU:
+        if (strcmp(optarg, "mu") && strcmp(optarg, "mu_inv")) {
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--mu: expected mu or mu_inv, got '%s'", optarg));
+        } else o->mu_column = optarg;
+        break;
+    case OPT_USE: {
+        int k = -1;
+        for (int i = 0; i < 3; i++) if (!strcmp(optarg, use_names[i])) k = i;
+        if (k < 0) sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--use: expected all, homogeneous or inhomogeneous, got '%s'", optarg));
+        else o->use = (enum use_kind)k;
+        break;
+    }
+    case OPT_SHEAR_SNR: sf_tool_problem(sf_parse_double(optarg, 0, 1e6, "--shear-snr", &o->shear_snr)); break;
+    case OPT_UNWEIGHTED: o->fo.unit_weights = 1; break;
+    case OPT_SCALE: o->fo.scale_covariance = 1; break;
+    case 'b': sf_tool_problem(sf_parse_long(optarg, 0, 1000000, "--bootstrap", &o->n_boot)); break;
+    case OPT_BOOT_UNIT:
+        if (!strcmp(optarg, "auto")) o->boot_unit = BOOT_AUTO;
+        else if (!strcmp(optarg, "realization")) o->boot_unit = BOOT_REALIZATION;
+        else if (!strcmp(optarg, "block")) o->boot_unit = BOOT_BLOCK;
+        else sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--bootstrap-unit: expected auto, realization or block, got '%s'", optarg));
+        break;
+    case 's': sf_tool_problem(sf_parse_u64(optarg, "--seed", &o->seed)); break;
+    case OPT_SIGMA:
+        if (!strcmp(optarg, "jacobian")) o->sigma_bootstrap = 0;
+        else if (!strcmp(optarg, "bootstrap")) o->sigma_bootstrap = 1;
+        else sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--sigma: expected jacobian or bootstrap, got '%s'", optarg));
+        break;
+    case OPT_OBJECTIVE:
+        o->objective_given = 1;
+        if (!strcmp(optarg, "closure")) o->objective = OBJ_CLOSURE;
+        else if (!strcmp(optarg, "relations")) o->objective = OBJ_RELATIONS;
+        else sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--objective: expected closure or relations, got '%s'", optarg));
+        break;
+    case OPT_ERROR_FLOOR: sf_tool_problem(sf_parse_double(optarg, 0, 10, "--error-floor", &o->co.rel_floor)); break;
+    case OPT_PHI_FLOOR: sf_tool_problem(sf_parse_double(optarg, 0, 1, "--phi-floor", &o->phi_floor)); break;
+    }
+    return SF_OK;
+}
+
+static void check(void *opts, int n_operands, char **operands)
+{
+    struct options *o = opts;
+    if (!o->fit_given) {
         o->fit[SF_FIT_REL1] = o->fit[SF_FIT_REL2] = o->fit[SF_FIT_REL3] = 1;
         for (int r = SF_FIT_MU_POWER; r < SF_FIT_N_RELATIONS; r++) o->fit[r] = 2;
         strcpy(o->fit_text, "1,2,3,hom");
     }
     if (o->fo.continuous && o->fo.free_J_switch) {
-        sf_log_error("--free J_switch: not with --continuous (the branches then meet where they cross)");
-        n_errors++;
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--free J_switch: not with --continuous (the branches then meet where they cross)"));
     }
     if (o->objective == OBJ_CLOSURE) {
         /* the closure is a function of the three relations: all of them; by
          * default the objective is the closure only when they are all fitted */
         int all3 = o->fit[SF_FIT_REL1] && o->fit[SF_FIT_REL2] && o->fit[SF_FIT_REL3];
-        if (!all3 && !objective_given) o->objective = OBJ_RELATIONS;
+        if (!all3 && !o->objective_given) o->objective = OBJ_RELATIONS;
         else if (!all3) {
-            sf_log_error("--objective closure: fits the law's three relations together; --fit must include 1, 2 and 3 "
-                         "(or give --objective relations)");
-            n_errors++;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--objective closure: fits the law's three relations together; --fit must include 1, 2 and 3 "
+                         "(or give --objective relations)"));
         }
     }
     o->co.continuous = o->fo.continuous;
     o->co.max_iterations = o->fo.max_iterations;
     if (o->sigma_bootstrap && o->n_boot < 2) {
-        sf_log_error("--sigma bootstrap: needs --bootstrap N with N >= 2");
-        n_errors++;
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--sigma bootstrap: needs --bootstrap N with N >= 2"));
     }
     /* starting values from --set */
     for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
@@ -357,13 +342,10 @@ static int parse(int argc, char **argv, struct options *o)
         if (i == SF_LAW_J_SWITCH) o->fo.J_switch = o->set_value[i];
         else if (!find_rel_param(sf_law_param_name(i), &r, &k)) o->fo.start[r][k] = o->set_value[i];
     }
-    if (n_errors) {
-        fprintf(stderr, "%s: %d problem%s; try 'sf-fit --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
-        return 2;
-    }
-    o->inputs = argv + optind;
-    o->n_inputs = argc - optind;
-    return 0;
+    if ((o->law_paper || o->law_file) && n_operands)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: unexpected operand (--law reads no table)", operands[0]));
+    o->inputs = operands;
+    o->n_inputs = n_operands;
 }
 
 /* ---- reading the tables ---- */
@@ -984,22 +966,14 @@ static void report(const struct fitted *f, enum sf_fit_relation rel)
     sf_log_info("%s", line);
 }
 
-int main(int argc, char **argv)
+static int run(void *opts)
 {
-    sf_tool_init("sf-fit", argc, argv);
-    struct options o;
-    int status = parse(argc, argv, &o);
-    if (status < 0) return sf_io_close_stdout() ? sf_log_fail(SF_ERR_IO) : 0;
-    if (status) return status;
+    struct options o = *(const struct options *)opts;
 
     struct sf_law law;
     sf_law_paper(&law);
     enum sf_err e = SF_OK;
     if (o.law_paper || o.law_file) {
-        if (o.n_inputs) {
-            sf_log_error("%s: unexpected operand (--law reads no table)", o.inputs[0]);
-            return 2;
-        }
         if (o.law_file) {
             sf_law_free(&law);
             e = sf_law_read(o.law_file, &law);
@@ -1155,4 +1129,12 @@ out:
     free(hom_set.b);
     sf_law_free(&law);
     return e ? sf_log_fail(e) : 0;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct sf_tool_desc tool = {"sf-fit", "o:c:f:b:s:", longopts, usage, option, check, run, 0};
+    struct options o;
+    set_defaults(&o);
+    return sf_tool_main(&tool, &o, argc, argv);
 }

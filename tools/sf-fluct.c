@@ -29,65 +29,61 @@ static void usage(FILE *fp)
             SF_TOOL_COMMON_HELP);
 }
 
-int main(int argc, char **argv)
+struct options {
+    struct sf_fluct_options fluct;
+    const char *output, *input; /* NULL: stdout, stdin */
+    int flags;                  /* SF_SINK_* */
+};
+
+static const struct option longopts[] = {
+    {"epsilon", required_argument, 0, 'e'},
+    {"exclude-self", no_argument, 0, 'x'},
+    {"include-self", no_argument, 0, 'I'},
+    {"components", required_argument, 0, 'c'},
+    {"output", required_argument, 0, 'o'},
+    {"gzip", no_argument, 0, 'z'},
+    {"dt", required_argument, 0, 'T'},
+    SF_TOOL_LONG_OPTIONS,
+    {0, 0, 0, 0}};
+
+static enum sf_err option(void *opts, int c, const char *arg)
 {
-    sf_tool_init("sf-fluct", argc, argv);
-    static const struct option longopts[] = {
-        {"epsilon", required_argument, 0, 'e'},
-        {"exclude-self", no_argument, 0, 'x'},
-        {"include-self", no_argument, 0, 'I'},
-        {"components", required_argument, 0, 'c'},
-        {"output", required_argument, 0, 'o'},
-        {"gzip", no_argument, 0, 'z'},
-        {"dt", required_argument, 0, 'T'},
-        SF_TOOL_LONG_OPTIONS,
-        {0, 0, 0, 0}};
-    struct sf_fluct_options opt = {0.1, 1, 1};
-    const char *output = NULL;
-    int flags = 0, bad = 0, c;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "e:xc:o:z" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
-        int finished;
-        if (sf_tool_common_option(c, &finished)) {
-            if (finished) {
-                if (c == SF_OPT_HELP) usage(stdout);
-                return sf_tool_exit_stdout();
-            }
-            continue;
-        }
-        long n;
-        switch (c) {
-        case 'e':
-            if (sf_parse_positive(optarg, "--epsilon", &opt.epsilon)) { sf_log_fail(SF_ERR_USAGE); bad = 1; }
-            break;
-        case 'x': opt.include_self = 0; break;
-        case 'I': opt.include_self = 1; break;
-        case 'c':
-            if (sf_parse_long(optarg, 1, 3, "--components", &n) || (n != 1 && n != 3)) {
-                sf_log_error("--components: expected 1 or 3, got '%s'", optarg);
-                bad = 1;
-            } else opt.n_components = (int)n;
-            break;
-        case 'o': output = optarg; break;
-        case 'z': flags |= SF_SINK_GZIP; break;
-        case 'T': {
-            double dt;
-            if (sf_parse_positive(optarg, "--dt", &dt)) { sf_log_fail(SF_ERR_USAGE); bad = 1; }
-            else sf_lammps_set_timestep(dt);
-            break;
-        }
-        default:
-            sf_tool_option_error(c, argv, longopts);
-            bad = 1;
-            break;
-        }
+    struct options *o = opts;
+    long n;
+    double dt;
+    switch (c) {
+    case 'e': return sf_parse_positive(arg, "--epsilon", &o->fluct.epsilon);
+    case 'x': o->fluct.include_self = 0; return SF_OK;
+    case 'I': o->fluct.include_self = 1; return SF_OK;
+    case 'c':
+        if (sf_parse_long(arg, 1, 3, "--components", &n) || (n != 1 && n != 3))
+            return sf_err_set(SF_ERR_USAGE, "--components: expected 1 or 3, got '%s'", arg);
+        o->fluct.n_components = (int)n;
+        return SF_OK;
+    case 'o': o->output = arg; return SF_OK;
+    case 'z': o->flags |= SF_SINK_GZIP; return SF_OK;
+    case 'T': {
+        enum sf_err e = sf_parse_positive(arg, "--dt", &dt);
+        if (!e) sf_lammps_set_timestep(dt);
+        return e;
     }
-    if (argc - optind > 1) { sf_log_error("%s: only one input file", argv[optind + 1]); bad = 1; }
-    if (bad) {
-        fprintf(stderr, "Try 'sf-fluct --help'.\n");
-        return 2;
     }
-    const char *input = optind < argc ? argv[optind] : NULL;
+    return SF_OK;
+}
+
+static void check(void *opts, int n_operands, char **operands)
+{
+    struct options *o = opts;
+    if (n_operands > 1) sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: only one input file", operands[1]));
+    o->input = n_operands ? operands[0] : NULL;
+}
+
+static int run(void *opts)
+{
+    const struct options *o = opts;
+    const char *input = o->input, *output = o->output;
+    const struct sf_fluct_options opt = o->fluct;
+    int flags = o->flags;
     sf_tool_catch_signals();
     sf_tool_progress_upstream(input);
 
@@ -147,4 +143,11 @@ int main(int argc, char **argv)
                    opt.include_self ? "included" : "excluded", frames ? sum_n / (double)frames : 0.0);
     if (interrupted) return 130;
     return sf_tool_exit_stdout();
+}
+
+int main(int argc, char **argv)
+{
+    static const struct sf_tool_desc tool = {"sf-fluct", "e:xc:o:z", longopts, usage, option, check, run, 0};
+    struct options o = {.fluct = {0.1, 1, 1}};
+    return sf_tool_main(&tool, &o, argc, argv);
 }

@@ -100,15 +100,6 @@ struct options {
     int gzip;
 };
 
-/* Report the current sf_err message and count it. */
-static void note(enum sf_err e, int *n_errors)
-{
-    if (e) {
-        sf_log_error("%s", sf_err_message());
-        (*n_errors)++;
-    }
-}
-
 static enum sf_err parse_box(const char *text, double box[3])
 {
     char buf[256];
@@ -134,140 +125,104 @@ static enum sf_err parse_box(const char *text, double box[3])
     return SF_OK;
 }
 
-/* Parse every option, reporting all problems; returns 0 ok, 2 usage, -1
- * finished (--help / --version). */
-static int parse(int argc, char **argv, struct options *o)
+static const struct option longopts[] = {
+    {"box", required_argument, 0, 'b'},
+    {"phi", required_argument, 0, 'p'},
+    {"count", required_argument, 0, 'n'},
+    {"ratio", required_argument, 0, 'r'},
+    {"large-fraction", required_argument, 0, 'f'},
+    {"seed", required_argument, 0, 's'},
+    {"max-overlap", required_argument, 0, OPT_MAX_OVERLAP},
+    {"phi-start", required_argument, 0, OPT_PHI_START},
+    {"growth-step", required_argument, 0, OPT_GROWTH_STEP},
+    {"max-steps", required_argument, 0, OPT_MAX_STEPS},
+    {"flow", required_argument, 0, OPT_FLOW},
+    {"shear-rate", required_argument, 0, OPT_SHEAR_RATE},
+    {"amplitude", required_argument, 0, OPT_AMPLITUDE},
+    {"modes", required_argument, 0, OPT_MODES},
+    {"output", required_argument, 0, 'o'},
+    {"gzip", no_argument, 0, 'z'},
+    SF_TOOL_LONG_OPTIONS,
+    {0, 0, 0, 0}};
+
+static enum sf_err option(void *opts, int opt, const char *optarg)
 {
-    static const struct option longs[] = {
-        {"box", required_argument, 0, 'b'},
-        {"phi", required_argument, 0, 'p'},
-        {"count", required_argument, 0, 'n'},
-        {"ratio", required_argument, 0, 'r'},
-        {"large-fraction", required_argument, 0, 'f'},
-        {"seed", required_argument, 0, 's'},
-        {"max-overlap", required_argument, 0, OPT_MAX_OVERLAP},
-        {"phi-start", required_argument, 0, OPT_PHI_START},
-        {"growth-step", required_argument, 0, OPT_GROWTH_STEP},
-        {"max-steps", required_argument, 0, OPT_MAX_STEPS},
-        {"flow", required_argument, 0, OPT_FLOW},
-        {"shear-rate", required_argument, 0, OPT_SHEAR_RATE},
-        {"amplitude", required_argument, 0, OPT_AMPLITUDE},
-        {"modes", required_argument, 0, OPT_MODES},
-        {"output", required_argument, 0, 'o'},
-        {"gzip", no_argument, 0, 'z'},
-        SF_TOOL_LONG_OPTIONS,
-        {0, 0, 0, 0}};
-    memset(o, 0, sizeof *o);
-    sf_pack_defaults(&o->pack);
-    int n_errors = 0, finished = 0, opt;
+    struct options *o = opts;
     char names[256];
     double x;
-    opterr = 0;
-    while ((opt = getopt_long(argc, argv, ":b:p:n:r:f:s:o:z" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
-        if (sf_tool_common_option(opt, &finished)) {
-            if (finished) {
-                if (opt == SF_OPT_HELP) usage(stdout);
-                return -1;
-            }
-            continue;
-        }
-        switch (opt) {
-        case 'b': note(parse_box(optarg, o->pack.box), &n_errors); o->have_box = 1; break;
-        case 'p': {
-            enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi", &x);
-            if (!e && !(x > 0 && x < PHI_LIMIT))
-                e = sf_err_set(SF_ERR_USAGE, "--phi: expected a volume fraction in (0, %g), got '%s'", PHI_LIMIT, optarg);
-            note(e, &n_errors);
-            if (!e) { o->pack.phi = x; o->have_phi = 1; }
-            break;
-        }
-        case 'n': note(sf_parse_long(optarg, 1, 100000000, "--count", &o->count), &n_errors); break;
-        case 'r': note(sf_parse_double(optarg, 1, 100, "--ratio", &o->pack.ratio), &n_errors); break;
-        case 'f': note(sf_parse_double(optarg, 0, 1, "--large-fraction", &o->pack.large_fraction), &n_errors); break;
-        case 's': note(sf_parse_u64(optarg, "--seed", &o->pack.seed), &n_errors); break;
-        case OPT_MAX_OVERLAP: note(sf_parse_positive(optarg, "--max-overlap", &o->pack.max_overlap), &n_errors); break;
-        case OPT_PHI_START: {
-            enum sf_err e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi-start", &x);
-            if (!e && !(x > 0 && x < PHI_LIMIT))
-                e = sf_err_set(SF_ERR_USAGE, "--phi-start: expected a volume fraction in (0, %g), got '%s'", PHI_LIMIT, optarg);
-            note(e, &n_errors);
-            if (!e) o->pack.phi_start = x;
-            break;
-        }
-        case OPT_GROWTH_STEP: note(sf_parse_double(optarg, 1e-6, 1, "--growth-step", &o->pack.growth_step), &n_errors); break;
-        case OPT_MAX_STEPS: note(sf_parse_long(optarg, 1, 1000000000, "--max-steps", &o->pack.max_steps), &n_errors); break;
-        case OPT_FLOW: {
-            const struct sf_flow_desc *d = sf_flow_find(optarg);
-            if (!d || !startable(d)) {
-                sf_log_error("--flow: expected %s, got '%s'", sf_flow_names(names, sizeof names, startable, " or "), optarg);
-                n_errors++;
-            } else {
-                o->flow_name = optarg;
-            }
-            break;
-        }
-        case OPT_SHEAR_RATE:
-            note(sf_parse_double(optarg, -INFINITY, INFINITY, "--shear-rate", &o->shear_rate), &n_errors);
-            o->have_shear_rate = 1;
-            break;
-        case OPT_AMPLITUDE:
-            note(sf_parse_double(optarg, -INFINITY, INFINITY, "--amplitude", &o->amplitude), &n_errors);
-            o->have_amplitude = 1;
-            break;
-        case OPT_MODES: {
-            struct sf_harmonic h[SF_MAX_HARMONICS];
-            int nh;
-            note(sf_parse_harmonics(optarg, "--modes", h, &nh), &n_errors);
-            o->modes = optarg;
-            break;
-        }
-        case 'o': o->output = optarg; break;
-        case 'z': o->gzip = 1; break;
-        default:
-            sf_tool_option_error(opt, argv, longs);
-            n_errors++;
-            break;
-        }
+    enum sf_err e = SF_OK;
+    switch (opt) {
+    case 'b': o->have_box = 1; return parse_box(optarg, o->pack.box);
+    case 'p':
+        e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi", &x);
+        if (!e && !(x > 0 && x < PHI_LIMIT))
+            e = sf_err_set(SF_ERR_USAGE, "--phi: expected a volume fraction in (0, %g), got '%s'", PHI_LIMIT, optarg);
+        if (!e) { o->pack.phi = x; o->have_phi = 1; }
+        return e;
+    case 'n': return sf_parse_long(optarg, 1, 100000000, "--count", &o->count);
+    case 'r': return sf_parse_double(optarg, 1, 100, "--ratio", &o->pack.ratio);
+    case 'f': return sf_parse_double(optarg, 0, 1, "--large-fraction", &o->pack.large_fraction);
+    case 's': return sf_parse_u64(optarg, "--seed", &o->pack.seed);
+    case OPT_MAX_OVERLAP: return sf_parse_positive(optarg, "--max-overlap", &o->pack.max_overlap);
+    case OPT_PHI_START:
+        e = sf_parse_double(optarg, -INFINITY, INFINITY, "--phi-start", &x);
+        if (!e && !(x > 0 && x < PHI_LIMIT))
+            e = sf_err_set(SF_ERR_USAGE, "--phi-start: expected a volume fraction in (0, %g), got '%s'", PHI_LIMIT, optarg);
+        if (!e) o->pack.phi_start = x;
+        return e;
+    case OPT_GROWTH_STEP: return sf_parse_double(optarg, 1e-6, 1, "--growth-step", &o->pack.growth_step);
+    case OPT_MAX_STEPS: return sf_parse_long(optarg, 1, 1000000000, "--max-steps", &o->pack.max_steps);
+    case OPT_FLOW: {
+        const struct sf_flow_desc *d = sf_flow_find(optarg);
+        if (!d || !startable(d))
+            return sf_err_set(SF_ERR_USAGE, "--flow: expected %s, got '%s'",
+                              sf_flow_names(names, sizeof names, startable, " or "), optarg);
+        o->flow_name = optarg;
+        return SF_OK;
     }
-    if (optind < argc) {
-        sf_log_error("%s: unexpected operand (sf-init reads no input)", argv[optind]);
-        n_errors++;
+    case OPT_SHEAR_RATE:
+        o->have_shear_rate = 1;
+        return sf_parse_double(optarg, -INFINITY, INFINITY, "--shear-rate", &o->shear_rate);
+    case OPT_AMPLITUDE:
+        o->have_amplitude = 1;
+        return sf_parse_double(optarg, -INFINITY, INFINITY, "--amplitude", &o->amplitude);
+    case OPT_MODES: {
+        struct sf_harmonic h[SF_MAX_HARMONICS];
+        int nh;
+        o->modes = optarg;
+        return sf_parse_harmonics(optarg, "--modes", h, &nh);
     }
-    /* flow consistency */
+    case 'o': o->output = optarg; return SF_OK;
+    case 'z': o->gzip = 1; return SF_OK;
+    }
+    return SF_OK;
+}
+
+/* the flow's options, then (when all is well) the geometry */
+static void check(void *opts, int n_operands, char **operands)
+{
+    struct options *o = opts;
+    char names[256];
+    if (n_operands)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: unexpected operand (sf-init reads no input)", operands[0]));
     if (!o->flow_name) o->flow_name = o->have_shear_rate ? "shear" : "rest";
     const struct sf_flow_desc *flow = sf_flow_find(o->flow_name);
     int shear = takes_shear_rate(flow), wave = takes_amplitude(flow), harmonics = takes_modes(flow);
-    if (o->have_shear_rate && !shear) {
-        sf_log_error("--shear-rate: only for --flow %s, not --flow %s",
-                     sf_flow_names(names, sizeof names, takes_shear_rate, " or "), o->flow_name);
-        n_errors++;
-    }
-    if (shear && !o->have_shear_rate) {
-        sf_log_error("--flow: %s needs --shear-rate", o->flow_name);
-        n_errors++;
-    }
-    if (o->have_amplitude && !wave) {
-        sf_log_error("--amplitude: only for --flow %s, not --flow %s",
-                     sf_flow_names(names, sizeof names, takes_amplitude, " or "), o->flow_name);
-        n_errors++;
-    }
-    if (wave && !o->have_amplitude) {
-        sf_log_error("--flow: %s needs --amplitude", o->flow_name);
-        n_errors++;
-    }
-    if (harmonics && !o->modes) {
-        sf_log_error("--flow: %s needs --modes", o->flow_name);
-        n_errors++;
-    }
-    if (!harmonics && o->modes) {
-        sf_log_error("--modes: only for --flow %s, not --flow %s", sf_flow_names(names, sizeof names, takes_modes, " or "),
-                     o->flow_name);
-        n_errors++;
-    }
-    if (n_errors) {
-        fprintf(stderr, "%s: %d problem%s; try 'sf-init --help'\n", sf_log_program(), n_errors, n_errors == 1 ? "" : "s");
-        return 2;
-    }
+    if (o->have_shear_rate && !shear)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--shear-rate: only for --flow %s, not --flow %s",
+                                   sf_flow_names(names, sizeof names, takes_shear_rate, " or "), o->flow_name));
+    if (shear && !o->have_shear_rate)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--flow: %s needs --shear-rate", o->flow_name));
+    if (o->have_amplitude && !wave)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--amplitude: only for --flow %s, not --flow %s",
+                                   sf_flow_names(names, sizeof names, takes_amplitude, " or "), o->flow_name));
+    if (wave && !o->have_amplitude)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--flow: %s needs --amplitude", o->flow_name));
+    if (harmonics && !o->modes) sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--flow: %s needs --modes", o->flow_name));
+    if (!harmonics && o->modes)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--modes: only for --flow %s, not --flow %s",
+                                   sf_flow_names(names, sizeof names, takes_modes, " or "), o->flow_name));
+    if (sf_tool_problems()) return;
     /* geometry: -n scales the box (aspect kept) to give phi, the default phi
      * too; only -n with --box and no --phi keeps the box, and phi follows */
     struct sf_pack_params *p = &o->pack;
@@ -281,17 +236,17 @@ static int parse(int argc, char **argv, struct options *o)
         }
         p->phi = sf_pack_phi(n, n_large, p->ratio, V);
         if (!(p->phi < PHI_LIMIT)) {
-            sf_log_error("--count: %ld particles give volume fraction %.6g in this box, expected below %g", o->count, p->phi,
-                         PHI_LIMIT);
-            return 2;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--count: %ld particles give volume fraction %.6g in this box, "
+                                       "expected below %g", o->count, p->phi, PHI_LIMIT));
+            return;
         }
     }
     for (int d = 0; d < 3; d++)
         if (!(p->box[d] >= 4 * p->ratio)) {
-            sf_log_error("--box: edge %c = %g a is below twice the largest diameter (%g a)", "xyz"[d], p->box[d], 4 * p->ratio);
-            return 2;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--box: edge %c = %g a is below twice the largest diameter (%g a)",
+                                       "xyz"[d], p->box[d], 4 * p->ratio));
+            return;
         }
-    return 0;
 }
 
 struct progress_ctx { double start; };
@@ -361,14 +316,10 @@ static void set_velocities(struct sf_frame *f, const struct options *o)
     }
 }
 
-int main(int argc, char **argv)
+static int run(void *opts)
 {
-    sf_tool_openmp_passive(argv);
-    sf_tool_init("sf-init", argc, argv);
-    struct options o;
-    int status = parse(argc, argv, &o);
-    if (status < 0) return sf_io_close_stdout() ? sf_log_fail(SF_ERR_IO) : 0;
-    if (status) return status;
+    const struct options *op = opts;
+    const struct options o = *op;
 #ifdef _OPENMP
     omp_set_num_threads(sf_tool_threads(0));
 #endif
@@ -388,7 +339,7 @@ int main(int argc, char **argv)
         set_velocities(&f, &o);
         e = set_metadata(&f, &o, &r);
     }
-    if (!e) e = sf_frame_history_command(&f, argc, argv);
+    if (!e) e = sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
     if (!e) e = sf_sink_write(sink, &f);
     if (e) {
         sf_sink_abort(sink);
@@ -406,4 +357,13 @@ int main(int argc, char **argv)
     }
     sf_frame_free(&f);
     return e ? sf_log_fail(e) : 0;
+}
+
+int main(int argc, char **argv)
+{
+    static const struct sf_tool_desc tool = {"sf-init", "b:p:n:r:f:s:o:z", longopts, usage, option, check, run, 1};
+    struct options o;
+    memset(&o, 0, sizeof o);
+    sf_pack_defaults(&o.pack);
+    return sf_tool_main(&tool, &o, argc, argv);
 }

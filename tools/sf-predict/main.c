@@ -225,13 +225,12 @@ void law_sampler_free(struct law_sampler *ls)
 
 /* --model-error phi=X,J=Y,mu=Z: one sigma of the law's discrepancy, absolute
  * in phi, in ln J and ln mu (each optional; >= 0) */
-static int parse_model_error(const char *arg, double out[3])
+static enum sf_err parse_model_error(const char *arg, double out[3])
 {
     static const char *names[3] = {"phi", "J", "mu"};
     char buf[256];
     if (strlen(arg) >= sizeof buf) {
-        fprintf(stderr, PROG ": error: --model-error: '%s' is too long\n", arg);
-        return 1;
+        return sf_err_set(SF_ERR_USAGE, "--model-error: '%s' is too long", arg);
     }
     strcpy(buf, arg);
     out[0] = out[1] = out[2] = 0;
@@ -244,15 +243,12 @@ static int parse_model_error(const char *arg, double out[3])
                 if (!strcmp(t, names[i])) k = i;
         }
         if (k < 0) {
-            fprintf(stderr, PROG ": error: --model-error: expected phi=X, J=Y or mu=Z (comma-separated), got '%s'\n", t);
-            return 1;
+            return sf_err_set(SF_ERR_USAGE, "--model-error: expected phi=X, J=Y or mu=Z (comma-separated), got '%s'", t);
         }
-        if (sf_parse_double(eq + 1, 0, 10, "--model-error", &out[k])) {
-            fprintf(stderr, PROG ": error: %s\n", sf_err_message());
-            return 1;
-        }
+        enum sf_err e = sf_parse_double(eq + 1, 0, 10, "--model-error", &out[k]);
+        if (e) return e;
     }
-    return 0;
+    return SF_OK;
 }
 
 /* the model error added to the bands in quadrature: absolute in phi, in
@@ -334,168 +330,139 @@ char *history_line(void)
 
 /* ---- options ------------------------------------------------------------------- */
 
-static enum sf_err parse_args(int argc, char **argv, struct opts *o)
+enum { O_CENTRING = 0x2000, O_PHILO, O_PHIHI, O_MASSTOL, O_MAXIT, O_NOCONT, O_LSQ, O_BANDS, O_SEED,
+       O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON, O_CFORM,
+       O_BAND_LEVEL, O_MODEL_ERR };
+static const struct option longopts[] = {
+    {"law", required_argument, 0, 'l'},         {"forcing", required_argument, 0, 'f'},
+    {"Ly", required_argument, 0, 'L'},          {"phi", required_argument, 0, 'p'},
+    {"block-width", required_argument, 0, 'w'}, {"centring", required_argument, 0, O_CENTRING},
+    {"drag", required_argument, 0, 'd'},        {"closure", required_argument, 0, 'c'},
+    {"solver", required_argument, 0, 's'},      {"phi-lo", required_argument, 0, O_PHILO},
+    {"phi-hi", required_argument, 0, O_PHIHI},  {"tolerance", required_argument, 0, 't'},
+    {"mass-tolerance", required_argument, 0, O_MASSTOL},
+    {"max-iter", required_argument, 0, O_MAXIT}, {"no-continuation", no_argument, 0, O_NOCONT},
+    {"least-squares", no_argument, 0, O_LSQ},   {"bands", required_argument, 0, O_BANDS},
+    {"band-level", required_argument, 0, O_BAND_LEVEL}, {"model-error", required_argument, 0, O_MODEL_ERR},
+    {"seed", required_argument, 0, O_SEED},     {"compare", required_argument, 0, O_COMPARE},
+    {"derive-forcing", required_argument, 0, O_DERIVE},
+    {"formulation", required_argument, 0, O_FORMULATION}, {"domain", required_argument, 0, O_DOMAIN},
+    {"starts", required_argument, 0, O_STARTS}, {"all-solutions", required_argument, 0, O_ALL},
+    {"conditioning", no_argument, 0, O_COND},   {"comparison", required_argument, 0, O_COMPARISON},
+    {"closure-form", required_argument, 0, O_CFORM},
+    {"output", required_argument, 0, 'o'},      SF_TOOL_LONG_OPTIONS,
+    {0, 0, 0, 0}};
+
+static enum sf_err option(void *opts, int c, const char *optarg)
 {
-    enum { O_CENTRING = 0x2000, O_PHILO, O_PHIHI, O_MASSTOL, O_MAXIT, O_NOCONT, O_LSQ, O_BANDS, O_SEED,
-           O_COMPARE, O_DERIVE, O_FORMULATION, O_DOMAIN, O_STARTS, O_ALL, O_COND, O_COMPARISON, O_CFORM,
-           O_BAND_LEVEL, O_MODEL_ERR };
-    static const struct option longs[] = {
-        {"law", required_argument, 0, 'l'},         {"forcing", required_argument, 0, 'f'},
-        {"Ly", required_argument, 0, 'L'},          {"phi", required_argument, 0, 'p'},
-        {"block-width", required_argument, 0, 'w'}, {"centring", required_argument, 0, O_CENTRING},
-        {"drag", required_argument, 0, 'd'},        {"closure", required_argument, 0, 'c'},
-        {"solver", required_argument, 0, 's'},      {"phi-lo", required_argument, 0, O_PHILO},
-        {"phi-hi", required_argument, 0, O_PHIHI},  {"tolerance", required_argument, 0, 't'},
-        {"mass-tolerance", required_argument, 0, O_MASSTOL},
-        {"max-iter", required_argument, 0, O_MAXIT}, {"no-continuation", no_argument, 0, O_NOCONT},
-        {"least-squares", no_argument, 0, O_LSQ},   {"bands", required_argument, 0, O_BANDS},
-        {"band-level", required_argument, 0, O_BAND_LEVEL}, {"model-error", required_argument, 0, O_MODEL_ERR},
-        {"seed", required_argument, 0, O_SEED},     {"compare", required_argument, 0, O_COMPARE},
-        {"derive-forcing", required_argument, 0, O_DERIVE},
-        {"formulation", required_argument, 0, O_FORMULATION}, {"domain", required_argument, 0, O_DOMAIN},
-        {"starts", required_argument, 0, O_STARTS}, {"all-solutions", required_argument, 0, O_ALL},
-        {"conditioning", no_argument, 0, O_COND},   {"comparison", required_argument, 0, O_COMPARISON},
-        {"closure-form", required_argument, 0, O_CFORM},
-        {"output", required_argument, 0, 'o'},      SF_TOOL_LONG_OPTIONS,
-        {0, 0, 0, 0}};
-    int bad = 0, c, fin, have_tol = 0;
+    struct opts *o = opts;
+    enum sf_err e = SF_OK;
     long lv;
-    enum sf_err e;
-#define NUM(call)                                                                                        \
-    do {                                                                                                 \
-        if ((e = (call))) {                                                                              \
-            fprintf(stderr, PROG ": error: %s\n", sf_err_message());                                    \
-            bad = 1;                                                                                     \
-        }                                                                                                \
-    } while (0)
-#define CHOICE(opt, ...) fprintf(stderr, PROG ": error: " opt ": expected " __VA_ARGS__), bad = 1
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "l:f:L:p:w:d:c:s:t:o:" SF_TOOL_SHORT_OPTIONS, longs, NULL)) != -1) {
-        if (sf_tool_common_option(c, &fin)) {
-            if (fin) {
-                if (c == SF_OPT_HELP) usage(stdout);
-                exit(sf_tool_exit_stdout());
-            }
-            continue;
-        }
-        switch (c) {
-        case 'l': o->law = optarg; break;
-        case 'f': o->forcing = optarg; o->have_forcing = 1; break;
-        case 'L': NUM(sf_parse_positive(optarg, "--Ly", &o->Ly)); o->have_Ly = 1; break;
-        case 'p': NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi", &o->phibar)); o->have_phi = 1; break;
-        case 'w': NUM(sf_parse_positive(optarg, "--block-width", &o->dy)); o->have_dy = 1; break;
-        case O_CENTRING:
-            if (!strcmp(optarg, "half")) o->centring = PR_CENTRE_HALF;
-            else if (!strcmp(optarg, "integer")) o->centring = PR_CENTRE_INTEGER;
-            else CHOICE("--centring", "half or integer, got '%s'\n", optarg);
-            break;
-        case 'd':
-            o->drag_name = optarg;
-            o->have_drag = 1;
-            if (!strcmp(optarg, "literal")) o->drag = 1.0;
-            else if (!strcmp(optarg, "bidisperse")) o->drag = 1.2 / 1.872; /* <a> a^2/<a^3>, radii 1, 1.4 */
-            else NUM(sf_parse_positive(optarg, "--drag", &o->drag));
-            break;
-        case 'c':
-            if (!strcmp(optarg, "paper")) o->closure = 0;
-            else if (!strcmp(optarg, "continuous")) o->closure = 1;
-            else if (!strcmp(optarg, "law")) o->closure = -1;
-            else CHOICE("--closure", "paper, continuous or law, got '%s'\n", optarg);
-            break;
-        case 's':
-            if (!strcmp(optarg, "fv")) o->solver = 0;
-            else if (!strcmp(optarg, "lorentzian")) o->solver = 1;
-            else CHOICE("--solver", "fv or lorentzian, got '%s'\n", optarg);
-            break;
-        case O_FORMULATION:
-            if (!strcmp(optarg, "flow")) o->formulation = FORM_FLOW;
-            else if (!strcmp(optarg, "paper")) o->formulation = FORM_PAPER;
-            else CHOICE("--formulation", "flow or paper, got '%s'\n", optarg);
-            break;
-        case O_CFORM:
-            if (!strcmp(optarg, "relations")) o->hom_form = 0;
-            else if (!strcmp(optarg, "homogeneous")) o->hom_form = 1;
-            else CHOICE("--closure-form", "relations or homogeneous, got '%s'\n", optarg);
-            break;
-        case O_DOMAIN:
-            if (!strcmp(optarg, "full")) o->quarter = 0;
-            else if (!strcmp(optarg, "quarter")) o->quarter = 1;
-            else CHOICE("--domain", "full or quarter, got '%s'\n", optarg);
-            break;
-        case O_PHILO: NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi-lo", &o->phi_lo)); o->have_phi_lo = 1; break;
-        case O_PHIHI: NUM(sf_parse_double(optarg, 0.0, 1.0, "--phi-hi", &o->phi_hi)); o->have_phi_hi = 1; break;
-        case 't': NUM(sf_parse_positive(optarg, "--tolerance", &o->tol)); have_tol = 1; break;
-        case O_MASSTOL: NUM(sf_parse_positive(optarg, "--mass-tolerance", &o->mass_tol)); break;
-        case O_MAXIT: NUM(sf_parse_long(optarg, 1, 1000000, "--max-iter", &lv)); o->max_iter = (int)lv; break;
-        case O_STARTS: NUM(sf_parse_long(optarg, 1, 5, "--starts", &lv)); o->starts = (int)lv; break;
-        case O_NOCONT: o->continuation = 0; break;
-        case O_LSQ: o->least_squares = 1; break;
-        case O_COND: o->conditioning = 1; break;
-        case O_BANDS: NUM(sf_parse_long(optarg, 2, 100000, "--bands", &lv)); o->bands = (int)lv; break;
-        case O_SEED: NUM(sf_parse_long(optarg, 0, 4294967295L, "--seed", &lv)); o->seed = (unsigned long)lv; break;
-        case O_BAND_LEVEL:
-            NUM(sf_parse_double(optarg, 1e-6, 1 - 1e-6, "--band-level", &o->band_level));
-            break;
-        case O_MODEL_ERR:
-            if (parse_model_error(optarg, o->model_err)) bad = 1;
-            else o->have_model_err = 1;
-            break;
-        case O_COMPARE: o->compare = optarg; break;
-        case O_COMPARISON: o->comparison = optarg; break;
-        case O_DERIVE: o->derive = optarg; break;
-        case O_ALL: o->all_solutions = optarg; break;
-        case 'o': o->output = optarg; break;
-        default:
-            sf_tool_option_error(c, argv, longs);
-            bad = 1;
-            break;
-        }
+    switch (c) {
+    case 'l': o->law = optarg; break;
+    case 'f': o->forcing = optarg; o->have_forcing = 1; break;
+    case 'L': e = sf_parse_positive(optarg, "--Ly", &o->Ly); o->have_Ly = 1; break;
+    case 'p': e = sf_parse_double(optarg, 0.0, 1.0, "--phi", &o->phibar); o->have_phi = 1; break;
+    case 'w': e = sf_parse_positive(optarg, "--block-width", &o->dy); o->have_dy = 1; break;
+    case O_CENTRING:
+        if (!strcmp(optarg, "half")) o->centring = PR_CENTRE_HALF;
+        else if (!strcmp(optarg, "integer")) o->centring = PR_CENTRE_INTEGER;
+        else e = sf_err_set(SF_ERR_USAGE, "--centring: expected half or integer, got '%s'", optarg);
+        break;
+    case 'd':
+        o->drag_name = optarg;
+        o->have_drag = 1;
+        if (!strcmp(optarg, "literal")) o->drag = 1.0;
+        else if (!strcmp(optarg, "bidisperse")) o->drag = 1.2 / 1.872; /* <a> a^2/<a^3>, radii 1, 1.4 */
+        else e = sf_parse_positive(optarg, "--drag", &o->drag);
+        break;
+    case 'c':
+        if (!strcmp(optarg, "paper")) o->closure = 0;
+        else if (!strcmp(optarg, "continuous")) o->closure = 1;
+        else if (!strcmp(optarg, "law")) o->closure = -1;
+        else e = sf_err_set(SF_ERR_USAGE, "--closure: expected paper, continuous or law, got '%s'", optarg);
+        break;
+    case 's':
+        if (!strcmp(optarg, "fv")) o->solver = 0;
+        else if (!strcmp(optarg, "lorentzian")) o->solver = 1;
+        else e = sf_err_set(SF_ERR_USAGE, "--solver: expected fv or lorentzian, got '%s'", optarg);
+        break;
+    case O_FORMULATION:
+        if (!strcmp(optarg, "flow")) o->formulation = FORM_FLOW;
+        else if (!strcmp(optarg, "paper")) o->formulation = FORM_PAPER;
+        else e = sf_err_set(SF_ERR_USAGE, "--formulation: expected flow or paper, got '%s'", optarg);
+        break;
+    case O_CFORM:
+        if (!strcmp(optarg, "relations")) o->hom_form = 0;
+        else if (!strcmp(optarg, "homogeneous")) o->hom_form = 1;
+        else e = sf_err_set(SF_ERR_USAGE, "--closure-form: expected relations or homogeneous, got '%s'", optarg);
+        break;
+    case O_DOMAIN:
+        if (!strcmp(optarg, "full")) o->quarter = 0;
+        else if (!strcmp(optarg, "quarter")) o->quarter = 1;
+        else e = sf_err_set(SF_ERR_USAGE, "--domain: expected full or quarter, got '%s'", optarg);
+        break;
+    case O_PHILO: e = sf_parse_double(optarg, 0.0, 1.0, "--phi-lo", &o->phi_lo); o->have_phi_lo = 1; break;
+    case O_PHIHI: e = sf_parse_double(optarg, 0.0, 1.0, "--phi-hi", &o->phi_hi); o->have_phi_hi = 1; break;
+    case 't': e = sf_parse_positive(optarg, "--tolerance", &o->tol); o->have_tol = 1; break;
+    case O_MASSTOL: e = sf_parse_positive(optarg, "--mass-tolerance", &o->mass_tol); break;
+    case O_MAXIT: e = sf_parse_long(optarg, 1, 1000000, "--max-iter", &lv); o->max_iter = (int)lv; break;
+    case O_STARTS: e = sf_parse_long(optarg, 1, 5, "--starts", &lv); o->starts = (int)lv; break;
+    case O_NOCONT: o->continuation = 0; break;
+    case O_LSQ: o->least_squares = 1; break;
+    case O_COND: o->conditioning = 1; break;
+    case O_BANDS: e = sf_parse_long(optarg, 2, 100000, "--bands", &lv); o->bands = (int)lv; break;
+    case O_SEED: e = sf_parse_long(optarg, 0, 4294967295L, "--seed", &lv); o->seed = (unsigned long)lv; break;
+    case O_BAND_LEVEL:
+        e = sf_parse_double(optarg, 1e-6, 1 - 1e-6, "--band-level", &o->band_level);
+        break;
+    case O_MODEL_ERR:
+        e = parse_model_error(optarg, o->model_err);
+        if (!e) o->have_model_err = 1;
+        break;
+    case O_COMPARE: o->compare = optarg; break;
+    case O_COMPARISON: o->comparison = optarg; break;
+    case O_DERIVE: o->derive = optarg; break;
+    case O_ALL: o->all_solutions = optarg; break;
+    case 'o': o->output = optarg; break;
     }
-#undef NUM
-#undef CHOICE
-    if (optind < argc) {
-        fprintf(stderr, PROG ": error: %s: unexpected operand\n", argv[optind]);
-        bad = 1;
-    }
-    if (!have_tol) o->tol = 1e-9;
+    return e;
+}
+
+static void check(void *opts, int n_operands, char **operands)
+{
+    struct opts *o = opts;
+    if (n_operands) sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: unexpected operand", operands[0]));
+    if (!o->have_tol) o->tol = 1e-9;
     if (o->formulation == FORM_PAPER) {
         if (!o->have_phi_lo) o->phi_lo = 0.47;
         if (!o->have_phi_hi) o->phi_hi = 0.6104;
         if (!(o->phi_lo < o->phi_hi)) {
-            fprintf(stderr, PROG ": error: --phi-lo: %g must be below --phi-hi %g\n", o->phi_lo, o->phi_hi);
-            bad = 1;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--phi-lo: %g must be below --phi-hi %g", o->phi_lo, o->phi_hi));
         } else if (!o->derive && !o->compare && !(o->phibar > o->phi_lo && o->phibar < o->phi_hi)) {
-            fprintf(stderr, PROG ": error: --phi: %g is not inside (--phi-lo, --phi-hi) = (%g, %g)\n", o->phibar,
-                    o->phi_lo, o->phi_hi);
-            bad = 1;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--phi: %g is not inside (--phi-lo, --phi-hi) = (%g, %g)", o->phibar,
+                    o->phi_lo, o->phi_hi));
         }
         if (o->quarter) {
-            fprintf(stderr, PROG ": error: --domain quarter: only with --formulation flow\n");
-            bad = 1;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--domain quarter: only with --formulation flow"));
         }
         if (o->hom_form) {
-            fprintf(stderr, PROG ": error: --closure-form homogeneous: only with --formulation flow\n");
-            bad = 1;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--closure-form homogeneous: only with --formulation flow"));
         }
     } else {
         if (o->derive) {
-            fprintf(stderr, PROG ": error: --derive-forcing: only with --formulation paper\n");
-            bad = 1;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--derive-forcing: only with --formulation paper"));
         }
         if (o->have_phi_lo && o->have_phi_hi && !(o->phi_lo < o->phi_hi)) {
-            fprintf(stderr, PROG ": error: --phi-lo: %g must be below --phi-hi %g\n", o->phi_lo, o->phi_hi);
-            bad = 1;
+            sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--phi-lo: %g must be below --phi-hi %g", o->phi_lo, o->phi_hi));
         }
     }
     if (o->comparison && !o->compare) {
-        fprintf(stderr, PROG ": error: --comparison: needs --compare\n");
-        bad = 1;
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--comparison: needs --compare"));
     }
     if (o->compare && o->centring == PR_CENTRE_INTEGER) {
-        fprintf(stderr, PROG ": error: --compare: needs the block centres of sf-bin, (k+1/2) width (--centring half)\n");
-        bad = 1;
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--compare: needs the block centres of sf-bin, (k+1/2) width (--centring half)"));
     }
-    return bad ? SF_ERR_USAGE : SF_OK;
 }
 
 /* sin | sin3 | N:A[:P],... | a table file (two columns y u) */
@@ -791,17 +758,10 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
     return sf_table_out_commit(&out);
 }
 
-int main(int argc, char **argv)
+static int run(void *opts)
 {
-    sf_tool_init(PROG, argc, argv);
+    struct opts o = *(struct opts *)opts;
     gsl_set_error_handler_off();
-    struct opts o = {.law = "paper", .forcing = "sin", .Ly = 100, .phibar = 0.55, .dy = 1, .drag = 1.2 / 1.872,
-                     .drag_name = "bidisperse", .mass_tol = 1e-10, .closure = -1, .max_iter = 500, .continuation = 1, .seed = 1, .band_level = 0.68268949213708585,
-                     .starts = 3, .conditioning = -1};
-    if (parse_args(argc, argv, &o)) {
-        fprintf(stderr, "usage: " PROG " [options] (see --help)\n");
-        return 2;
-    }
     sf_tool_catch_signals();
     struct sf_law law;
     sf_law_init(&law);
@@ -886,4 +846,13 @@ int main(int argc, char **argv)
     if (o.compare) sf_profile_free(&prof);
     sf_law_free(&law);
     return sf_tool_exit_stdout();
+}
+
+int main(int argc, char **argv)
+{
+    static const struct sf_tool_desc tool = {PROG, "l:f:L:p:w:d:c:s:t:o:", longopts, usage, option, check, run, 0};
+    struct opts o = {.law = "paper", .forcing = "sin", .Ly = 100, .phibar = 0.55, .dy = 1, .drag = 1.2 / 1.872,
+                     .drag_name = "bidisperse", .mass_tol = 1e-10, .closure = -1, .max_iter = 500, .continuation = 1,
+                     .seed = 1, .band_level = 0.68268949213708585, .starts = 3, .conditioning = -1};
+    return sf_tool_main(&tool, &o, argc, argv);
 }

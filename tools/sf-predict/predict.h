@@ -86,6 +86,7 @@ struct opts {
     double band_level;     /* --band-level: the central probability of the bands (default one sigma) */
     double model_err[3];   /* --model-error: the law's discrepancy (one sigma) in phi, ln J, ln mu; 0: none */
     int have_model_err;
+    int have_tol;          /* --tolerance given */
 };
 
 /* header lines collected by a formulation, written by the shared writer */
