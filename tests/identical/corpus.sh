@@ -45,6 +45,8 @@ c init-xyz sf-init -q -n 200 -p 0.5 -s 7 -o init.xyz
 c init-gz sf-init -q -n 200 -p 0.5 -s 7 -z -o init.sf.gz
 c init-bad sf-init --phi 0.9
 c init-typo sf-init --phii 0.5
+c init-missing sf-init -o nothing-init.sf -p
+c init-flow sf-init --flow kolmogorov --shear-rate 1 -o nothing-init.sf
 
 # sf-run: every scene, both integrators
 for s in kolmogorov kolmogorov-squeeze kolmogorov-overdamped; do c run-$s sf-run -q -j 1 -n 40 -e 10 -i kol.sf "$sc/$s.scene" -o run-$s.sf; done
@@ -88,6 +90,7 @@ c fluct sf-fluct -q run-kolmogorov-overdamped.sf -o fluct.sf
 c fluct-3 sf-fluct -q -c 3 -x -e 0.5 run-kolmogorov.sf -o fluct3.sf
 c fluct-h5 sf-fluct -q run.h5 -o fluct.h5
 c fluct-typo sf-fluct --epsilom 1
+c fluct-bad sf-fluct -c 2 --gzip=1 -o nothing-fluct.sf run-kolmogorov.sf
 
 # sf-bin: assignments, errors, formats, stale-field input
 c bin-centre sf-bin -q -w 2 fluct.sf
@@ -100,6 +103,8 @@ c bin-h5 sf-bin -q -n 4 --h5 prof.h5 -o prof.tsv run-sin3-overdamped.sf
 c bin-dump sf-bin -q -n 4 run.lammpstrj
 c bin-skip sf-bin -q -n 4 -s 1 --velocity-weight volume --drag-radius small run-harm.sf
 c bin-typo sf-bin --blokcs 3
+c bin-bad sf-bin --blocks -o nothing-bin.tsv
+c bin-bad2 sf-bin --kernel gauss --batches 3 --errors realizations -o nothing-bin.tsv run-kolmogorov.sf
 
 # sf-fit
 c fit-exact sf-fit -q "$fx/fit/exact-hom.tsv" "$fx/fit/exact-inhom.tsv" -c collapse.tsv
@@ -109,6 +114,8 @@ c fit-noisy sf-fit -q -f 1 "$fx/fit/noisy.tsv"
 c fit-relations sf-fit -q --objective relations "$fx/fit/exact-hom.tsv" "$fx/fit/exact-inhom.tsv"
 c fit-paper sf-fit --law paper
 c fit-typo sf-fit --bootstap 3
+c fit-bad sf-fit --fit 4,hom --sigma bootstrap -o nothing-fit.txt "$fx/fit/noisy.tsv"
+c fit-law-operand sf-fit --law paper -o nothing-fit.txt "$fx/fit/noisy.tsv"
 
 # sf-predict: both formulations, every forcing kind, bands, comparison
 awk 'BEGIN {for (i = 0; i <= 40; i++) {y = 100 * i / 40; printf "%.17g %.17g\n", y, (i == 40 ? 0 : sin(6.283185307179586 * y / 100)^3)}}' > forcing.txt
@@ -125,5 +132,6 @@ c pred-all sf-predict -q -L 100 -p 0.58 --all-solutions all.tsv --conditioning
 c pred-cmp sf-predict -q -l "$law" --closure-form homogeneous --compare prof.tsv --comparison cmp.tsv
 c pred-h5 sf-predict -q -l "$law" --closure-form homogeneous -L 100 -p 0.55 -o pred.h5
 c pred-typo sf-predict --phii 0.5
+c pred-bad-opts sf-predict --formulation paper --domain quarter --model-error psi=1 -o nothing-pred.tsv
 c pred-bad sf-predict -L 100 -p 0.55 -w 3
 echo "corpus: $n commands, outputs in $out" >&2
