@@ -365,8 +365,8 @@ static enum sf_err option(void *opts, int c, const char *optarg)
     case 'p': e = sf_parse_double(optarg, 0.0, 1.0, "--phi", &o->phibar); o->have_phi = 1; break;
     case 'w': e = sf_parse_positive(optarg, "--block-width", &o->dy); o->have_dy = 1; break;
     case O_CENTRING:
-        if (!strcmp(optarg, "half")) o->centring = PR_CENTRE_HALF;
-        else if (!strcmp(optarg, "integer")) o->centring = PR_CENTRE_INTEGER;
+        if (!strcmp(optarg, "half")) o->centring = SF_PAPER_CENTRE_HALF;
+        else if (!strcmp(optarg, "integer")) o->centring = SF_PAPER_CENTRE_INTEGER;
         else e = sf_err_set(SF_ERR_USAGE, "--centring: expected half or integer, got '%s'", optarg);
         break;
     case 'd':
@@ -460,7 +460,7 @@ static void check(void *opts, int n_operands, char **operands)
     if (o->comparison && !o->compare) {
         sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--comparison: needs --compare"));
     }
-    if (o->compare && o->centring == PR_CENTRE_INTEGER) {
+    if (o->compare && o->centring == SF_PAPER_CENTRE_INTEGER) {
         sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--compare: needs the block centres of sf-bin, (k+1/2) width (--centring half)"));
     }
 }

@@ -14,17 +14,17 @@
 #include <stdlib.h>
 #include <string.h>
 
-static enum sf_err solve_one(struct pr_model *m, const struct opts *o, const struct pr_options *po,
-                             const struct pr_result *start, struct pr_result *r, char *path, size_t cap,
+static enum sf_err solve_one(struct sf_paper_model *m, const struct opts *o, const struct sf_paper_options *po,
+                             const struct sf_paper_result *start, struct sf_paper_result *r, char *path, size_t cap,
                              int *n_peaks)
 {
-    if (o->solver == 1) return pr_solve_lorentzian(m, po, r, n_peaks);
-    return pr_solve_fv(m, po, start, r, path, cap);
+    if (o->solver == 1) return sf_paper_solve_lorentzian(m, po, r, n_peaks);
+    return sf_paper_solve_fv(m, po, start, r, path, cap);
 }
 
 /* --bands: solve for samples of the law's parameters */
 static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *flow,
-                               const struct pr_options *po, const struct pr_result *nominal, struct pr_out *out,
+                               const struct sf_paper_options *po, const struct sf_paper_result *nominal, struct pr_out *out,
                                struct meta_list *meta)
 {
     const int n = out->n, nq = 5;
@@ -33,8 +33,8 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
     if (e) return e;
     double *samples = malloc(sizeof(double) * ((size_t)o->bands * (nq * n + 1)));
     double *lo = malloc(sizeof(double) * (2 * ((size_t)nq * n + 1)));
-    struct pr_result r;
-    if (!samples || !lo || pr_result_alloc(&r, n)) {
+    struct sf_paper_result r;
+    if (!samples || !lo || sf_paper_result_alloc(&r, n)) {
         free(samples), free(lo), law_sampler_free(ls);
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
@@ -45,15 +45,15 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
         struct sf_law sl;
         law_sampler_next(ls, &sl);
         struct sf_closure cl;
-        struct pr_model m;
+        struct sf_paper_model m;
         int peaks = 0, ok = 0;
         if (sf_closure_init(&cl, &sl, o->closure) == SF_OK &&
-            pr_model_init(&m, &cl, flow, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi) ==
+            sf_paper_model_init(&m, &cl, flow, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi) ==
                 SF_OK) {
             if (solve_one(&m, o, po, nominal, &r, path, sizeof path, &peaks) == SF_OK &&
                 (r.converged || o->least_squares))
                 ok = 1;
-            pr_model_free(&m);
+            sf_paper_model_free(&m);
         }
         if (!ok) {
             n_fail++;
@@ -79,7 +79,7 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
     bands_store(o, samples, n_ok, n_fail, nq, n, lo, out, meta);
     free(samples);
     free(lo);
-    pr_result_free(&r);
+    sf_paper_result_free(&r);
     law_sampler_free(ls);
     return SF_OK;
 }
@@ -87,15 +87,15 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
 int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
               const struct sf_flow *shape, struct pr_out *out, struct meta_list *meta)
 {
-    struct pr_model m;
+    struct sf_paper_model m;
     enum sf_err e;
-    if ((e = pr_model_init(&m, cl, shape, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi)))
+    if ((e = sf_paper_model_init(&m, cl, shape, o->Ly, o->dy, o->centring, o->drag, o->phibar, o->phi_lo, o->phi_hi)))
         return sf_log_fail(e);
     int n = m.n;
-    struct pr_options po = {.tol = o->tol, .mass_tol = o->mass_tol, .max_iter = o->max_iter,
+    struct sf_paper_options po = {.tol = o->tol, .mass_tol = o->mass_tol, .max_iter = o->max_iter,
                             .continuation = o->continuation};
-    struct pr_result r;
-    if ((e = pr_result_alloc(&r, n))) return sf_log_fail(e);
+    struct sf_paper_result r;
+    if ((e = sf_paper_result_alloc(&r, n))) return sf_log_fail(e);
     char path[512];
     int n_peaks = 0;
     path[0] = '\0';
@@ -146,7 +146,7 @@ int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_cl
                                               : "fv (finite volume, Levenberg-Marquardt, logistic bounds)");
     if (o->solver) meta_num(meta, "lorentzian_peaks", n_peaks);
     else meta_add(meta, "solve_path", "%s", path);
-    meta_add(meta, "centring", "%s", o->centring == PR_CENTRE_HALF ? "half ((k+1/2) width)" : "integer (k width)");
+    meta_add(meta, "centring", "%s", o->centring == SF_PAPER_CENTRE_HALF ? "half ((k+1/2) width)" : "integer (k width)");
     meta_add(meta, "velocity", "midpoint cumulative from y = 0");
     meta_num(meta, "phi_lo", o->phi_lo);
     meta_num(meta, "phi_hi", o->phi_hi);
@@ -166,8 +166,8 @@ int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_cl
     meta_num(meta, "n_zero_sign_blocks", n_zero);
     meta_add(meta, "flags", "1 = gap (J pinned), 2 = below the mu maximum, 4 = clamped");
     if (o->bands && (e = paper_bands(o, law, shape, &po, &r, out, meta))) return sf_log_fail(e);
-    pr_result_free(&r);
-    pr_model_free(&m);
+    sf_paper_result_free(&r);
+    sf_paper_model_free(&m);
     return 0;
 }
 
@@ -180,18 +180,18 @@ int derive_forcing(const struct opts *o, const struct sf_closure *cl, const stru
     enum sf_err e = sf_table_read(o->derive, &t);
     if (e) return sf_log_fail(sf_err_wrap(e, "--derive-forcing"));
     int cy = sf_table_column(&t, "y"), cp = sf_table_column(&t, "phi");
-    struct pr_model m;
+    struct sf_paper_model m;
     if (cy < 0 || cp < 0) {
         sf_table_free(&t);
         return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: needs columns y and phi", o->derive));
     }
-    if ((e = pr_model_init(&m, cl, flow, o->Ly, o->dy, o->centring, o->drag, 0.5, o->phi_lo, o->phi_hi))) {
+    if ((e = sf_paper_model_init(&m, cl, flow, o->Ly, o->dy, o->centring, o->drag, 0.5, o->phi_lo, o->phi_hi))) {
         sf_table_free(&t);
         return sf_log_fail(e);
     }
     if (t.n_rows != (size_t)m.n) {
         sf_table_free(&t);
-        pr_model_free(&m);
+        sf_paper_model_free(&m);
         return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: %zu rows, expected one per block (%d)", o->derive,
                                       t.n_rows, m.n));
     }
@@ -205,11 +205,11 @@ int derive_forcing(const struct opts *o, const struct sf_closure *cl, const stru
         free(phi);
         free(Lf);
         sf_table_free(&t);
-        pr_model_free(&m);
+        sf_paper_model_free(&m);
         return sf_log_fail(sf_err_set(SF_ERR_FORMAT, "%s: rows must be the block centres in order with 0 < phi < 1",
                                       o->derive));
     }
-    pr_balancing_forcing(&m, phi, Lf);
+    sf_paper_balancing_forcing(&m, phi, Lf);
     struct sf_outfile out;
     if (sf_table_path_is_h5(o->output))
         e = sf_err_set(SF_ERR_USAGE, "--derive-forcing: writes a two-column text file (y u), not HDF5: '%s'", o->output);
@@ -222,7 +222,7 @@ int derive_forcing(const struct opts *o, const struct sf_closure *cl, const stru
     free(phi);
     free(Lf);
     sf_table_free(&t);
-    pr_model_free(&m);
+    sf_paper_model_free(&m);
     if ((e = sf_outfile_commit(&out))) return sf_log_fail(e);
     return 0;
 }

@@ -1,71 +1,12 @@
-/* sf-predict internals: the paper's discrete prediction problem (SPEC §5.4)
- * and its two solvers (finite volume, Lorentzian ansatz) for --formulation
- * paper; the tool's shared pieces. The default formulation is the library's
- * (common/sf_predict.h). */
+/* sf-predict internals: the tool's shared pieces. The two formulations'
+ * problems and solvers are the library's (common/sf_predict.h: flow;
+ * common/sf_paper.h: paper). */
 #ifndef SF_PREDICT_TOOL_H
 #define SF_PREDICT_TOOL_H
 
 #include "sf_closure.h"
 #include "sf_flow.h"
-
-struct pr_model {
-    const struct sf_closure *closure;
-    int n;              /* blocks */
-    double dy;          /* block width [a] */
-    double Ly;          /* [a] */
-    double *y;          /* block centres [a] */
-    double *f;          /* forcing shape at the centres (u_inf / amplitude) */
-    int *s;             /* sign of the imposed shear rate per block (-1, 0, 1) */
-    int *cut;           /* face k+1/2 (between k and k+1, periodic) is a sign-change face */
-    double *w;          /* n*n: d u_k / d J*_j, overlap of block j with [0, y_k] */
-    double drag;        /* (9/2) x drag factor */
-    double phibar, phi_lo, phi_hi;
-    /* the forcing, for the Lorentzian peak positions */
-    const struct sf_flow *flow;
-};
-
-struct pr_result {
-    double *phi, *J, *mu, *Theta, *u, *uinf, *R;   /* per block; R has n + 1 entries */
-    int *branch, *flags;
-    double Lambda;
-    double rnorm;       /* ||R||_2 over momentum and mass */
-    double rmax;        /* max |R_k| over momentum */
-    double mass_error;  /* mean phi - phibar */
-    int iterations;
-    int converged;      /* rnorm <= tol and |mass error| <= mass_tol */
-};
-
-enum pr_centring { PR_CENTRE_HALF = 0, PR_CENTRE_INTEGER = 1 };
-
-enum sf_err pr_model_init(struct pr_model *m, const struct sf_closure *cl, const struct sf_flow *flow,
-                          double Ly, double dy, enum pr_centring centring, double drag_factor,
-                          double phibar, double phi_lo, double phi_hi);
-void pr_model_free(struct pr_model *m);
-enum sf_err pr_result_alloc(struct pr_result *r, int n);
-void pr_result_free(struct pr_result *r);
-
-/* Evaluate everything (closure, velocity, residuals) for the profile phi and Lambda. */
-void pr_evaluate(const struct pr_model *m, const double *phi, double Lambda, struct pr_result *r);
-
-struct pr_options {
-    double tol;          /* on ||R||_2 */
-    double mass_tol;
-    int max_iter;
-    int continuation;    /* allowed */
-};
-
-/* Finite-volume solve at m->phibar. start (may be NULL = uniform) gives the
- * initial phi and Lambda. On return r holds the best result found. log lines
- * about continuation are appended to path (size cap). */
-enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const struct pr_result *start,
-                        struct pr_result *r, char *path, size_t cap);
-/* The paper's periodic-Lorentzian ansatz: least squares over amplitudes,
- * widths and Lambda; peaks where the forcing's derivative vanishes. */
-enum sf_err pr_solve_lorentzian(struct pr_model *m, const struct pr_options *o, struct pr_result *r,
-                                int *n_peaks);
-
-/* The forcing Lambda f_k that balances the profile phi exactly (manufactured solutions). */
-void pr_balancing_forcing(const struct pr_model *m, const double *phi, double *Lf);
+#include "sf_paper.h"
 
 /* ---- the tool ------------------------------------------------------------------ */
 

@@ -1,5 +1,5 @@
-/* sf-predict: the discrete momentum balance of SPEC §5.4 and its solvers. */
-#include "predict.h"
+/* sf_paper: the discrete momentum balance of SPEC §5.4 and its solvers (sf_paper.h). */
+#include "sf_paper.h"
 
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_errno.h>
@@ -12,8 +12,8 @@
 
 /* ---- model ---------------------------------------------------------------- */
 
-enum sf_err pr_model_init(struct pr_model *m, const struct sf_closure *cl, const struct sf_flow *flow,
-                          double Ly, double dy, enum pr_centring centring, double drag_factor,
+enum sf_err sf_paper_model_init(struct sf_paper_model *m, const struct sf_closure *cl, const struct sf_flow *flow,
+                          double Ly, double dy, enum sf_paper_centring centring, double drag_factor,
                           double phibar, double phi_lo, double phi_hi)
 {
     memset(m, 0, sizeof *m);
@@ -36,17 +36,17 @@ enum sf_err pr_model_init(struct pr_model *m, const struct sf_closure *cl, const
     m->cut = malloc(n * sizeof *m->cut);
     m->w = calloc((size_t)n * n, sizeof *m->w);
     if (!m->y || !m->f || !m->s || !m->cut || !m->w) {
-        pr_model_free(m);
+        sf_paper_model_free(m);
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
     double fmax = 0;
     for (int k = 0; k < n; k++) {
-        m->y[k] = (k + (centring == PR_CENTRE_HALF ? 0.5 : 0.0)) * dy;
+        m->y[k] = (k + (centring == SF_PAPER_CENTRE_HALF ? 0.5 : 0.0)) * dy;
         m->f[k] = sf_flow_velocity(flow, m->y[k]);
         fmax = fmax > fabs(m->f[k]) ? fmax : fabs(m->f[k]);
     }
     if (!(fmax > 0)) {
-        pr_model_free(m);
+        sf_paper_model_free(m);
         return sf_err_set(SF_ERR_USAGE, "--forcing: the forcing is zero at every block centre");
     }
     /* the sign of the shear rate: central difference over the block; a block
@@ -67,7 +67,7 @@ enum sf_err pr_model_init(struct pr_model *m, const struct sf_closure *cl, const
     return SF_OK;
 }
 
-void pr_model_free(struct pr_model *m)
+void sf_paper_model_free(struct sf_paper_model *m)
 {
     free(m->y);
     free(m->f);
@@ -77,7 +77,7 @@ void pr_model_free(struct pr_model *m)
     memset(m, 0, sizeof *m);
 }
 
-enum sf_err pr_result_alloc(struct pr_result *r, int n)
+enum sf_err sf_paper_result_alloc(struct sf_paper_result *r, int n)
 {
     memset(r, 0, sizeof *r);
     double *blk = calloc((size_t)8 * n + 1, sizeof *blk);
@@ -99,14 +99,14 @@ enum sf_err pr_result_alloc(struct pr_result *r, int n)
     return SF_OK;
 }
 
-void pr_result_free(struct pr_result *r)
+void sf_paper_result_free(struct sf_paper_result *r)
 {
     free(r->phi);
     free(r->branch);
     memset(r, 0, sizeof *r);
 }
 
-static void copy_result(struct pr_result *dst, const struct pr_result *src, int n)
+static void copy_result(struct sf_paper_result *dst, const struct sf_paper_result *src, int n)
 {
     memcpy(dst->phi, src->phi, ((size_t)8 * n + 1) * sizeof *dst->phi);
     memcpy(dst->branch, src->branch, (size_t)2 * n * sizeof *dst->branch);
@@ -121,7 +121,7 @@ static void copy_result(struct pr_result *dst, const struct pr_result *src, int 
 /* ---- residuals ------------------------------------------------------------ */
 
 /* Residuals and (optionally) the Jacobian d R / d phi (n+1 x n) and d R / d Lambda. */
-static void residuals(const struct pr_model *m, const double *phi, double Lambda, struct pr_result *r,
+static void residuals(const struct sf_paper_model *m, const double *phi, double Lambda, struct sf_paper_result *r,
                       double *dRdphi, double *dRdL, double *tau, double *dtau, double *dJs)
 {
     int n = m->n;
@@ -186,7 +186,7 @@ static void residuals(const struct pr_model *m, const double *phi, double Lambda
     r->Lambda = Lambda;
 }
 
-void pr_evaluate(const struct pr_model *m, const double *phi, double Lambda, struct pr_result *r)
+void sf_paper_evaluate(const struct sf_paper_model *m, const double *phi, double Lambda, struct sf_paper_result *r)
 {
     int n = m->n;
     double *tmp = malloc(3 * (size_t)n * sizeof *tmp);
@@ -196,27 +196,27 @@ void pr_evaluate(const struct pr_model *m, const double *phi, double Lambda, str
     free(tmp);
 }
 
-void pr_balancing_forcing(const struct pr_model *m, const double *phi, double *Lf)
+void sf_paper_balancing_forcing(const struct sf_paper_model *m, const double *phi, double *Lf)
 {
     int n = m->n;
-    struct pr_result r;
-    if (pr_result_alloc(&r, n))
+    struct sf_paper_result r;
+    if (sf_paper_result_alloc(&r, n))
         return;
-    pr_evaluate(m, phi, 0.0, &r); /* R_k = -drag phi u dy + flux difference */
+    sf_paper_evaluate(m, phi, 0.0, &r); /* R_k = -drag phi u dy + flux difference */
     for (int k = 0; k < n; k++)
         Lf[k] = -r.R[k] / (m->drag * phi[k] * m->dy);
-    pr_result_free(&r);
+    sf_paper_result_free(&r);
 }
 
 /* ---- finite-volume solve -------------------------------------------------- */
 
 struct fv_ctx {
-    const struct pr_model *m;
-    struct pr_result *r;
+    const struct sf_paper_model *m;
+    struct sf_paper_result *r;
     double *phi, *dphidz, *J, *dRdL, *tau, *dtau, *dJs;
 };
 
-static void z_to_phi(const struct pr_model *m, const gsl_vector *x, double *phi, double *dphidz)
+static void z_to_phi(const struct sf_paper_model *m, const gsl_vector *x, double *phi, double *dphidz)
 {
     double span = m->phi_hi - m->phi_lo;
     for (int k = 0; k < m->n; k++) {
@@ -228,7 +228,7 @@ static void z_to_phi(const struct pr_model *m, const gsl_vector *x, double *phi,
     }
 }
 
-static double phi_to_z(const struct pr_model *m, double phi)
+static double phi_to_z(const struct sf_paper_model *m, double phi)
 {
     double t = (phi - m->phi_lo) / (m->phi_hi - m->phi_lo);
     if (t < 1e-12)
@@ -241,7 +241,7 @@ static double phi_to_z(const struct pr_model *m, double phi)
 static int fv_f(const gsl_vector *x, void *params, gsl_vector *fvec)
 {
     struct fv_ctx *c = params;
-    const struct pr_model *m = c->m;
+    const struct sf_paper_model *m = c->m;
     z_to_phi(m, x, c->phi, NULL);
     residuals(m, c->phi, gsl_vector_get(x, m->n), c->r, NULL, NULL, c->tau, c->dtau, c->dJs);
     for (int k = 0; k <= m->n; k++)
@@ -252,7 +252,7 @@ static int fv_f(const gsl_vector *x, void *params, gsl_vector *fvec)
 static int fv_df(const gsl_vector *x, void *params, gsl_matrix *Jm)
 {
     struct fv_ctx *c = params;
-    const struct pr_model *m = c->m;
+    const struct sf_paper_model *m = c->m;
     int n = m->n;
     z_to_phi(m, x, c->phi, c->dphidz);
     residuals(m, c->phi, gsl_vector_get(x, n), c->r, c->J, c->dRdL, c->tau, c->dtau, c->dJs);
@@ -265,8 +265,8 @@ static int fv_df(const gsl_vector *x, void *params, gsl_matrix *Jm)
 }
 
 /* One Levenberg–Marquardt run from (phi0, Lambda0). */
-static int fv_run(const struct pr_model *m, const struct pr_options *o, const double *phi0, double Lambda0,
-                  struct pr_result *r)
+static int fv_run(const struct sf_paper_model *m, const struct sf_paper_options *o, const double *phi0, double Lambda0,
+                  struct sf_paper_result *r)
 {
     int n = m->n;
     struct fv_ctx c = {.m = m, .r = r};
@@ -313,7 +313,7 @@ static int fv_run(const struct pr_model *m, const struct pr_options *o, const do
     return 0;
 }
 
-static double lambda_guess(const struct pr_model *m, double phibar)
+static double lambda_guess(const struct sf_paper_model *m, double phibar)
 {
     struct sf_closure_point pt;
     sf_closure_eval(m->closure, phibar, &pt);
@@ -330,8 +330,8 @@ static void appendf(char *path, size_t cap, const char *fmt, double a, double b)
         snprintf(path + len, cap - len, fmt, a, b);
 }
 
-enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const struct pr_result *start,
-                        struct pr_result *r, char *path, size_t cap)
+enum sf_err sf_paper_solve_fv(struct sf_paper_model *m, const struct sf_paper_options *o, const struct sf_paper_result *start,
+                        struct sf_paper_result *r, char *path, size_t cap)
 {
     int n = m->n;
     double target = m->phibar;
@@ -339,8 +339,8 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
         return sf_err_set(SF_ERR_USAGE, "--phi: mean %g is outside the bounds (%g, %g)", target, m->phi_lo,
                           m->phi_hi);
     double *phi0 = malloc(n * sizeof *phi0);
-    struct pr_result trial, best;
-    if (!phi0 || pr_result_alloc(&trial, n) || pr_result_alloc(&best, n)) {
+    struct sf_paper_result trial, best;
+    if (!phi0 || sf_paper_result_alloc(&trial, n) || sf_paper_result_alloc(&best, n)) {
         free(phi0);
         return sf_err_set(SF_ERR_NOMEM, "out of memory");
     }
@@ -382,8 +382,8 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
                 m->phibar = next;
                 for (int k = 0; k < n; k++) /* shift the solved profile by the change of mean */
                     phi0[k] = trial.phi[k] + (next - cur);
-                struct pr_result save;
-                if (pr_result_alloc(&save, n))
+                struct sf_paper_result save;
+                if (sf_paper_result_alloc(&save, n))
                     break;
                 copy_result(&save, &trial, n);
                 fv_run(m, o, phi0, trial.Lambda, &trial);
@@ -394,7 +394,7 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
                     copy_result(&trial, &save, n);
                     step *= 0.5;
                 }
-                pr_result_free(&save);
+                sf_paper_result_free(&save);
             }
             appendf(path, cap, "; reached %.6g (last step %.2g)", cur, step);
             if (cur == target && trial.converged) {
@@ -414,22 +414,22 @@ enum sf_err pr_solve_fv(struct pr_model *m, const struct pr_options *o, const st
         m->phibar = target;
     }
     copy_result(r, &best, n);
-    pr_evaluate(m, r->phi, r->Lambda, r); /* final state at the target mean */
+    sf_paper_evaluate(m, r->phi, r->Lambda, r); /* final state at the target mean */
     r->converged = r->rnorm <= o->tol && fabs(r->mass_error) <= o->mass_tol;
     free(phi0);
-    pr_result_free(&trial);
-    pr_result_free(&best);
+    sf_paper_result_free(&trial);
+    sf_paper_result_free(&best);
     return SF_OK;
 }
 
 /* ---- Lorentzian ansatz ------------------------------------------------------ */
 
 struct lz_ctx {
-    const struct pr_model *m;
+    const struct sf_paper_model *m;
     int np;
     double *y0;
     double *phi;
-    struct pr_result *r;
+    struct sf_paper_result *r;
 };
 
 static double poisson(double y, double y0, double b, double L)
@@ -440,7 +440,7 @@ static double poisson(double y, double y0, double b, double L)
 
 static void lz_profile(const struct lz_ctx *c, const gsl_vector *x)
 {
-    const struct pr_model *m = c->m;
+    const struct sf_paper_model *m = c->m;
     double mean = 0;
     for (int k = 0; k < m->n; k++) {
         double v = 0;
@@ -460,13 +460,13 @@ static int lz_f(const gsl_vector *x, void *params, gsl_vector *fvec)
 {
     struct lz_ctx *c = params;
     lz_profile(c, x);
-    pr_evaluate(c->m, c->phi, gsl_vector_get(x, 2 * c->np), c->r);
+    sf_paper_evaluate(c->m, c->phi, gsl_vector_get(x, 2 * c->np), c->r);
     for (int k = 0; k < c->m->n; k++)
         gsl_vector_set(fvec, k, c->r->R[k]);
     return GSL_SUCCESS;
 }
 
-enum sf_err pr_solve_lorentzian(struct pr_model *m, const struct pr_options *o, struct pr_result *r,
+enum sf_err sf_paper_solve_lorentzian(struct sf_paper_model *m, const struct sf_paper_options *o, struct sf_paper_result *r,
                                 int *n_peaks)
 {
     int n = m->n;
@@ -541,7 +541,7 @@ enum sf_err pr_solve_lorentzian(struct pr_model *m, const struct pr_options *o, 
     gsl_multifit_nlinear_driver((size_t)o->max_iter, 1e-14, 1e-20, 0.0, NULL, NULL, &info, ws);
     gsl_vector *best = gsl_multifit_nlinear_position(ws);
     lz_profile(&c, best);
-    pr_evaluate(m, phi, gsl_vector_get(best, 2 * np), r);
+    sf_paper_evaluate(m, phi, gsl_vector_get(best, 2 * np), r);
     r->iterations = (int)gsl_multifit_nlinear_niter(ws);
     r->converged = r->rnorm <= o->tol && fabs(r->mass_error) <= o->mass_tol;
     gsl_multifit_nlinear_free(ws);
