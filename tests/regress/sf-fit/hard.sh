@@ -27,7 +27,9 @@ grep -q "unit weights" err
 grep -qx 'option.weights = unit' u.txt
 grep -qx 'option.covariance = jacobian, scaled by chi2/dof' u.txt
 # usage errors are all reported at once
-expect 2 "3 problems" sf-fit --fit 7 --free zz --bootstrap -1
+# every problem at once, one line each, and nothing after them
+expect 2 "^sf-fit: error: --fit: " sf-fit --fit 7 --free zz --bootstrap -1
+test "$(grep -c '^sf-fit: error: ' err)" = 3 && test "$(wc -l < err)" = 3
 expect 2 "not with --continuous" sf-fit --continuous --free J_switch "$F/noisy.tsv"
 # runtime errors
 expect 1 "not an sf table" sf-fit /dev/null

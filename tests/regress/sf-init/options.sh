@@ -28,9 +28,10 @@ expect2 '^sf-init: error: --max-overlap:' --max-overlap 0
 expect2 '^sf-init: error: --max-steps:' --max-steps 1.5
 expect2 '^sf-init: error: --phi: missing value' --phi
 expect2 '^sf-init: error: extra: unexpected operand' extra
-# all problems at once
-expect2 '^sf-init: 3 problems' --phi -1 --box 1,2 --bogus
+# all problems at once, one line each, and nothing after them
+expect2 '^sf-init: error: --bogus: unknown option' --phi -1 --box 1,2 --bogus
 grep -q -- '--phi' err.txt && grep -q -- '--box' err.txt && grep -q -- '--bogus' err.txt
+test "$(grep -c '^sf-init: error: ' err.txt)" = 3 && test "$(wc -l < err.txt)" = 3
 
 sf-init --help > help.txt
 page=$(groff -mdoc -Tascii -P-cbou "$SF_TOP/man/sf-init.1" 2>/dev/null)
