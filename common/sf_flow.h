@@ -63,6 +63,10 @@ enum sf_err sf_flow_from_scene(struct sf_flow *flow, const struct sf_scene *scen
 /* Direct construction (tests, sf-predict). For sf_flow_table use sf_flow_set_table. */
 void sf_flow_init(struct sf_flow *flow, const struct sf_flow_desc *desc, double rate, double Ly);
 enum sf_err sf_flow_set_table(struct sf_flow *flow, size_t n, const double *y, const double *u, const char *source);
+/* Read a 'y u' table file into a table flow (sf_flow_init'ed: its Ly is
+ * the period): two numbers a row, y increasing in [0, Ly], rows at 0 and Ly
+ * agreeing (one point). sf-run's table flow and sf-predict --forcing. */
+enum sf_err sf_flow_read_table(struct sf_flow *flow, const char *path);
 /* sf_flow_harmonics: the modes from their text form (sf_parse_harmonics). */
 enum sf_err sf_flow_set_harmonics(struct sf_flow *flow, const char *modes, const char *what);
 void sf_flow_free(struct sf_flow *flow);

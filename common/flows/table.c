@@ -1,6 +1,7 @@
 /* table: u = scale * the periodic linear interpolation of (y, u) rows of a
  * two-column file (sf_flow_set_table holds them sorted in [0, Ly)). */
 #include "sf_flow.h"
+#include "sf_parse.h"
 
 #include <errno.h>
 #include <math.h>
@@ -8,24 +9,33 @@
 #include <stdlib.h>
 #include <string.h>
 
-static enum sf_err read_table(struct sf_flow *flow, const char *path)
+/* The one reader of a 'y u' table, for sf-run's table flow and sf-predict
+ * --forcing (sf_flow.h). Strict, so that a table means one thing: two
+ * numbers a row ('#' comments and blank lines aside), y increasing within
+ * [0, Ly]; rows at both 0 and Ly are one point of the period and must agree
+ * (the last is dropped). Errors: SF_ERR_IO (open), SF_ERR_FORMAT, naming
+ * path:line. */
+enum sf_err sf_flow_read_table(struct sf_flow *flow, const char *path)
 {
+    double Ly = flow->Ly; /* [a] */
     FILE *fp = fopen(path, "r");
-    if (!fp) return sf_err_set(SF_ERR_USAGE, "%s: cannot open flow table: %s", path, strerror(errno));
+    if (!fp) return sf_err_set(SF_ERR_IO, "%s: %s", path, strerror(errno));
     size_t n = 0, cap = 0;
-    double *y = NULL, *u = NULL;
-    char line[1024];
-    int lineno = 0;
+    double *y = NULL, *u = NULL; /* [a], [a/time] */
+    char *line = NULL;
+    size_t lcap = 0;
+    long lineno = 0;
     enum sf_err e = SF_OK;
-    while (fgets(line, sizeof line, fp)) {
+    while (getline(&line, &lcap, fp) >= 0) {
         lineno++;
         char *p = line;
         while (*p == ' ' || *p == '\t') p++;
-        if (*p == '#' || *p == '\n' || *p == '\0') continue;
-        double a, b;
-        char extra;
-        if (sscanf(p, "%lf %lf %c", &a, &b, &extra) != 2 || !isfinite(a) || !isfinite(b)) {
-            e = sf_err_set(SF_ERR_USAGE, "%s:%d: expected two numbers 'y u'", path, lineno);
+        if (*p == '#' || *p == '\n' || *p == '\r' || *p == '\0') continue;
+        char *tok[3], *save = NULL;
+        int nt = 0;
+        for (char *t = strtok_r(p, " \t\r\n", &save); t && nt < 3; t = strtok_r(NULL, " \t\r\n", &save)) tok[nt++] = t;
+        if (nt != 2) {
+            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: expected two columns y u", path, lineno);
             break;
         }
         if (n == cap) {
@@ -33,22 +43,47 @@ static enum sf_err read_table(struct sf_flow *flow, const char *path)
             double *ny = realloc(y, cap * sizeof *y), *nu = ny ? realloc(u, cap * sizeof *u) : NULL;
             if (ny) y = ny;
             if (nu) u = nu;
-            if (!ny || !nu) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); break; }
+            if (!ny || !nu) {
+                e = sf_err_set(SF_ERR_NOMEM, "out of memory");
+                break;
+            }
         }
-        y[n] = a;
-        u[n] = b;
+        if ((e = sf_parse_double(tok[0], -HUGE_VAL, HUGE_VAL, "y", &y[n])) ||
+            (e = sf_parse_double(tok[1], -HUGE_VAL, HUGE_VAL, "u", &u[n]))) {
+            sf_err_wrap(e, "%s:%ld", path, lineno);
+            break;
+        }
+        if (!(y[n] >= 0 && y[n] <= Ly)) {
+            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: y = %g is outside the period [0, Ly = %g]", path, lineno, y[n], Ly);
+            break;
+        }
+        if (n && !(y[n] > y[n - 1])) {
+            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: y = %g does not increase (after %g)", path, lineno, y[n], y[n - 1]);
+            break;
+        }
         n++;
     }
+    free(line);
     fclose(fp);
+    /* rows at both ends of the period are one point: they must agree */
+    if (!e && n >= 2 && y[0] == 0 && y[n - 1] == Ly) {
+        if (u[n - 1] != u[0])
+            e = sf_err_set(SF_ERR_FORMAT, "%s: the ends are not periodic: u(0) = %g but u(Ly = %g) = %g", path, u[0], Ly,
+                           u[n - 1]);
+        n--;
+    }
+    if (!e && n < 2) e = sf_err_set(SF_ERR_FORMAT, "%s: a forcing table needs at least 2 rows in [0, Ly)", path);
     if (!e) e = sf_flow_set_table(flow, n, y, u, path);
     free(y);
     free(u);
     return e;
 }
 
+/* a table the reader refuses is an invalid scene (exit 2), as before */
 static enum sf_err setup(struct sf_flow *f, const struct sf_scene_component *c)
 {
-    return read_table(f, sf_scene_text(c, "file"));
+    enum sf_err e = sf_flow_read_table(f, sf_scene_text(c, "file"));
+    return e && e != SF_ERR_NOMEM ? sf_err_wrap(SF_ERR_USAGE, "flow table") : e;
 }
 
 static double wrap(double y, double L)
@@ -109,7 +144,7 @@ static double max_gradient(const struct sf_flow *f)
 }
 
 static const struct sf_param_desc params[] = {
-    {"file", SF_PARAM_PATH, "", NULL, 1, 0, 0, NULL, "two columns y [a] and u_x [a/time], periodic in y, linearly interpolated"},
+    {"file", SF_PARAM_PATH, "", NULL, 1, 0, 0, NULL, "two columns y [a] and u_x [a/time], y increasing in [0, Ly] (rows at 0 and Ly must agree), periodic, linearly interpolated"},
     {"scale", SF_PARAM_NUMBER, "", "1", 0, -HUGE_VAL, HUGE_VAL, NULL, "factor applied to the tabulated velocity"},
 };
 

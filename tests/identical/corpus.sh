@@ -79,6 +79,15 @@ for s in kolmogorov kolmogorov-overdamped; do
     c run-$s-b sf-run -q -j 1 -n 20 -i half-$s.sf -o whole-$s.sf
     c run-$s-40 sf-run -q -j 1 -n 40 -i kol.sf "$sc/$s.scene" -o forty-$s.sf
 done
+# the table flow: a valid table; rows at both 0 and Ly; unsorted and out-of-range rows (issue 12: one strict reader)
+awk 'BEGIN {for (i = 0; i < 20; i++) printf "%.17g %.17g\n", i, sin(6.283185307179586 * i / 20)}' > flow.txt
+(cat flow.txt; echo "20 0") > flow-ends.txt
+printf '0 0\n15 -1\n5 1\n' > flow-unsorted.txt
+printf '0 0\n5 1\n15 -1\n25 0\n' > flow-outside.txt
+for t in flow flow-ends flow-unsorted flow-outside; do
+    printf 'flow table\n  file %s.txt\n  scale 0.05\nintegrator overdamped\neffect contact\neffect drag\n' $t > $t.scene
+    c run-$t sf-run -q -j 1 -n 20 -e 10 -i kol.sf $t.scene -o run-$t.sf
+done
 c run-list sf-run --list-effects
 c run-unstable sf-run -q -n 5 --dt 1 -i kol.sf "$sc/kolmogorov.scene"
 c run-typo sf-run --stepz 3
@@ -132,6 +141,11 @@ c pred-all sf-predict -q -L 100 -p 0.58 --all-solutions all.tsv --conditioning
 c pred-cmp sf-predict -q -l "$law" --closure-form homogeneous --compare prof.tsv --comparison cmp.tsv
 c pred-h5 sf-predict -q -l "$law" --closure-form homogeneous -L 100 -p 0.55 -o pred.h5
 c pred-typo sf-predict --phii 0.5
+for t in flow flow-ends flow-unsorted flow-outside; do c pred-$t sf-predict -q -f $t.txt -L 20 -p 0.55 --least-squares; done
+printf '0 0\n5 1\n10 0\n15 -1\n20 0.5\n' > flow-aperiodic.txt
+printf '0 0 1\n5 1\n' > flow-3col.txt
+printf '0 0\n5 x\n' > flow-nan.txt
+for t in flow-aperiodic flow-3col flow-nan; do c pred-$t sf-predict -q -f $t.txt -L 20 -p 0.55; done
 c pred-bad-opts sf-predict --formulation paper --domain quarter --model-error psi=1 -o nothing-pred.tsv
 c pred-bad sf-predict -L 100 -p 0.55 -w 3
 echo "corpus: $n commands, outputs in $out" >&2

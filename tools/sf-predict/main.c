@@ -465,73 +465,7 @@ static void check(void *opts, int n_operands, char **operands)
     }
 }
 
-/* sin | sin3 | N:A[:P],... | a table file (two columns y u) */
-static enum sf_err read_forcing_table(const char *path, double Ly, struct sf_flow *flow)
-{
-    FILE *fp = fopen(path, "r");
-    if (!fp) return sf_err_set(SF_ERR_IO, "%s: %s", path, strerror(errno));
-    size_t n = 0, cap = 0;
-    double *y = NULL, *u = NULL;
-    char *line = NULL;
-    size_t lcap = 0;
-    long lineno = 0;
-    enum sf_err e = SF_OK;
-    while (getline(&line, &lcap, fp) >= 0) {
-        lineno++;
-        char *p = line;
-        while (*p == ' ' || *p == '\t') p++;
-        if (*p == '#' || *p == '\n' || *p == '\0') continue;
-        char *tok[3];
-        int nt = 0;
-        for (char *t = strtok(p, " \t\r\n"); t && nt < 3; t = strtok(NULL, " \t\r\n")) tok[nt++] = t;
-        if (nt != 2) {
-            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: expected two columns y u", path, lineno);
-            break;
-        }
-        if (n == cap) {
-            cap = cap ? 2 * cap : 64;
-            double *ny = realloc(y, cap * sizeof *y), *nu = ny ? realloc(u, cap * sizeof *u) : NULL;
-            if (ny) y = ny;
-            if (nu) u = nu;
-            if (!ny || !nu) {
-                e = sf_err_set(SF_ERR_NOMEM, "out of memory");
-                break;
-            }
-        }
-        if ((e = sf_parse_double(tok[0], -HUGE_VAL, HUGE_VAL, "y", &y[n])) ||
-            (e = sf_parse_double(tok[1], -HUGE_VAL, HUGE_VAL, "u", &u[n]))) {
-            sf_err_wrap(e, "%s:%ld", path, lineno);
-            break;
-        }
-        if (!(y[n] >= 0 && y[n] <= Ly)) {
-            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: y = %g is outside the period [0, Ly = %g]", path, lineno, y[n], Ly);
-            break;
-        }
-        if (n && !(y[n] > y[n - 1])) {
-            e = sf_err_set(SF_ERR_FORMAT, "%s:%ld: y = %g does not increase (after %g)", path, lineno, y[n], y[n - 1]);
-            break;
-        }
-        n++;
-    }
-    free(line);
-    fclose(fp);
-    /* rows at both ends of the period are one point: they must agree */
-    if (!e && n >= 2 && y[0] == 0 && y[n - 1] == Ly) {
-        if (u[n - 1] != u[0])
-            e = sf_err_set(SF_ERR_FORMAT, "%s: the ends are not periodic: u(0) = %g but u(Ly = %g) = %g", path, u[0], Ly,
-                           u[n - 1]);
-        n--;
-    }
-    if (!e && n < 2) e = sf_err_set(SF_ERR_FORMAT, "%s: a forcing table needs at least 2 rows in [0, Ly)", path);
-    if (!e) {
-        sf_flow_init(flow, &sf_flow_table, 1.0, Ly);
-        e = sf_flow_set_table(flow, n, y, u, path);
-    }
-    free(y);
-    free(u);
-    return e;
-}
-
+/* sin | sin3 | N:A[:P],... | a table file (two columns y u: sf_flow_read_table) */
 static enum sf_err make_forcing(const char *spec, double Ly, struct sf_flow *flow)
 {
     const struct sf_flow_desc *d = sf_flow_forcing(spec);
@@ -547,7 +481,8 @@ static enum sf_err make_forcing(const char *spec, double Ly, struct sf_flow *flo
     if (access(spec, F_OK) != 0)
         return sf_err_set(SF_ERR_USAGE, "--forcing: expected %s, harmonics N:A[:P],... or a file of two columns "
                                         "y u, got '%s' (no such name or file)", forcing_names(names, sizeof names, ", "), spec);
-    return sf_err_wrap(read_forcing_table(spec, Ly, flow), "--forcing");
+    sf_flow_init(flow, &sf_flow_table, 1.0, Ly);
+    return sf_err_wrap(sf_flow_read_table(flow, spec), "--forcing");
 }
 
 /* --compare: the case comes from the profile's header; explicit options must agree */
