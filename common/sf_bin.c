@@ -243,20 +243,51 @@ double sf_bin_kernel_profile(enum sf_bin_kernel k, double W, double a, double d)
 
 enum { Q_N, Q_VOL, Q_UX, Q_UY, Q_UZ, Q_PXX, Q_PYY, Q_PZZ, Q_PXY, Q_PXZ, Q_PYZ, Q_DU, Q_DUN, Q_DRAG, NQ };
 
-enum {
-    C_N, C_PHI, C_PHIMONO, C_UX, C_UY, C_UZ, C_GD, C_PXX, C_PYY, C_PZZ, C_PXY, C_PXZ, C_PYZ, C_P, C_SXY, C_MU,
-    C_MUINV, C_J, C_THETA, C_DU, C_SIGN, C_DRAG, C_SDRAG, NCOL
+/* The profile's columns, declared once: enum id, name, unit, how it is
+ * computed. The enum, the names and units of the table (header, units line,
+ * HDF5 attributes) and sf_bin_error_info's lookup all come from this list,
+ * so a column cannot lack a name or a unit. Each has an _err column of the
+ * same unit after it. */
+#define SF_BIN_COLUMNS(X)                                                                                             \
+    X(C_N, "N", "-", "particles per block (their share of it with --assign volume/kernel), mean over frames")      \
+    X(C_PHI, "phi", "-", "particle volume in the block / block volume")                                             \
+    X(C_PHIMONO, "phi_mono", "-", "4/3 pi N / block volume: phi were every particle of radius a")                 \
+    X(C_UX, "ux", "a/time", "mean u_x of the block's particles (weights: --velocity-weight)")                      \
+    X(C_UY, "uy", "a/time", "mean u_y")                                                                              \
+    X(C_UZ, "uz", "a/time", "mean u_z")                                                                              \
+    X(C_GD, "gamma_dot", "1/time", "d ux/dy, central difference over the neighbouring blocks (Lees-Edwards jump)") \
+    X(C_PXX, "Pxx", "eta/time", "particle stress xx: sum of the particles' stresslets / block volume")             \
+    X(C_PYY, "Pyy", "eta/time", "particle stress yy")                                                              \
+    X(C_PZZ, "Pzz", "eta/time", "particle stress zz")                                                              \
+    X(C_PXY, "Pxy", "eta/time", "particle stress xy")                                                              \
+    X(C_PXZ, "Pxz", "eta/time", "particle stress xz")                                                              \
+    X(C_PYZ, "Pyz", "eta/time", "particle stress yz")                                                              \
+    X(C_P, "P", "eta/time", "particle pressure (Pxx + Pyy + Pzz)/3")                                                \
+    X(C_SXY, "sigma_xy", "eta/time", "shear stress -Pxy")                                                          \
+    X(C_MU, "mu", "-", "|Pxy| / P")                                                                                  \
+    X(C_MUINV, "mu_inv", "-", "sqrt(s:s/2) / P with s the deviatoric particle stress")                            \
+    X(C_J, "J", "-", "viscous number eta |gamma_dot| / P")                                                          \
+    X(C_THETA, "Theta", "-", "fluctuation number eta delta_u / (a P)")                                             \
+    X(C_DU, "delta_u", "a/time", "mean of the frames' delta_u field (sf-fluct; weights: --velocity-weight)")       \
+    X(C_SIGN, "sign", "-", "sign of gamma_dot")                                                                      \
+    X(C_DRAG, "drag", "eta/(a*time)", "x force density of the drag toward u_inf (the scene's drag radius)")        \
+    X(C_SDRAG, "sigma_xy_drag", "eta/time", "shear stress the drag implies: -integral of drag from the centreline")
+/* the per-block columns after the X, X_err pairs, without an error */
+#define SF_BIN_EXTRA_COLUMNS(X)                                                                                       \
+    X(E_NEFF, "n_eff", "-", "effective samples the block's errors rest on (fewest over its columns)")              \
+    X(E_TAU, "tau_int", "frames", "integrated autocorrelation time of the blocking analysis")                      \
+    X(E_PLATEAU, "plateau", "-", "1 when the blocking analysis found a plateau")                                    \
+    X(E_UINF, "u_inf", "a/time", "the imposed flow's u_x at the block centre")                                      \
+    X(E_GINF, "gamma_dot_inf", "1/time", "the imposed flow's du_x/dy at the block centre")
+#define SF_BIN_AS_ENUM(id, name, unit, doc) id,
+#define SF_BIN_AS_ROW(id, name, unit, doc) {name, unit, doc},
+struct column {
+    const char *name, *unit, *doc;
 };
-static const char *const col_name[NCOL] = {"N", "phi", "phi_mono", "ux", "uy", "uz", "gamma_dot", "Pxx", "Pyy",
-                                           "Pzz", "Pxy", "Pxz", "Pyz", "P", "sigma_xy", "mu", "mu_inv", "J",
-                                           "Theta", "delta_u", "sign", "drag", "sigma_xy_drag"};
-static const char *const col_unit[NCOL] = {"-", "-", "-", "a/time", "a/time", "a/time", "1/time", "eta/time",
-                                           "eta/time", "eta/time", "eta/time", "eta/time", "eta/time", "eta/time",
-                                           "eta/time", "-", "-", "-", "-", "a/time", "-", "eta/(a*time)", "eta/time"};
-/* the per-block error columns after the X, X_err pairs */
-enum { E_NEFF, E_TAU, E_PLATEAU, E_UINF, E_GINF, NEXTRA };
-static const char *const extra_name[NEXTRA] = {"n_eff", "tau_int", "plateau", "u_inf", "gamma_dot_inf"};
-static const char *const extra_unit[NEXTRA] = {"-", "frames", "-", "a/time", "1/time"};
+enum { SF_BIN_COLUMNS(SF_BIN_AS_ENUM) NCOL };
+enum { SF_BIN_EXTRA_COLUMNS(SF_BIN_AS_ENUM) NEXTRA };
+static const struct column columns[NCOL] = {SF_BIN_COLUMNS(SF_BIN_AS_ROW)};
+static const struct column extra_columns[NEXTRA] = {SF_BIN_EXTRA_COLUMNS(SF_BIN_AS_ROW)};
 
 /* the blocking analysis needs at least this many blocks at a level */
 #define MIN_BLOCKS 4
@@ -895,7 +926,7 @@ enum sf_err sf_bin_error_info(const struct sf_bin *b, const char *column, size_t
     if (!b->info) return sf_err_set(SF_ERR_USAGE, "no error analysis before sf_bin_finish");
     if (block >= b->n_blocks) return sf_err_set(SF_ERR_USAGE, "block %zu: expected < %zu", block, b->n_blocks);
     for (size_t c = 0; c < NCOL; c++)
-        if (!strcmp(col_name[c], column)) {
+        if (!strcmp(columns[c].name, column)) {
             *out = b->info[c * b->n_blocks + block];
             return SF_OK;
         }
@@ -1000,7 +1031,7 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
                 samples = in->n_blocks;
                 if (!in->plateau) {
                     if (!S->n_no_plateau)
-                        snprintf(S->first_no_plateau, sizeof S->first_no_plateau, "%s in block %zu", col_name[c], k);
+                        snprintf(S->first_no_plateau, sizeof S->first_no_plateau, "%s in block %zu", columns[c].name, k);
                     S->n_no_plateau++;
                 }
             } else {
@@ -1062,15 +1093,15 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
     t->units[0] = strdup("a");
     for (size_t c = 0; c < NCOL; c++) {
         char buf[64];
-        t->names[1 + 2 * c] = strdup(col_name[c]);
-        snprintf(buf, sizeof buf, "%s_err", col_name[c]);
+        t->names[1 + 2 * c] = strdup(columns[c].name);
+        snprintf(buf, sizeof buf, "%s_err", columns[c].name);
         t->names[2 + 2 * c] = strdup(buf);
-        t->units[1 + 2 * c] = strdup(col_unit[c]);
-        t->units[2 + 2 * c] = strdup(col_unit[c]);
+        t->units[1 + 2 * c] = strdup(columns[c].unit);
+        t->units[2 + 2 * c] = strdup(columns[c].unit);
     }
     for (size_t c = 0; c < NEXTRA; c++) {
-        t->names[1 + 2 * NCOL + c] = strdup(extra_name[c]);
-        t->units[1 + 2 * NCOL + c] = strdup(extra_unit[c]);
+        t->names[1 + 2 * NCOL + c] = strdup(extra_columns[c].name);
+        t->units[1 + 2 * NCOL + c] = strdup(extra_columns[c].unit);
     }
     for (size_t c = 0; c < t->n_columns; c++)
         if (!t->names[c] || !t->units[c]) { e = sf_err_set(SF_ERR_NOMEM, "out of memory"); goto out; }
@@ -1146,7 +1177,7 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
                 for (size_t k = 0; k < nb; k++)
                     if (!(neff[c * nb + k] >= mn_c)) mn_c = neff[c * nb + k];
                 if (isfinite(mn_c))
-                    len += (size_t)snprintf(line + len, sizeof line - len, "%s%s=%.4g", len ? " " : "", col_name[c], mn_c);
+                    len += (size_t)snprintf(line + len, sizeof line - len, "%s%s=%.4g", len ? " " : "", columns[c].name, mn_c);
             }
             e = sf_bin_table_meta(t, "n_eff_columns", len ? line : "-");
         }
