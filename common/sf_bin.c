@@ -653,6 +653,11 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
     memset(q, 0, nb * NQ * sizeof *q);
     double eta = b->viscosity;
     int vw = b->cfg.velocity_weight == SF_BIN_WEIGHT_VOLUME;
+    /* the drag's "small" radius is the smallest particle's, as the drag
+     * effect takes it (sf_engine's a_small): not a constant 1 [a] */
+    double a_small = HUGE_VAL;
+    for (size_t i = 0; i < f->n_particles && b->drag_small; i++)
+        if (rad[i] < a_small) a_small = rad[i];
     for (size_t i = 0; i < f->n_particles; i++) {
         double periods, y = wrap_y(pos[3 * i + 1], Ly, &periods);
         double ux = vel[3 * i] - periods * jump, a = rad[i];
@@ -671,7 +676,7 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
         double dui = has_du ? du[(size_t)du_stride * i] : 0;
         double drag = 0;
         if (b->has_flow) {
-            double ad = b->drag_small ? 1.0 : a;
+            double ad = b->drag_small ? a_small : a;
             drag = -6.0 * M_PI * eta * ad * (ux - sf_flow_velocity(&b->flow, y));
         }
         size_t n_w = particle_weights(b, y, a, b->w);

@@ -60,7 +60,7 @@ struct sf_bin_config {
     long n_blocks;        /* > 0: that many blocks, width Ly / n_blocks */
     int max_batches;      /* even, >= 4 (default 32) */
     double viscosity;     /* eta for J and Theta (default 1) */
-    int drag_small;       /* 1: drag radius a = 1 for every particle (paper text); 0: own a_i */
+    int drag_small;       /* 1: the smallest radius for every particle (paper text; the drag effect's radius small); 0: own a_i; -1: the scene's */
     const char *scene;    /* scene text giving u_inf(y) for the drag; NULL = none (drag undefined) */
     double centreline;    /* [a] where sigma_xy_drag = 0; NAN = first sign change of du_inf/dy */
     enum sf_bin_assign assign;          /* default centre */

@@ -111,6 +111,10 @@ c bin-shear sf-bin -q -n 2 run-shear-overdamped.sf
 c bin-h5 sf-bin -q -n 4 --h5 prof.h5 -o prof.tsv run-sin3-overdamped.sf
 c bin-dump sf-bin -q -n 4 run.lammpstrj
 c bin-skip sf-bin -q -n 4 -s 1 --velocity-weight volume --drag-radius small run-harm.sf
+# the drag's small radius is the smallest particle's: a dump whose radii are 0.8 and 1.12
+awk '/^ITEM: ATOMS/ {atoms = 1; print; next} /^ITEM:/ {atoms = 0} atoms && NF > 3 {$3 = 0.8 * $3} {print}' run.lammpstrj > small.lammpstrj
+c bin-drag-small sf-bin -q -n 4 --drag-radius small --scene "$sc/kolmogorov-overdamped.scene" small.lammpstrj
+c bin-drag-own sf-bin -q -n 4 --drag-radius own --scene "$sc/kolmogorov-overdamped.scene" small.lammpstrj
 c bin-typo sf-bin --blokcs 3
 c bin-bad sf-bin --blocks -o nothing-bin.tsv
 c bin-bad2 sf-bin --kernel gauss --batches 3 --errors realizations -o nothing-bin.tsv run-kolmogorov.sf
