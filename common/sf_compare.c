@@ -287,12 +287,7 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
             qsort(col, (size_t)ns, sizeof *col, cmp_double);
             double level = v->band_level > 0 ? v->band_level : 0.68268949213708585;
             double lo = quantile_sorted(col, ns, 0.5 * (1 - level)), hi = quantile_sorted(col, ns, 0.5 * (1 + level));
-            if (v->J_widen > 0 && r->J[j] > 0 && lo > 0 && hi > 0) {
-                double l = log(r->J[j] / lo), h = log(hi / r->J[j]);
-                l = sqrt(l * l + v->J_widen * v->J_widen);
-                h = sqrt(h * h + v->J_widen * v->J_widen);
-                lo = r->J[j] * exp(-l), hi = r->J[j] * exp(h);
-            }
+            sf_compare_widen_band(r->J[j], v->J_widen, 1, &lo, &hi);
             r->lo[SF_COMPARE_J][j] = lo;
             r->hi[SF_COMPARE_J][j] = hi;
         }
@@ -367,4 +362,18 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
     r->P_pred = isfinite(p->amplitude) ? eta * fabs(p->amplitude) / v->Lambda : NAN; /* a = A = 1 */
     r->P_meas = p->P_mean;
     return SF_OK;
+}
+
+void sf_compare_widen_band(double x, double d, int log_space, double *lo, double *hi)
+{
+    if (!(d > 0) || !isfinite(*lo) || !isfinite(*hi)) return;
+    if (!log_space) {
+        double l = x - *lo, h = *hi - x;
+        *lo = x - sqrt(l * l + d * d);
+        *hi = x + sqrt(h * h + d * d);
+    } else if (x > 0 && *lo > 0 && *hi > 0) {
+        double l = log(x / *lo), h = log(*hi / x);
+        *lo = x * exp(-sqrt(l * l + d * d));
+        *hi = x * exp(sqrt(h * h + d * d));
+    }
 }

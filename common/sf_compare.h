@@ -85,4 +85,11 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
 void sf_compare_free(struct sf_compare_result *r);
 const char *sf_compare_name(int q); /* phi, J, mu, Theta, u */
 
+/* Widen a band [*lo, *hi] around the nominal x by a discrepancy d (a
+ * half-width: z times one sigma), added in quadrature on each side:
+ * absolute (log_space 0: phi) or in ln x (log_space 1: J, mu; only when x,
+ * lo and hi are positive). A band that is not finite, or d <= 0, is left as
+ * it is. sf-predict --model-error and the compared J band use it. */
+void sf_compare_widen_band(double x, double d, int log_space, double *lo, double *hi);
+
 #endif

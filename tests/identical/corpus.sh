@@ -143,6 +143,7 @@ c pred-quarter sf-predict -q -l "$law" --closure-form homogeneous --domain quart
 c pred-hom sf-predict -q -l "$law" --closure-form homogeneous -f sin3 -L 100 -p 0.57 -w 4 --bands 20 --band-level 0.9 --model-error phi=0.005,J=0.2,mu=0.1
 c pred-all sf-predict -q -L 100 -p 0.58 --all-solutions all.tsv --conditioning
 c pred-cmp sf-predict -q -l "$law" --closure-form homogeneous --compare prof.tsv --comparison cmp.tsv
+c pred-cmp-bands sf-predict -q -l "$law" --closure-form homogeneous --compare prof.tsv --comparison cmp-bands.tsv --bands 10 --model-error phi=0.005,J=0.2,mu=0.1
 c pred-h5 sf-predict -q -l "$law" --closure-form homogeneous -L 100 -p 0.55 -o pred.h5
 c pred-typo sf-predict --phii 0.5
 for t in flow flow-ends flow-unsorted flow-outside; do c pred-$t sf-predict -q -f $t.txt -L 20 -p 0.55 --least-squares; done

@@ -252,27 +252,12 @@ static enum sf_err parse_model_error(const char *arg, double out[3])
 }
 
 /* the model error added to the bands in quadrature: absolute in phi, in
- * the logarithm for J and mu (half-widths on each side of the nominal) */
+ * the logarithm for J and mu (sf_compare_widen_band) */
 static void widen_bands(struct pr_out *r, const double err[3], double zq)
 {
     double *nom[3] = {r->phi, r->J, r->mu};
-    for (int q = 0; q < 3; q++) {
-        double d = zq * err[q];
-        if (!(d > 0)) continue;
-        for (int k = 0; k < r->n; k++) {
-            double x = nom[q][k], lo = r->lo[q][k], hi = r->hi[q][k];
-            if (!isfinite(lo) || !isfinite(hi)) continue;
-            if (q == 0) {
-                double l = x - lo, h = hi - x;
-                r->lo[q][k] = x - sqrt(l * l + d * d);
-                r->hi[q][k] = x + sqrt(h * h + d * d);
-            } else if (x > 0 && lo > 0 && hi > 0) {
-                double l = log(x / lo), h = log(hi / x);
-                r->lo[q][k] = x * exp(-sqrt(l * l + d * d));
-                r->hi[q][k] = x * exp(sqrt(h * h + d * d));
-            }
-        }
-    }
+    for (int q = 0; q < 3; q++)
+        for (int k = 0; k < r->n; k++) sf_compare_widen_band(nom[q][k], zq * err[q], q > 0, &r->lo[q][k], &r->hi[q][k]);
 }
 
 static int cmp_double(const void *a, const void *b)
