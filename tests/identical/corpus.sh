@@ -45,6 +45,8 @@ c init-xyz sf-init -q -n 200 -p 0.5 -s 7 -o init.xyz
 c init-gz sf-init -q -n 200 -p 0.5 -s 7 -z -o init.sf.gz
 c init-bad sf-init --phi 0.9
 c init-typo sf-init --phii 0.5
+c init-missing sf-init -o nothing-init.sf -p
+c init-flow sf-init --flow kolmogorov --shear-rate 1 -o nothing-init.sf
 
 # sf-run: every scene, both integrators
 for s in kolmogorov kolmogorov-squeeze kolmogorov-overdamped; do c run-$s sf-run -q -j 1 -n 40 -e 10 -i kol.sf "$sc/$s.scene" -o run-$s.sf; done
@@ -77,6 +79,15 @@ for s in kolmogorov kolmogorov-overdamped; do
     c run-$s-b sf-run -q -j 1 -n 20 -i half-$s.sf -o whole-$s.sf
     c run-$s-40 sf-run -q -j 1 -n 40 -i kol.sf "$sc/$s.scene" -o forty-$s.sf
 done
+# the table flow: a valid table; rows at both 0 and Ly; unsorted and out-of-range rows (issue 12: one strict reader)
+awk 'BEGIN {for (i = 0; i < 20; i++) printf "%.17g %.17g\n", i, sin(6.283185307179586 * i / 20)}' > flow.txt
+(cat flow.txt; echo "20 0") > flow-ends.txt
+printf '0 0\n15 -1\n5 1\n' > flow-unsorted.txt
+printf '0 0\n5 1\n15 -1\n25 0\n' > flow-outside.txt
+for t in flow flow-ends flow-unsorted flow-outside; do
+    printf 'flow table\n  file %s.txt\n  scale 0.05\nintegrator overdamped\neffect contact\neffect drag\n' $t > $t.scene
+    c run-$t sf-run -q -j 1 -n 20 -e 10 -i kol.sf $t.scene -o run-$t.sf
+done
 c run-list sf-run --list-effects
 c run-unstable sf-run -q -n 5 --dt 1 -i kol.sf "$sc/kolmogorov.scene"
 c run-typo sf-run --stepz 3
@@ -88,6 +99,7 @@ c fluct sf-fluct -q run-kolmogorov-overdamped.sf -o fluct.sf
 c fluct-3 sf-fluct -q -c 3 -x -e 0.5 run-kolmogorov.sf -o fluct3.sf
 c fluct-h5 sf-fluct -q run.h5 -o fluct.h5
 c fluct-typo sf-fluct --epsilom 1
+c fluct-bad sf-fluct -c 2 --gzip=1 -o nothing-fluct.sf run-kolmogorov.sf
 
 # sf-bin: assignments, errors, formats, stale-field input
 c bin-centre sf-bin -q -w 2 fluct.sf
@@ -99,7 +111,13 @@ c bin-shear sf-bin -q -n 2 run-shear-overdamped.sf
 c bin-h5 sf-bin -q -n 4 --h5 prof.h5 -o prof.tsv run-sin3-overdamped.sf
 c bin-dump sf-bin -q -n 4 run.lammpstrj
 c bin-skip sf-bin -q -n 4 -s 1 --velocity-weight volume --drag-radius small run-harm.sf
+# the drag's small radius is the smallest particle's: a dump whose radii are 0.8 and 1.12
+awk '/^ITEM: ATOMS/ {atoms = 1; print; next} /^ITEM:/ {atoms = 0} atoms && NF > 3 {$3 = 0.8 * $3} {print}' run.lammpstrj > small.lammpstrj
+c bin-drag-small sf-bin -q -n 4 --drag-radius small --scene "$sc/kolmogorov-overdamped.scene" small.lammpstrj
+c bin-drag-own sf-bin -q -n 4 --drag-radius own --scene "$sc/kolmogorov-overdamped.scene" small.lammpstrj
 c bin-typo sf-bin --blokcs 3
+c bin-bad sf-bin --blocks -o nothing-bin.tsv
+c bin-bad2 sf-bin --kernel gauss --batches 3 --errors realizations -o nothing-bin.tsv run-kolmogorov.sf
 
 # sf-fit
 c fit-exact sf-fit -q "$fx/fit/exact-hom.tsv" "$fx/fit/exact-inhom.tsv" -c collapse.tsv
@@ -109,6 +127,8 @@ c fit-noisy sf-fit -q -f 1 "$fx/fit/noisy.tsv"
 c fit-relations sf-fit -q --objective relations "$fx/fit/exact-hom.tsv" "$fx/fit/exact-inhom.tsv"
 c fit-paper sf-fit --law paper
 c fit-typo sf-fit --bootstap 3
+c fit-bad sf-fit --fit 4,hom --sigma bootstrap -o nothing-fit.txt "$fx/fit/noisy.tsv"
+c fit-law-operand sf-fit --law paper -o nothing-fit.txt "$fx/fit/noisy.tsv"
 
 # sf-predict: both formulations, every forcing kind, bands, comparison
 awk 'BEGIN {for (i = 0; i <= 40; i++) {y = 100 * i / 40; printf "%.17g %.17g\n", y, (i == 40 ? 0 : sin(6.283185307179586 * y / 100)^3)}}' > forcing.txt
@@ -123,7 +143,14 @@ c pred-quarter sf-predict -q -l "$law" --closure-form homogeneous --domain quart
 c pred-hom sf-predict -q -l "$law" --closure-form homogeneous -f sin3 -L 100 -p 0.57 -w 4 --bands 20 --band-level 0.9 --model-error phi=0.005,J=0.2,mu=0.1
 c pred-all sf-predict -q -L 100 -p 0.58 --all-solutions all.tsv --conditioning
 c pred-cmp sf-predict -q -l "$law" --closure-form homogeneous --compare prof.tsv --comparison cmp.tsv
+c pred-cmp-bands sf-predict -q -l "$law" --closure-form homogeneous --compare prof.tsv --comparison cmp-bands.tsv --bands 10 --model-error phi=0.005,J=0.2,mu=0.1
 c pred-h5 sf-predict -q -l "$law" --closure-form homogeneous -L 100 -p 0.55 -o pred.h5
 c pred-typo sf-predict --phii 0.5
+for t in flow flow-ends flow-unsorted flow-outside; do c pred-$t sf-predict -q -f $t.txt -L 20 -p 0.55 --least-squares; done
+printf '0 0\n5 1\n10 0\n15 -1\n20 0.5\n' > flow-aperiodic.txt
+printf '0 0 1\n5 1\n' > flow-3col.txt
+printf '0 0\n5 x\n' > flow-nan.txt
+for t in flow-aperiodic flow-3col flow-nan; do c pred-$t sf-predict -q -f $t.txt -L 20 -p 0.55; done
+c pred-bad-opts sf-predict --formulation paper --domain quarter --model-error psi=1 -o nothing-pred.tsv
 c pred-bad sf-predict -L 100 -p 0.55 -w 3
 echo "corpus: $n commands, outputs in $out" >&2
