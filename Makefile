@@ -13,7 +13,7 @@ include config.mk
 VERSION := 0.1.0
 CPPFLAGS += -DSF_VERSION='"$(VERSION)"' -DSF_DATADIR='"$(PREFIX)/share/sf"'
 
-LIB_SRC   := $(sort $(wildcard common/*.c common/effects/*.c common/flows/*.c))
+LIB_SRC   := $(sort $(wildcard common/*.c common/effects/*.c common/flows/*.c common/integrators/*.c))
 LIB_OBJ   := $(LIB_SRC:%.c=build/%.o)
 TOOL_SRC  := $(sort $(wildcard tools/*.c))
 TOOL_DIRS := $(sort $(patsubst %/,%,$(dir $(wildcard tools/*/*.c))))
@@ -32,7 +32,7 @@ deps:
 test-deps:
 	@sh .ci/deps test
 
-build/%.o: %.c $(wildcard common/*.h common/effects/*.h common/flows/*.h) config.mk
+build/%.o: %.c $(wildcard common/*.h common/effects/*.h common/flows/*.h common/integrators/*.h) config.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
 
@@ -53,7 +53,7 @@ build/tests/%: tests/unit/%.c tests/unit/check.h build/libsf.a
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) -Itests/unit $(CFLAGS) $< build/libsf.a $(LDLIBS) -o $@
 
-build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h common/flows/*.h) config.mk
+build/asan/%.o: %.c $(wildcard common/*.h common/effects/*.h common/flows/*.h common/integrators/*.h) config.mk
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -O1 $(ASAN_FLAGS) -c $< -o $@
 
