@@ -1,8 +1,8 @@
-/* The registered effects and integrators. Adding an effect = one file in
+/* The registered effects. Adding an effect = one file in
  * common/effects/ (its descriptor, with its catalogue entry, timestep limits
  * and frame metadata) + one line in common/effects/list.h. SF_EFFECT_LIST
  * names another list (the unit test of the registry adds one line to this one). */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <string.h>
 
@@ -31,12 +31,5 @@ const struct sf_effect_desc *sf_effect_find(const char *name)
 {
     for (size_t i = 0; i < sf_effect_count(); i++)
         if (!strcmp(effects[i]->about.name, name)) return effects[i];
-    return NULL;
-}
-
-const struct sf_integrator_desc *sf_integrator_find(const char *name)
-{
-    if (!strcmp(name, sf_integrator_verlet.name)) return &sf_integrator_verlet;
-    if (!strcmp(name, sf_integrator_overdamped.name)) return &sf_integrator_overdamped;
     return NULL;
 }

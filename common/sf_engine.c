@@ -1,6 +1,9 @@
-/* sf_engine: system state, pair bookkeeping, force evaluation, Lees–Edwards
- * motion, checks and frame conversion. See sf_engine.h for the API. */
-#include "sf_engine.h"
+/* sf_engine: the life cycle — set-up from a scene and a frame (effects and
+ * the integrator from their registries), start, step, frame conversion with
+ * the sf.run.* metadata, and what a tool reads (sf_engine_info). The pairs,
+ * evaluation and motion are in sf_engine_core.c. See sf_engine.h and
+ * sf_engine_impl.h. */
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -11,57 +14,6 @@
 #endif
 
 #include "sf_neighbor.h"
-
-double sf_engine_tau_lub(double density, double viscosity, double h_c, double ai, double aj)
-{
-    return 2.0 / 9.0 * density / viscosity * h_c * ai * aj * (ai + aj) * (ai + aj) / (ai * ai * ai + aj * aj * aj);
-}
-
-void sf_engine_timescales(const struct sf_engine *e, struct sf_timescales *t)
-{
-    const double a = e->a_small;
-    t->a = a;
-    t->mass = 4.0 / 3.0 * M_PI * e->density * a * a * a;
-    t->tau_lub = sf_engine_tau_lub(e->density, e->viscosity, 0.001 * a, a, a);
-    t->inertial = HUGE_VAL;
-    snprintf(t->inertial_by, sizeof t->inertial_by, "none");
-    t->stiffness = 0;
-    t->resistance = 0;
-    for (size_t k = 0; k < e->n_effects; k++)
-        if (e->effects[k].desc->timescale) e->effects[k].desc->timescale(e->effects[k].state, e, t);
-}
-
-double sf_engine_u_inf(const struct sf_engine *e, size_t i)
-{
-    if (e->flow.desc->at_rest) return 0.0;
-    if (e->flow_cache && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 1];
-    return sf_flow_velocity(&e->flow, e->x[3 * i + 1]);
-}
-
-double sf_engine_omega_inf_z(const struct sf_engine *e, size_t i)
-{
-    if (e->flow.desc->at_rest) return 0.0;
-    if (e->flow_cache && e->rotation && e->flow_cache[3 * i] == e->x[3 * i + 1]) return e->flow_cache[3 * i + 2];
-    return -0.5 * sf_flow_gradient(&e->flow, e->x[3 * i + 1]);
-}
-
-/* u_inf (and omega_inf_z with rotation) at the current positions, so that the
- * drag, the tangential terms and the skin bookkeeping evaluate sin/cos (or a
- * table lookup) once per particle and position. Same values as uncached. */
-static void update_flow_cache(struct sf_engine *e)
-{
-    double *c = e->flow_cache;
-    if (!c) return;
-    const size_t n = e->n;
-    const int rot = e->rotation;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        double y = e->x[3 * i + 1];
-        c[3 * i + 1] = sf_flow_velocity(&e->flow, y);
-        c[3 * i + 2] = rot ? -0.5 * sf_flow_gradient(&e->flow, y) : 0.0;
-        c[3 * i] = y;
-    }
-}
 
 static void *xcalloc(size_t n, size_t size, int *failed)
 {
@@ -101,16 +53,6 @@ void sf_engine_destroy(struct sf_engine *e)
     free(e);
 }
 
-static double wrap(double x, double L)
-{
-    if (x >= 0 && x < L) return x;
-    x = fmod(x, L);
-    if (x < 0) x += L;
-    if (x >= L) x -= L;
-    if (x < 0) x = 0;
-    return x;
-}
-
 enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scene, const struct sf_frame *frame,
                              int force_unstable, double dt_override)
 {
@@ -141,7 +83,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
         e->lees_edwards = 1;
         e->shear_rate = e->flow.rate;
         e->le_velocity = e->shear_rate * e->box[1];
-        e->le_offset = frame->boundary == SF_BOUNDARY_LEES_EDWARDS ? wrap(frame->le_offset, e->box[0]) : 0.0;
+        e->le_offset = frame->boundary == SF_BOUNDARY_LEES_EDWARDS ? sf_engine_wrap(frame->le_offset, e->box[0]) : 0.0;
     }
     int failed = 0;
     e->radius = xcalloc(n, sizeof(double), &failed);
@@ -173,7 +115,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
                 err = sf_err_set(SF_ERR_FORMAT, "particle %zu: position is not finite", i);
                 goto fail;
             }
-            e->x[3 * i + d] = wrap(pos[3 * i + d], e->box[d]);
+            e->x[3 * i + d] = sf_engine_wrap(pos[3 * i + d], e->box[d]);
         }
         if (e->flow_cache) e->flow_cache[3 * i] = NAN; /* nothing cached yet */
     }
@@ -250,229 +192,6 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
 fail:
     sf_engine_destroy(e);
     return err;
-}
-
-static int need_rebuild(const struct sf_engine *e)
-{
-    if (e->n_builds == 0) return 1;
-    double m2 = 0;
-    const size_t n3 = 3 * e->n;
-    for (size_t i = 0; i < n3; i += 3) {
-        double d2 = e->disp[i] * e->disp[i] + e->disp[i + 1] * e->disp[i + 1] + e->disp[i + 2] * e->disp[i + 2];
-        if (d2 > m2) m2 = d2;
-    }
-    /* relative displacement of two neighbours: non-affine parts plus the
-     * affine shear across the list distance */
-    double rlist = 0;
-    for (size_t i = 0; i < e->n; i++)
-        if (2 * e->radius[i] + e->range + e->skin > rlist) rlist = 2 * e->radius[i] + e->range + e->skin;
-    double affine = sf_flow_max_gradient(&e->flow) * rlist * e->time_since_build;
-    return 2 * sqrt(m2) + affine > e->skin;
-}
-
-/* Active indices (prefix sums of pair_count) and, for every entry with j < i,
- * the active index of the same pair seen from j: pair effects compute each
- * pair once (from the side with j > i) into e->pair_work and each particle
- * then sums its entries in list order, the other side's negated — bitwise
- * what computing it again from that side gives (F_ji = -F_ij exactly). */
-static enum sf_err update_mirror(struct sf_engine *e)
-{
-    const size_t n = e->n;
-    size_t *as = e->active_start;
-    as[0] = 0;
-    for (size_t i = 0; i < n; i++) as[i + 1] = as[i] + (size_t)e->pair_count[i];
-    size_t total = as[n];
-    if (total > e->active_capacity || !e->pair_mirror) {
-        size_t cap = total + total / 4 + 16;
-        size_t *m = realloc(e->pair_mirror, cap * sizeof *m);
-        if (m) e->pair_mirror = m;
-        double *w = m ? realloc(e->pair_work, cap * SF_PAIR_WORK * sizeof *w) : NULL;
-        if (!w) return sf_err_set(SF_ERR_NOMEM, "out of memory (pair scratch of %zu entries)", cap);
-        e->pair_work = w;
-        e->active_capacity = cap;
-    }
-    /* The entries of j with index > j are the i > j whose lists hold j, in
-     * increasing i: walking i upwards, (i, j) is the next of them
-     * (e->pair_cursor[j] starts at j's count of entries below j). */
-    int32_t *cursor = e->pair_cursor;
-    for (size_t i = 0; i < n; i++) {
-        const struct sf_pair *p = e->pairs + e->pair_start[i];
-        const int32_t m = e->pair_count[i];
-        for (int32_t q = 0; q < m && (size_t)p[q].j < i; q++) {
-            const size_t j = (size_t)p[q].j;
-            const int32_t u = cursor[j]++;
-            if (u >= e->pair_count[j] || (size_t)e->pairs[e->pair_start[j] + (size_t)u].j != i)
-                return sf_err_set(SF_ERR_NUMERIC, "step %lld: internal error: the pair list is not symmetric",
-                                  (long long)e->step);
-            e->pair_mirror[as[i] + (size_t)q] = as[j] + (size_t)u;
-        }
-    }
-    return SF_OK;
-}
-
-enum sf_err sf_engine_update_pairs(struct sf_engine *e)
-{
-    e->max_overlap = 0;
-    update_flow_cache(e);
-    if (!e->has_pair_effects) return SF_OK;
-    if (need_rebuild(e)) {
-        enum sf_err err = sf_neighbor_build(e->neighbor, e->x, e->radius, e->box, e->lees_edwards, e->le_offset,
-                                            e->range + e->skin);
-        if (err) return err;
-        memset(e->disp, 0, 3 * e->n * sizeof *e->disp);
-        e->time_since_build = 0;
-        e->n_builds++;
-        size_t total = e->neighbor->start[e->n];
-        if (total > e->pair_capacity || !e->pairs) {
-            size_t cap = e->neighbor->capacity;
-            struct sf_pair *p = realloc(e->pairs, (cap ? cap : 1) * sizeof *p);
-            if (!p) return sf_err_set(SF_ERR_NOMEM, "out of memory (pair list of %zu entries)", cap);
-            e->pairs = p;
-            e->pair_capacity = cap;
-        }
-        memcpy(e->pair_start, e->neighbor->start, (e->n + 1) * sizeof *e->pair_start);
-    }
-    const struct sf_neighbor *nl = e->neighbor;
-    const double inv_box[3] = {1.0 / e->box[0], 1.0 / e->box[1], 1.0 / e->box[2]};
-    const double box[3] = {e->box[0], e->box[1], e->box[2]};
-    const double range = e->range, r_min = 1e-12 * e->a_small, off = e->le_offset;
-    const int le = e->lees_edwards;
-    /* locals, so that the stores into the pair list do not force reloads */
-    const double *restrict x = e->x, *restrict rad = e->radius;
-    const size_t *restrict start = nl->start;
-    const int32_t *restrict list = nl->list;
-    struct sf_pair *restrict pairs = e->pairs;
-    int32_t *restrict count = e->pair_count, *restrict cursor = e->pair_cursor;
-    double max_overlap = 0;
-    const size_t n = e->n;
-#pragma omp parallel for schedule(static) reduction(max : max_overlap) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        struct sf_pair *p = pairs + start[i];
-        int32_t m = 0, lower = 0;
-        const double ai = rad[i];
-        const double *xi = x + 3 * i;
-        for (size_t q = start[i]; q < start[i + 1]; q++) {
-            size_t j = (size_t)list[q];
-            double d[3];
-            int img = sf_neighbor_separation(xi, x + 3 * j, box, inv_box, le, off, d);
-            double contact = ai + rad[j];
-            double rc = contact + range;
-            double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            if (!(r2 < rc * rc)) continue;
-            double r = sqrt(r2);
-            struct sf_pair *pp = &p[m++];
-            pp->j = (int32_t)j;
-            pp->image = img;
-            if (r < r_min) {
-                /* coincident centres (SPEC §7): an arbitrary but antisymmetric normal */
-                double sg = i < j ? 1.0 : -1.0;
-                pp->n[0] = sg;
-                pp->n[1] = 0;
-                pp->n[2] = 0;
-                r = r_min;
-            } else {
-                double inv = 1.0 / r;
-                pp->n[0] = d[0] * inv;
-                pp->n[1] = d[1] * inv;
-                pp->n[2] = d[2] * inv;
-            }
-            if (j < i) lower = m;
-            pp->r = r;
-            pp->gap = r - contact;
-            if (-pp->gap > max_overlap) max_overlap = -pp->gap;
-        }
-        count[i] = m;
-        cursor[i] = lower;
-    }
-    e->max_overlap = max_overlap;
-    return e->pair_once ? update_mirror(e) : SF_OK;
-}
-
-void sf_engine_eval(const struct sf_engine *e, int classes, const double *v, const double *omega, int affine,
-                    double *f, double *t, double *stress)
-{
-    const size_t n = e->n;
-    memset(f, 0, 3 * n * sizeof *f);
-    if (t) memset(t, 0, 3 * n * sizeof *t);
-    if (stress) memset(stress, 0, 9 * n * sizeof *stress);
-    struct sf_eval ev = {v, omega, affine, f, t, stress};
-    for (size_t k = 0; k < e->n_effects; k++)
-        if (e->effects[k].desc->classes & classes) e->effects[k].desc->compute(e->effects[k].state, e, &ev);
-}
-
-void sf_engine_forces(struct sf_engine *e)
-{
-    sf_engine_eval(e, SF_EFFECT_ALL, e->v, e->omega, 1, e->force, e->torque, e->want_stress ? e->stress : NULL);
-    if (e->external_force)
-        for (size_t k = 0; k < 3 * e->n; k++) e->force[k] += e->external_force[k];
-}
-
-void sf_engine_advance(struct sf_engine *e, double dt, double *v)
-{
-    const size_t n = e->n;
-    const double Lx = e->box[0], Ly = e->box[1], Lz = e->box[2];
-    if (e->lees_edwards) e->le_offset = wrap(e->le_offset + e->le_velocity * dt, Lx);
-    const double off = e->le_offset, lev = e->le_velocity;
-    const int le = e->lees_edwards, track = e->has_pair_effects;
-    double *ev = e->v;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        double *x = e->x + 3 * i;
-        double *vi = v + 3 * i;
-        if (track) {
-            double u = sf_engine_u_inf(e, i);
-            e->disp[3 * i] += dt * (vi[0] - u);
-            e->disp[3 * i + 1] += dt * vi[1];
-            e->disp[3 * i + 2] += dt * vi[2];
-        }
-        x[0] += dt * vi[0];
-        x[1] += dt * vi[1];
-        x[2] += dt * vi[2];
-        if (x[1] >= Ly || x[1] < 0) {
-            double k = floor(x[1] / Ly);
-            x[1] = wrap(x[1] - k * Ly, Ly);
-            if (le) {
-                x[0] -= k * off;
-                vi[0] -= k * lev;
-                if (ev != v) ev[3 * i] -= k * lev;
-            }
-        }
-        x[0] = wrap(x[0], Lx);
-        x[2] = wrap(x[2], Lz);
-    }
-    e->time_since_build += dt;
-}
-
-/* x * 0 is 0 for finite x and NaN for NaN or Inf; NaN survives the sums. */
-static int all_finite(const double *p, size_t n)
-{
-    double a0 = 0, a1 = 0, a2 = 0, a3 = 0;
-    size_t m = 0;
-    for (; m + 4 <= n; m += 4) {
-        a0 += p[m] * 0.0;
-        a1 += p[m + 1] * 0.0;
-        a2 += p[m + 2] * 0.0;
-        a3 += p[m + 3] * 0.0;
-    }
-    for (; m < n; m++) a0 += p[m] * 0.0;
-    return (a0 + a1) + (a2 + a3) == 0;
-}
-
-enum sf_err sf_engine_check_finite(const struct sf_engine *e)
-{
-    struct { const char *name; const double *p; } q[] = {
-        {"position", e->x}, {"velocity", e->v}, {"force", e->force}, {"angular_velocity", e->omega}, {"torque", e->torque},
-    };
-    for (size_t k = 0; k < sizeof q / sizeof *q; k++) {
-        if (!q[k].p) continue;
-        const size_t n3 = 3 * e->n;
-        if (all_finite(q[k].p, n3)) continue;
-        for (size_t m = 0; m < n3; m++)
-            if (!isfinite(q[k].p[m]))
-                return sf_err_set(SF_ERR_NUMERIC, "step %lld: particle %zu: %s component %zu is %g",
-                                  (long long)e->step, m / 3, q[k].name, m % 3, q[k].p[m]);
-    }
-    return SF_OK;
 }
 
 enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame)
@@ -564,7 +283,7 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     err = sf_frame_set_scene(fr, scene);
     free(scene);
     if (err) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.integrator", "%s", e->integrator->name))) return err;
+    if ((err = sf_frame_meta_setf(fr, "sf.run.integrator", "%s", e->integrator->about.name))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.dt", "%.17g", e->dt))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.tau_lub", "%.17g", e->tau_lub))) return err;
     if ((err = sf_frame_meta_setf(fr, "sf.run.dt_over_tau_lub", "%.17g", e->dt / e->tau_lub))) return err;
@@ -583,4 +302,27 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     if ((err = stamp_effects(e, fr))) return err;
     if (e->integrator->to_frame && (err = e->integrator->to_frame(e, fr))) return err;
     return SF_OK;
+}
+
+void sf_engine_want_stress(struct sf_engine *e, int on) { e->want_stress = on; }
+
+void sf_engine_info(const struct sf_engine *e, struct sf_engine_info *info)
+{
+    info->n_particles = e->n;
+    info->step = e->step;
+    info->time = e->time;
+    info->dt = e->dt;
+    info->dt_limit = e->dt_limit;
+    info->dt_limit_by = e->limit_name;
+    info->tau_lub = e->tau_lub;
+    info->adaptive_dt = e->adaptive_dt;
+    info->threads = e->threads;
+    info->rotation = e->rotation;
+    info->max_gradient = sf_flow_max_gradient(&e->flow);
+    info->max_overlap = e->max_overlap;
+    info->a_small = e->a_small;
+    info->overlap_warn = e->overlap_warn;
+    info->n_builds = e->n_builds;
+    info->integrator = e->integrator->about.name;
+    info->status = e->integrator_status;
 }

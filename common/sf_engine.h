@@ -1,82 +1,27 @@
-/* sf_engine: the particle engine behind sf-run — system state, effects,
- * neighbour lists, the integrator slot, and frame conversion.
+/* sf_engine: the particle engine behind sf-run — what a tool sees of it.
  *
  * Units (SPEC §0): lengths in a (the small radius), viscosity eta, density
  * rho; "a_small" below is the smallest radius in the frame, and the global
  * lubrication gaps h_c, h_max of the scene are multiplied by it.
  *
- * Life cycle (what sf-run does; an integrator or a test does the same):
+ * Life cycle (what sf_run does; a test does the same):
  *
  *   struct sf_engine *e;
- *   sf_engine_create(&e, &scene, &frame);      validates, sets up effects,
+ *   sf_engine_create(&e, &scene, &frame, ...);  validates, sets up effects,
  *                                               neighbour list, integrator
- *   sf_engine_start(e);                         initial forces (or the ones
+ *   sf_engine_start(e, &frame);                 initial forces (or the ones
  *                                               stored in the frame: restart)
  *   while (...) sf_engine_step(e);              one integrator step
+ *   sf_engine_info(e, &info);                   step, time, dt, limits, overlap
  *   sf_engine_to_frame(e, &frame);              positions, velocities,
  *                                               stress, checkpoint fields
  *   sf_engine_destroy(e);
  *
- * Force evaluation is split by class, so that an integrator can treat the
- * velocity-independent forces and the velocity-linear resistance separately:
- *
- *   SF_EFFECT_CONSERVATIVE  forces that depend on positions only (contact)
- *   SF_EFFECT_RESISTIVE     forces linear in the velocities (lubrication,
- *                           tangential lubrication, drag); they act on the
- *                           velocities relative to the imposed flow / the
- *                           Lees–Edwards image velocities.
- *
- *   sf_engine_update_pairs(e)     rebuild the Verlet list if the skin is
- *                                 exhausted, then recompute the active pairs
- *                                 (every pair with gap < range) from the
- *                                 current positions; call after positions move
- *   sf_engine_eval(e, classes, v, omega, affine, f, t, stress)
- *                                 f (3n), t (3n, or NULL when e->rotation is 0)
- *                                 and stress (9n, or NULL) are zeroed and then
- *                                 receive the forces of every effect in
- *                                 `classes`, evaluated with the velocities v
- *                                 (3n) and omega (3n or NULL). With affine = 1
- *                                 the imposed flow enters as usual (drag
- *                                 toward u_inf, LE image velocity shift in the
- *                                 pair relative velocity). With affine = 0 the
- *                                 imposed flow is set to zero (u_inf = 0,
- *                                 omega_inf = 0, no LE velocity shift): the
- *                                 result is then exactly -R v, the resistance
- *                                 matrix times v — the mat-vec an overdamped
- *                                 solver needs. So for the resistive class
- *                                 F(v) = -R (v - v_inf), and
- *                                 eval(affine=1, v) - eval(affine=0, v) = R v_inf.
- *   e->external_force (3n)        optional extra force, NULL by default; it is
- *                                 added by sf_engine_forces (tests use it)
- *   sf_engine_forces(e)           e->force/e->torque (and e->stress when
- *                                 e->want_stress) from everything, with e->v
- *   sf_engine_advance(e, dt, v)   x += dt v, Lees–Edwards remap of positions and
- *                                 velocities (e->v and, if distinct, v), LE
- *                                 offset advanced to the new time, displacement
- *                                 bookkeeping for the Verlet skin; does NOT
- *                                 update pairs or time.
- *
- * Pairs: e->pairs holds, for particle i, the entries
- * pairs[pair_start[i] .. pair_start[i] + pair_count[i]) — every j with gap
- * h_ij < e->range (a full list: the pair appears once from each side), in
- * increasing j. r_ij = r_i - (r_j + image shift); n points from j to i. The
- * velocity of j's image is v_j + image * e->le_velocity x. Each particle sums
- * its own pair forces in this fixed order, so results do not depend on the
- * thread count, and the force of a pair seen from j is bitwise the negative of
- * the one seen from i (F_ji = -F_ij exactly). An effect with pair_once = 1
- * uses this to compute each pair once: from the entry with j > i into
- * e->pair_work[SF_PAIR_WORK * (active_start[i] + q) ...]; the entry with
- * j < i finds that slot at pair_mirror[active_start[i] + q] and negates
- * (bitwise what computing it from that side gives), then each particle sums
- * its entries in list order as before.
- *
- * Integrators register through struct sf_integrator_desc (sf_integrator_find);
- * the overdamped one is declared weak here. NOTE for sf_overdamped.c: a weak
- * reference does not pull an archive member out of libsf.a, so when the
- * overdamped integrator lands, sf_integrator_find (sf_effect.c) should
- * reference it strongly (drop the weak attribute and the NULL test).
- * An integrator may keep private state in e->integrator_state, and may add
- * checkpoint fields of its own in to_frame/from_frame.
+ * The engine is opaque here. Its state, the effect and integrator
+ * descriptors and the functions they call (pairs, evaluation, motion) are in
+ * sf_engine_impl.h, which only the engine, the effects, the integrators and
+ * white-box tests include. Effects (common/effects/) and integrators
+ * (common/integrators/) register themselves by one line of their list.h.
  */
 #ifndef SF_ENGINE_H
 #define SF_ENGINE_H
@@ -84,255 +29,53 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "sf_err.h"
-#include "sf_flow.h"
 #include "sf_frame.h"
 #include "sf_scene.h"
 
-struct sf_neighbor;
 struct sf_engine;
 
-enum { SF_EFFECT_CONSERVATIVE = 1, SF_EFFECT_RESISTIVE = 2, SF_EFFECT_ALL = 3 };
-/* Scratch doubles per active pair entry in e->pair_work. */
-#define SF_PAIR_WORK 9
-/* Loops over fewer particles than this run on one thread (OpenMP start-up
- * costs more than it saves, and the result does not depend on it). */
-#ifndef SF_OMP_MIN
-#define SF_OMP_MIN 256
-#endif
-
-/* One interacting pair seen from particle i. */
-struct sf_pair {
-    int32_t j;
-    int32_t image;   /* y image of j: r_j is shifted by image*(le_offset, Ly, 0) */
-    double n[3];     /* unit vector from j's image to i */
-    double r;        /* [a] |r_ij| (>= 1e-12 a; see SPEC §7) */
-    double gap;      /* [a] h = |r_ij| - (a_i + a_j), < 0 in contact */
-};
-
-/* Arguments of an effect's compute function. */
-struct sf_eval {
-    const double *v;       /* [a/time] 3n velocities */
-    const double *omega;   /* [1/time] 3n angular velocities or NULL */
-    int affine;            /* 1: imposed flow included; 0: resistance only (see above) */
-    double *f;             /* 3n forces, added to */
-    double *t;             /* 3n torques or NULL, added to */
-    double *stress;        /* 9n per-particle Pi_i = 1/2 sum r_ij (x) F_ij, or NULL */
-};
-
-/* The pair effects' shared stress term: add 1/2 r_ij (x) F_ij (F seen from i)
- * to a particle's 9-component sum S (SPEC §1.5). */
-static inline void sf_pair_virial(double S[9], const struct sf_pair *p, const double F[3])
-{
-    double hr = 0.5 * p->r;
-    for (int a = 0; a < 3; a++) {
-        double ra = hr * p->n[a];
-        for (int b = 0; b < 3; b++) S[3 * a + b] += ra * F[b];
-    }
-}
-
-/* What the switched-on effects tell the integrators about time scales, for
- * two small particles (radius a_small) in contact. sf_engine_timescales
- * fills it: defaults first, then every effect's `timescale` hook in scene
- * order. */
-struct sf_timescales {
-    double a;            /* [a] a_small (input) */
-    double mass;         /* [rho*a^3] 4/3 pi rho a_small^3 (input) */
-    double tau_lub;      /* [time] small-small lubrication time; the default is
-                            that of h_c = 0.001 a, the lubrication effect sets its own */
-    double inertial;     /* [time] smallest limit of an explicit inertial step (HUGE_VAL: none) */
-    char inertial_by[64]; /* what sets it ("none" when nothing does) */
-    double stiffness;    /* [eta*a/time] summed contact stiffness k */
-    double resistance;   /* [eta*a] summed resistance of the pair's relative motion
-                            along the line of centres, in contact (explicit overdamped bound) */
-};
-/* Lower t->inertial to value (named by) when it is smaller. */
-static inline void sf_timescales_limit(struct sf_timescales *t, double value, const char *by)
-{
-    if (value < t->inertial) {
-        t->inertial = value;
-        size_t k = 0;
-        for (; by[k] && k + 1 < sizeof t->inertial_by; k++) t->inertial_by[k] = by[k];
-        t->inertial_by[k] = '\0';
-    }
-}
-
-/* A key an effect writes into every frame's metadata: the scene parameter's
- * value (numbers as %.17g, other types as their text) while the effect is
- * on, else `off`. */
-struct sf_effect_meta {
-    const char *key;     /* e.g. "sf.run.h_c" */
-    const char *param;   /* the parameter of the effect's table */
-    const char *off;     /* written while the effect is off */
-};
-
-/* An effect (common/effects/NAME.c), registered by one SF_EFFECT(NAME) line in
- * common/effects/list.h. `about` is its catalogue entry: the scene is
- * validated against its parameter table, and `sf-run --list-effects` and
- * man/sf-effects.7 print it. */
-struct sf_effect_desc {
-    struct sf_component_desc about; /* kind "effect", name, slot, requires, purpose, parameters */
-    int classes;          /* SF_EFFECT_CONSERVATIVE or SF_EFFECT_RESISTIVE */
-    int pairwise;         /* acts on pairs */
-    int torque;           /* makes torques: rotation is carried when on */
-    int pair_once;        /* computes each pair once into e->pair_work (needs e->pair_mirror) */
-    /* Read parameters, allocate state; set *range to the largest gap [a] at
-     * which the effect acts (pair effects; 0 = contact only). */
-    enum sf_err (*init)(void **state, const struct sf_scene_component *c, const struct sf_engine *e, double *range);
-    void (*compute)(const void *state, const struct sf_engine *e, const struct sf_eval *ev);
-    void (*free)(void *state);
-    /* Optional, resistive effects (the overdamped preconditioner): add each
-     * particle's diagonal block of the resistance matrix R (F = -R v with
-     * affine = 0) to blocks[w*w*i ...], row-major, w = 6 when e->rotation
-     * (unknowns u_x u_y u_z w_x w_y w_z), else w = 3. NULL: not included in
-     * the preconditioner (the solve stays exact, only slower). */
-    void (*diagonal)(const void *state, const struct sf_engine *e, double *blocks);
-    /* Optional, resistive pair effects (the overdamped assembled matrix): add
-     * the off-diagonal block R_ij of every pair entry q of particle i (the
-     * coupling of i's force/torque to j's velocity/angular velocity, with the
-     * sign of R) to blocks[w*w*(pair_start[i] + q) ...], row-major, w as for
-     * `diagonal`. A pair effect without it makes the overdamped solver fall
-     * back to the matrix-free product (exact, only slower). */
-    void (*offdiagonal)(const void *state, const struct sf_engine *e, double *blocks);
-    /* Optional: this effect's part of the timestep limits (sf_timescales_limit
-     * for the inertial one, added stiffness or resistance, tau_lub). An
-     * effect without it limits nothing. */
-    void (*timescale)(const void *state, const struct sf_engine *e, struct sf_timescales *t);
-    /* Keys written into every frame (whether the effect is on or off), in order. */
-    const struct sf_effect_meta *meta;
-    size_t n_meta;
-};
-/* The registered effects (common/sf_effect.c, from common/effects/list.h),
- * in list order. */
-size_t sf_effect_count(void);
-const struct sf_effect_desc *sf_effect_get(size_t i);
-const struct sf_effect_desc *sf_effect_find(const char *name);
-
-struct sf_integrator_desc {
-    const char *name;   /* catalogue name: "verlet", "overdamped" */
-    /* Read parameters, choose dt (e->dt), check limits (SF_ERR_USAGE unless
-     * e->force_unstable). Called once after the engine is set up. */
-    enum sf_err (*init)(struct sf_engine *e, const struct sf_scene_component *c);
-    /* First forces. restart = 1 when the frame carried checkpoint data. */
-    enum sf_err (*start)(struct sf_engine *e, const struct sf_frame *frame, int restart);
-    enum sf_err (*step)(struct sf_engine *e);
-    /* Extra checkpoint fields / metadata (may be NULL). */
-    enum sf_err (*to_frame)(const struct sf_engine *e, struct sf_frame *frame);
-    void (*free)(struct sf_engine *e);
-};
-const struct sf_integrator_desc *sf_integrator_find(const char *name);
-extern const struct sf_integrator_desc sf_integrator_verlet;
-extern const struct sf_integrator_desc sf_integrator_overdamped;
-
-struct sf_effect_instance {
-    const struct sf_effect_desc *desc;
-    const struct sf_scene_component *component;
-    void *state;
-    double range;
-};
-
-struct sf_engine {
-    /* geometry */
-    size_t n;
-    double box[3];               /* [a] */
-    int lees_edwards;            /* 1 for the shear flow */
-    double le_offset;            /* [a] in [0, Lx) */
-    double shear_rate;           /* [1/time] LE shear rate (0 otherwise) */
-    double le_velocity;          /* [a/time] shear_rate * Ly: velocity of the image above */
-    /* physics */
-    const struct sf_scene *scene;
-    struct sf_flow flow;
-    double viscosity;            /* [eta] */
-    double density;              /* [rho] */
-    double a_small;              /* [a] smallest radius */
-    double overlap_warn, overlap_abort; /* [a_small] */
-    /* per particle */
-    double *radius;              /* n */
-    double *mass, *inv_mass;     /* n */
-    double *inv_inertia;         /* n, or NULL without rotation */
-    double *x, *v;               /* 3n [a], [a/time] */
-    double *omega;               /* 3n [1/time] or NULL */
-    double *force, *torque;      /* 3n, torque NULL without rotation */
-    double *stress;              /* 9n, valid after a force evaluation with want_stress */
-    double *external_force;      /* 3n or NULL */
-    int rotation;                /* angular velocities carried and integrated */
-    int want_stress;             /* compute stress in the next sf_engine_forces */
-    /* effects */
-    size_t n_effects;
-    struct sf_effect_instance *effects;
-    double range;                /* [a] largest interaction gap over pair effects */
-    int has_pair_effects;
-    int pair_once;               /* an effect uses pair_mirror / pair_work */
-    /* neighbours and active pairs */
-    double skin;                 /* [a] */
-    struct sf_neighbor *neighbor;
-    size_t *pair_start;          /* n + 1 */
-    int32_t *pair_count;         /* n */
-    struct sf_pair *pairs;
-    size_t pair_capacity;
-    double *disp;                /* 3n non-affine displacement since the last rebuild */
-    double time_since_build;
-    long n_builds;
-    double max_overlap;          /* [a] largest overlap at the last pair update */
-    /* compute-once pair forces (effects with pair_once; see "Pairs" above) */
-    size_t *active_start;        /* n + 1: entry q of particle i has active index active_start[i] + q */
-    size_t *pair_mirror;         /* per active index of an entry with j < i: the active index of the
-                                    same pair seen from j (the entry with j > i computes it) */
-    double *pair_work;           /* SF_PAIR_WORK doubles per active index, scratch for effects */
-    int32_t *pair_cursor;        /* n, scratch of the mirror computation */
-    size_t active_capacity;
-    /* imposed flow at the positions of the last pair update (non-shear flows):
-     * 3n of (y, u_inf, omega_inf_z); sf_engine_u_inf uses an entry while y is unchanged */
-    double *flow_cache;
-    /* time */
+/* What a tool reads of a running engine (sf_engine_info); the strings live
+ * as long as the engine. */
+struct sf_engine_info {
+    size_t n_particles;
     int64_t step;
-    double time;
-    double dt;
-    int64_t origin_step;         /* time = origin_time + (step - origin_step) * dt */
-    double origin_time;
-    /* integrator */
-    const struct sf_integrator_desc *integrator;
-    const struct sf_scene_component *integrator_component;
-    void *integrator_state;
-    int force_unstable;          /* --force: accept dt above the stability limit */
-    double tau_lub;              /* [time] small-small lubrication relaxation time */
-    double dt_limit;             /* [time] the limit dt was checked against */
-    char limit_name[64];         /* what sets dt_limit */
-    double dt_override;          /* > 0: use this dt (sf-run --dt) */
+    double time;               /* [time] */
+    double dt;                 /* [time] the current (or next, adaptive) step */
+    double dt_limit;           /* [time] the stability limit dt was checked against (HUGE_VAL: none) */
+    const char *dt_limit_by;   /* what sets it */
+    double tau_lub;            /* [time] small-small lubrication relaxation time */
+    int adaptive_dt;           /* the integrator changes dt every step: run by time, not by steps */
     int threads;
-    int adaptive_dt;             /* 1: the integrator changes e->dt every step (overdamped):
-                                    run by time, not by a step count */
-    char integrator_status[128]; /* short text for the progress line, e.g. solver iterations */
+    int rotation;              /* angular velocities carried */
+    double max_gradient;       /* [1/time] largest |du_inf/dy| of the imposed flow */
+    double max_overlap;        /* [a] largest overlap at the last pair update */
+    double a_small;            /* [a] smallest radius */
+    double overlap_warn;       /* [a_small] the scene's overlap_warn */
+    long n_builds;             /* neighbour-list builds so far */
+    const char *integrator;    /* its name */
+    const char *status;        /* the integrator's short text for a progress line ("" if none) */
 };
 
 /* Set up from a validated scene and an input frame (radius, position needed;
  * velocity, angular_velocity and checkpoint fields used when present).
- * The scene must outlive the engine. */
+ * force_unstable: accept dt above the stability limit; dt_override > 0: use
+ * this dt. The scene must outlive the engine. */
 enum sf_err sf_engine_create(struct sf_engine **e, const struct sf_scene *scene, const struct sf_frame *frame,
                              int force_unstable, double dt_override);
 /* First force evaluation, or restore the stored forces (restart). */
 enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame);
-/* One step of the integrator, then the checks (overlap, finiteness). */
+/* Compute the per-particle stress in the following steps (a frame is due). */
+void sf_engine_want_stress(struct sf_engine *e, int on);
+/* One step of the integrator, then the overlap check. */
 enum sf_err sf_engine_step(struct sf_engine *e);
-void sf_engine_destroy(struct sf_engine *e);
-
-enum sf_err sf_engine_update_pairs(struct sf_engine *e);
-void sf_engine_eval(const struct sf_engine *e, int classes, const double *v, const double *omega, int affine,
-                    double *f, double *t, double *stress);
-void sf_engine_forces(struct sf_engine *e);
-void sf_engine_advance(struct sf_engine *e, double dt, double *v);
-/* Imposed velocity / vorticity at particle i (its wrapped y). */
-double sf_engine_u_inf(const struct sf_engine *e, size_t i);
-double sf_engine_omega_inf_z(const struct sf_engine *e, size_t i);
-
 /* Check x, v, omega, force for NaN/Inf; message names step, particle, quantity. */
 enum sf_err sf_engine_check_finite(const struct sf_engine *e);
+void sf_engine_info(const struct sf_engine *e, struct sf_engine_info *info);
+void sf_engine_destroy(struct sf_engine *e);
 
 /* Write the state into frame (fields position, velocity, [angular_velocity],
  * stress, force, [torque], step, time, LE offset, sf.run.* metadata). */
 enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *frame);
-
-/* The time scales of the effects that are on (see struct sf_timescales). */
-void sf_engine_timescales(const struct sf_engine *e, struct sf_timescales *t);
 
 /* tau_lub = (2/9)(rho/eta) h_c a_i a_j (a_i+a_j)^2/(a_i^3+a_j^3) (SPEC §2.2). */
 double sf_engine_tau_lub(double density, double viscosity, double h_c, double ai, double aj);

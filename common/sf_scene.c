@@ -1,5 +1,6 @@
 #include "sf_scene.h"
 
+#include "sf_engine_impl.h" /* the effect and integrator registries */
 #include "sf_flow.h"
 
 #include <ctype.h>
@@ -244,7 +245,7 @@ enum sf_err sf_scene_parse(const char *text, const char *source, struct sf_scene
         problem(s, source, 0, "no 'flow' section (one of: %s)", sf_flow_names(names, sizeof names, NULL, ", "));
     }
     if (!s->integrator.desc) {
-        const struct sf_component_desc *d = sf_catalogue_find("integrator", "verlet");
+        const struct sf_component_desc *d = &sf_integrator_get(0)->about; /* the first registered */
         if (d && !component_start(&s->integrator, d, 0)) {}
     }
     finish_component(s, source, &s->globals);
@@ -379,34 +380,37 @@ char *sf_scene_format(const struct sf_scene *s)
     return out;
 }
 
-const struct sf_scene_component *sf_scene_effect(const struct sf_scene *s, const char *name)
+/* ---- the catalogue: the global keys, then the registered flows,
+ * integrators and effects (each from its list.h), in that order ---- */
+
+size_t sf_catalogue_count(void) { return 1 + sf_flow_count() + sf_integrator_count() + sf_effect_count(); }
+
+const struct sf_component_desc *sf_catalogue_get(size_t i)
 {
-    for (size_t i = 0; i < s->n_effects; i++)
-        if (!strcmp(s->effects[i].desc->name, name)) return &s->effects[i];
+    if (i == 0) return &sf_scene_globals;
+    i--;
+    if (i < sf_flow_count()) return &sf_flow_get(i)->about;
+    i -= sf_flow_count();
+    if (i < sf_integrator_count()) return &sf_integrator_get(i)->about;
+    i -= sf_integrator_count();
+    const struct sf_effect_desc *d = sf_effect_get(i);
+    return d ? &d->about : NULL;
+}
+
+const struct sf_component_desc *sf_catalogue_find(const char *kind, const char *name)
+{
+    if (!strcmp(kind, "scene")) return !strcmp(name, "scene") ? &sf_scene_globals : NULL;
+    if (!strcmp(kind, "flow")) {
+        const struct sf_flow_desc *f = sf_flow_find(name);
+        return f ? &f->about : NULL;
+    }
+    if (!strcmp(kind, "integrator")) {
+        const struct sf_integrator_desc *d = sf_integrator_find(name);
+        return d ? &d->about : NULL;
+    }
+    if (!strcmp(kind, "effect")) {
+        const struct sf_effect_desc *d = sf_effect_find(name);
+        return d ? &d->about : NULL;
+    }
     return NULL;
-}
-
-const struct sf_scene_value *sf_scene_get(const struct sf_scene_component *c, const char *param)
-{
-    if (!c || !c->desc) return NULL;
-    for (size_t i = 0; i < c->desc->n_params; i++)
-        if (!strcmp(c->desc->params[i].name, param)) return &c->values[i];
-    return NULL;
-}
-
-double sf_scene_number(const struct sf_scene_component *c, const char *param)
-{
-    const struct sf_scene_value *v = sf_scene_get(c, param);
-    return v && v->text ? v->number : NAN;
-}
-
-const char *sf_scene_text(const struct sf_scene_component *c, const char *param)
-{
-    const struct sf_scene_value *v = sf_scene_get(c, param);
-    return v ? v->text : NULL;
-}
-
-int sf_scene_is_set(const struct sf_scene_component *c, const char *param)
-{
-    return sf_scene_text(c, param) != NULL;
 }

@@ -9,7 +9,7 @@
  *   effect contact              only for the reader)
  *     stiffness 1e4
  *
- * Parsing checks every line against the catalogue (sf_catalogue.h) and
+ * Parsing checks every line against the catalogue (below) and
  * collects *all* problems, each as "file:line: message", before failing. The
  * resolved scene has every parameter, defaults filled in; sf_scene_format
  * writes it back as text that parses to the same scene. */
@@ -90,7 +90,10 @@ double sf_scene_number(const struct sf_scene_component *c, const char *param);  
 const char *sf_scene_text(const struct sf_scene_component *c, const char *param); /* NULL if unset */
 int sf_scene_is_set(const struct sf_scene_component *c, const char *param);
 
-/* ---- catalogue (sf_catalogue.c): every component a scene may name ---- */
+/* ---- the catalogue (sf_scene.c): every component a scene may name — the
+ * global keys (sf_scene_globals.c), then the flows, integrators and effects
+ * of common/{flows,integrators,effects}/list.h ---- */
+extern const struct sf_component_desc sf_scene_globals;
 size_t sf_catalogue_count(void);
 const struct sf_component_desc *sf_catalogue_get(size_t i);
 const struct sf_component_desc *sf_catalogue_find(const char *kind, const char *name);

@@ -168,52 +168,55 @@ int main(int argc, char **argv)
     }
 
     struct sf_engine *eng = NULL;
+    struct sf_engine_info I;
     if ((err = sf_engine_create(&eng, &scene, &frame, force, dt))) goto fail_early;
-    if (eng->dt > eng->dt_limit)
+    sf_engine_info(eng, &I);
+    if (I.dt > I.dt_limit)
         sf_log_warn("dt = %g is above the stability limit %g (%s), dt/tau_lub = %.3g: running because of --force",
-                    eng->dt, eng->dt_limit, eng->limit_name, eng->dt / eng->tau_lub);
+                    I.dt, I.dt_limit, I.dt_limit_by, I.dt / I.tau_lub);
     if ((err = sf_engine_start(eng, &frame))) goto fail_early;
+    sf_engine_info(eng, &I);
     if ((err = sf_frame_history_command(&frame, argc, argv))) goto fail_early;
     sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s), rotation %s",
-                   eng->n, eng->dt, eng->dt / eng->tau_lub, eng->dt_limit, eng->limit_name, eng->threads,
+                   I.n_particles, I.dt, I.dt / I.tau_lub, I.dt_limit, I.dt_limit_by, I.threads,
                    getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "libgomp's default",
-                   eng->rotation ? "on" : "off");
+                   I.rotation ? "on" : "off");
 
     long long total = steps;
     double t_end = HUGE_VAL; /* adaptive-dt integrators run by time */
     if (n_len && steps < 0) {
         double t = run_time;
         if (strain >= 0) {
-            double g = sf_flow_max_gradient(&eng->flow);
+            double g = I.max_gradient;
             if (!(g > 0)) {
                 err = sf_err_set(SF_ERR_USAGE, "--strain: the flow has no shear rate; use --steps or --time");
                 goto fail_early;
             }
             t = strain / g;
         }
-        /* adaptive: dt <= dt_max = eng->dt, so this is the fewest steps the run takes */
-        double n_steps = ceil(t / eng->dt * (1 - 1e-12));
+        /* adaptive: dt <= dt_max = I.dt, so this is the fewest steps the run takes */
+        double n_steps = ceil(t / I.dt * (1 - 1e-12));
         if (!(n_steps <= (double)(1LL << 62))) {
             err = sf_err_set(SF_ERR_USAGE, "%s: %g / dt = %g steps (dt = %g), more than 2^62", strain >= 0 ? "--strain" : "--time",
-                             strain >= 0 ? strain : run_time, n_steps, eng->dt);
+                             strain >= 0 ? strain : run_time, n_steps, I.dt);
             goto fail_early;
         }
         total = (long long)n_steps;
-        if (eng->adaptive_dt) {
-            t_end = eng->time + t;
+        if (I.adaptive_dt) {
+            t_end = I.time + t;
             total = 1LL << 62;
         }
     }
 
-    if (!eng->adaptive_dt && total > INT64_MAX - eng->step) {
-        err = sf_err_set(SF_ERR_USAGE, "%s: step %lld + %lld steps overflows the step counter", src_name, (long long)eng->step,
+    if (!I.adaptive_dt && total > INT64_MAX - I.step) {
+        err = sf_err_set(SF_ERR_USAGE, "%s: step %lld + %lld steps overflows the step counter", src_name, (long long)I.step,
                          total);
         goto fail_early;
     }
 
     double every_t = every_time; /* [time] frames when the time crosses a multiple (0: off) */
     if (every_strain > 0) {
-        double g = sf_flow_max_gradient(&eng->flow);
+        double g = I.max_gradient;
         if (!(g > 0)) {
             err = sf_err_set(SF_ERR_USAGE, "--every-strain: the flow has no shear rate; use --every or --every-time");
             goto fail_early;
@@ -233,47 +236,49 @@ int main(int argc, char **argv)
     struct sf_frame snap;
     sf_frame_init(&snap);
     if ((err = sf_frame_copy(&snap, &frame)) || (err = sf_engine_to_frame(eng, &snap))) goto fail_snap;
-    double t0 = sf_tool_now(), t_snap = t0, time0 = eng->time;
-    double gmax = sf_flow_max_gradient(&eng->flow);
+    double t0 = sf_tool_now(), t_snap = t0, time0 = I.time;
+    double gmax = I.max_gradient;
     int warned = 0, stopped = 0, nonfinite = 0;
-    long long done = 0, written = initial ? (long long)eng->step : -1;
+    long long done = 0, written = initial ? (long long)I.step : -1;
     for (long long s = 1; s <= total; s++) {
         int stop = sf_tool_interrupted();
-        int last = s == total || (t_end < HUGE_VAL && eng->time + eng->dt >= t_end * (1 - 1e-12));
-        double tb = eng->time;
+        int last = s == total || (t_end < HUGE_VAL && I.time + I.dt >= t_end * (1 - 1e-12));
+        double tb = I.time;
         /* stress when a time multiple may be crossed in this step (2 dt: adaptive dt may grow) */
-        int near = every_t > 0 && floor((tb + 2 * eng->dt) / every_t) > floor(tb / every_t);
+        int near = every_t > 0 && floor((tb + 2 * I.dt) / every_t) > floor(tb / every_t);
         int out = last || stop || (every > 0 && s % every == 0);
-        eng->want_stress = out || near;
-        if ((err = sf_engine_step(eng))) break;
+        sf_engine_want_stress(eng, out || near);
+        err = sf_engine_step(eng);
+        sf_engine_info(eng, &I);
+        if (err) break;
         if ((err = sf_engine_check_finite(eng))) { nonfinite = 1; break; }
         done = s;
-        if (every_t > 0 && floor(eng->time / every_t) > floor(tb / every_t)) out = 1;
-        if (!warned && eng->max_overlap > eng->overlap_warn * eng->a_small) {
-            sf_log_warn("step %lld: largest overlap %.4g a exceeds overlap_warn %g a", (long long)eng->step,
-                        eng->max_overlap / eng->a_small, eng->overlap_warn);
+        if (every_t > 0 && floor(I.time / every_t) > floor(tb / every_t)) out = 1;
+        if (!warned && I.max_overlap > I.overlap_warn * I.a_small) {
+            sf_log_warn("step %lld: largest overlap %.4g a exceeds overlap_warn %g a", (long long)I.step,
+                        I.max_overlap / I.a_small, I.overlap_warn);
             warned = 1;
         }
         if (out) {
             if ((err = sf_engine_to_frame(eng, &frame))) break;
             if ((err = sf_sink_write(sink, &frame))) { sink_failed = 1; break; }
-            written = (long long)eng->step;
+            written = (long long)I.step;
         }
         if (stop) { stopped = 1; break; }
         if (last) break;
         if (sf_tool_progress_due()) {
             double now = sf_tool_now(), el = now - t0, rate = (double)s / (el > 0 ? el : 1e-9);
-            double run = eng->time - time0; /* engine time: right for adaptive dt too */
-            double eta = t_end < HUGE_VAL ? (run > 0 ? (t_end - eng->time) / run * el : 0.0) : (double)(total - s) / rate;
+            double run = I.time - time0; /* engine time: right for adaptive dt too */
+            double eta = t_end < HUGE_VAL ? (run > 0 ? (t_end - I.time) / run * el : 0.0) : (double)(total - s) / rate;
             double done_frac = t_end < HUGE_VAL ? run / (t_end - time0) : (double)s / (double)total;
             char of[48] = "", etab[32];
             /* the frame's step counter runs on from the input; the count is this run's */
             if (t_end == HUGE_VAL) snprintf(of, sizeof of, " (%lld/%lld)", s, total);
             sf_tool_progress("%.0f%%, strain %.4g, %s, %.3g steps/s (%.3g particle-steps/s), step %lld%s, max "
                              "overlap %.3g a%s%s",
-                             100 * done_frac, gmax * run, sf_tool_eta(eta, etab), rate, rate * (double)eng->n,
-                             (long long)eng->step, of, eng->max_overlap / eng->a_small,
-                             eng->integrator_status[0] ? ", " : "", eng->integrator_status);
+                             100 * done_frac, gmax * run, sf_tool_eta(eta, etab), rate, rate * (double)I.n_particles,
+                             (long long)I.step, of, I.max_overlap / I.a_small,
+                             I.status[0] ? ", " : "", I.status);
         }
         if ((s & 63) == 0) {
             double now = sf_tool_now();
@@ -284,15 +289,16 @@ int main(int argc, char **argv)
         int st = sf_log_fail(err);
         if (nonfinite) {
             /* the state before this step: replay from the checkpoint */
-            long long good = (long long)eng->step - 1;
+            long long good = (long long)I.step - 1;
             struct sf_engine *re = NULL;
+            struct sf_engine_info ri;
             enum sf_err e2 = good == written ? SF_OK : sf_engine_create(&re, &scene, &snap, force, dt);
             if (re && !(e2 = sf_engine_start(re, &snap)))
-                while (re->step < good) {
-                    re->want_stress = re->step + 1 == good;
+                for (sf_engine_info(re, &ri); ri.step < good; sf_engine_info(re, &ri)) {
+                    sf_engine_want_stress(re, ri.step + 1 == good);
                     if ((e2 = sf_engine_step(re))) break;
                 }
-            if (re && !e2 && re->step == good && !(e2 = sf_engine_to_frame(re, &snap))) {
+            if (re && !e2 && (sf_engine_info(re, &ri), ri.step == good) && !(e2 = sf_engine_to_frame(re, &snap))) {
                 if (!(e2 = sf_sink_write(sink, &snap))) written = good;
                 else sink_failed = 1;
             }
@@ -321,7 +327,7 @@ int main(int argc, char **argv)
     sf_frame_free(&snap);
     double el = sf_tool_now() - t0;
     sf_log_verbose("%lld steps in %.3f s: %.4g particle-steps/s, %ld neighbour builds", done, el,
-                   el > 0 ? (double)done * (double)eng->n / el : 0.0, eng->n_builds);
+                   el > 0 ? (double)done * (double)I.n_particles / el : 0.0, I.n_builds);
     err = sf_sink_close(sink);
     sf_engine_destroy(eng);
     sf_scene_free(&scene);

@@ -1,7 +1,7 @@
 /* contact: frictionless Hookean normal contact (SPEC §1.3)
  *   F_ij = k [(a_i + a_j) - |r_ij|] n_ij   if |r_ij| < a_i + a_j
  * Position-only (conservative class); adds 1/2 r_ij (x) F_ij to the stress. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdlib.h>

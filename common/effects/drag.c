@@ -1,7 +1,7 @@
 /* drag: Stokes drag toward the imposed flow (SPEC §1.4, erratum E2)
  *   F_i = -6 pi eta a_d (u_i - u_inf(y_i) x),   a_d = a_i (radius own) or a_small (radius small)
  * One-body, resistive class; no stress contribution. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdlib.h>

@@ -5,7 +5,7 @@
  * cutoff smooth: 1/h_eff - 1/h_max instead of 1/h_eff (never the default).
  * u_i - u_j includes the Lees–Edwards image velocity when ev->affine.
  * Resistive class; adds 1/2 r_ij (x) F_ij to the stress. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdlib.h>

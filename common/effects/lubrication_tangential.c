@@ -10,7 +10,7 @@
  * h_c and h_max are those of the lubrication effect (required). Radii enter
  * through min/max so that both sides of a pair compute bitwise-equal
  * coefficients. Resistive class; adds 1/2 r_ij (x) F_ij to the stress. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdlib.h>

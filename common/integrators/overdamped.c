@@ -47,7 +47,7 @@
  * restarted run continues bit for bit. Solver statistics are carried in the
  * sf.run.solver_* metadata. Reductions are summed in fixed-size chunks in a
  * fixed order: results do not depend on the thread count. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <limits.h>
 #include <math.h>
@@ -80,7 +80,8 @@ struct overdamped {
     double *inv_diag;       /* m (jacobi) */
     double *partial;        /* chunk sums */
     /* Heun backup */
-    double *x0, *disp0, *u0, *vn;
+    struct sf_engine_motion saved; /* x_n and the skin bookkeeping */
+    double *u0, *vn;
     /* the assembled matrix R (block sparse rows, w x w blocks, both
      * triangles, columns ascending; unknowns particle-major) */
     int assembled;          /* every resistive pair effect has an offdiagonal hook */
@@ -814,12 +815,9 @@ static enum sf_err overdamped_step(struct sf_engine *e)
         /* predictor x* = x_n + dt U_n. vn keeps U_n as it is at x_n; u0 is the
          * copy the advance moves with, remapped (with e->v) for particles
          * crossing the Lees–Edwards boundary */
-        memcpy(s->x0, e->x, n3 * sizeof *e->x);
-        memcpy(s->disp0, e->disp, n3 * sizeof *e->disp);
+        sf_engine_save_motion(e, &s->saved);
         memcpy(s->vn, e->v, n3 * sizeof *e->v);
         memcpy(s->u0, e->v, n3 * sizeof *e->v);
-        const double off0 = e->le_offset, tsb0 = e->time_since_build;
-        const long builds0 = e->n_builds;
         sf_engine_advance(e, dt, s->u0);
         if ((err = sf_engine_update_pairs(e))) return err;
         if ((err = solve(e, s, (long long)e->step + 1, first, ratio))) return err;
@@ -830,15 +828,7 @@ static enum sf_err overdamped_step(struct sf_engine *e)
         /* corrector: x_{n+1} = x_n + dt (U_n + (U* - U_n)/2); the difference
          * U* - U_n is the same in either Lees–Edwards frame */
         for (size_t k = 0; k < n3; k++) e->v[k] = s->vn[k] + 0.5 * (e->v[k] - s->u0[k]);
-        memcpy(e->x, s->x0, n3 * sizeof *e->x);
-        e->le_offset = off0;
-        if (e->n_builds == builds0) {
-            memcpy(e->disp, s->disp0, n3 * sizeof *e->disp);
-            e->time_since_build = tsb0;
-        } else {
-            /* the list was rebuilt at x*: mark it exhausted so that x_{n+1} rebuilds */
-            e->disp[0] = e->skin + e->range + 1;
-        }
+        sf_engine_restore_motion(e, &s->saved); /* x_n (a list rebuilt at x* is rebuilt at x_{n+1}) */
         sf_engine_advance(e, dt, e->v);
         if ((err = sf_engine_update_pairs(e))) return err;
     }
@@ -866,8 +856,7 @@ static void overdamped_free(struct sf_engine *e)
     free(s->blocks);
     free(s->inv_diag);
     free(s->partial);
-    free(s->x0);
-    free(s->disp0);
+    sf_engine_motion_free(&s->saved);
     free(s->u0);
     free(s->vn);
     free(s->row);
@@ -932,13 +921,13 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     for (size_t k = 0; k < sizeof vecs / sizeof *vecs; k++) bad |= !(*vecs[k] = calloc(m, sizeof(double)));
     bad |= !(s->blocks = calloc((size_t)s->w * s->w * n, sizeof(double)));
     bad |= !(s->partial = calloc(nc ? nc : 1, sizeof(double)));
-    bad |= !(s->x0 = calloc(3 * n, sizeof(double)));
-    bad |= !(s->disp0 = calloc(3 * n, sizeof(double)));
     bad |= !(s->u0 = calloc(3 * n, sizeof(double)));
     bad |= !(s->vn = calloc(3 * n, sizeof(double)));
     bad |= !(s->row = calloc(n + 1, sizeof(size_t)));
     bad |= !(s->dpos = calloc(n ? n : 1, sizeof(size_t)));
     if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
+    enum sf_err err = sf_engine_motion_alloc(e, &s->saved);
+    if (err) return err;
 
     /* stability of the explicit position update (SPEC §2.3): 0.5 (c_d + 2 c(h_c))/k,
      * the resistances and the stiffness as the effects' timescale hooks state them */
@@ -1091,8 +1080,22 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
     return SF_OK;
 }
 
+static const struct sf_param_desc params[] = {
+    {"method", SF_PARAM_CHOICE, "", "heun", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
+    {"disp_max", SF_PARAM_NUMBER, "a", "0.08", 0, 1e-9, 1, NULL, "largest particle displacement per step relative to the imposed flow (adaptive dt)"},
+    {"strain_max", SF_PARAM_NUMBER, "", "0.005", 0, 1e-9, 1, NULL, "largest imposed strain per step, |du_inf/dy|_max dt (adaptive dt)"},
+    {"dt_max", SF_PARAM_NUMBER, "time", NULL, 0, 1e-300, HUGE_VAL, NULL, "upper bound on the adaptive timestep; when unset, dt_max = dt_max_over_limit * the stability limit 0.5 (c_d + 2 c(h_c))/k"},
+    {"dt_max_over_limit", SF_PARAM_NUMBER, "", "0.85", 0, 1e-6, 1, NULL, "dt_max as a fraction of the stability limit of the explicit position update"},
+    {"tolerance", SF_PARAM_NUMBER, "", "1e-3", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
+    {"max_iterations", SF_PARAM_INTEGER, "", "2000", 0, 1, 1e9, NULL, "conjugate-gradient iterations before the solve fails"},
+    {"preconditioner", SF_PARAM_CHOICE, "", "ic", 0, 0, 0, "jacobi|block|ic", "diagonal, 3x3/6x6 block-diagonal, or block incomplete Cholesky IC(0) of the assembled matrix"},
+    {"warm_start", SF_PARAM_CHOICE, "", "previous", 0, 0, 0, "previous|linear", "first guess of each solve: the last solution, or extrapolated linearly in time from the last two"},
+    {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
+};
+
 const struct sf_integrator_desc sf_integrator_overdamped = {
-    .name = "overdamped",
+    .about = {"integrator", "overdamped", NULL, NULL, "inertia-free: solve the resistance problem each step", params,
+              sizeof params / sizeof *params},
     .init = overdamped_init,
     .start = overdamped_start,
     .step = overdamped_step,

@@ -15,7 +15,7 @@
  *   2 tau_d = 2 m / (6 pi eta a_d) (drag; forward-Euler bound b < 2),
  *   2 tau_r = 2 I / (8 pi eta a^3) (lubrication_tangential's rotational drag)),
  * and dt above it is refused unless --force. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -81,6 +81,14 @@ static enum sf_err verlet_step(struct sf_engine *e)
     return SF_OK;
 }
 
+static const struct sf_param_desc params[] = {
+    {"dt", SF_PARAM_NUMBER, "time", NULL, 0, 1e-300, HUGE_VAL, NULL, "timestep; when unset, dt = dt_over_tau_lub * tau_lub"},
+    {"dt_over_tau_lub", SF_PARAM_NUMBER, "", "0.2", 0, 1e-6, 100, NULL, "timestep as a fraction of the small-small lubrication time"},
+    {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
+};
+
 const struct sf_integrator_desc sf_integrator_verlet = {
-    .name = "verlet", .init = verlet_init, .start = verlet_start, .step = verlet_step, .to_frame = NULL, .free = NULL,
+    .about = {"integrator", "verlet", NULL, NULL, "velocity Verlet with particle inertia (LAMMPS nve/sphere order)", params,
+              sizeof params / sizeof *params},
+    .init = verlet_init, .start = verlet_start, .step = verlet_step, .to_frame = NULL, .free = NULL,
 };

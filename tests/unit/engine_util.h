@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 struct sys {
     struct sf_scene scene;

@@ -3,7 +3,7 @@
  * registers it with one line (registry_list.h) and nothing else.
  * One-body, position-independent (conservative class); no stress. Its
  * inertial limit is the time sqrt(2 d m / F) to move d = 0.01 a from rest. */
-#include "sf_engine.h"
+#include "sf_engine_impl.h"
 
 #include <math.h>
 #include <stdlib.h>
