@@ -17,7 +17,7 @@
 #include <sys/types.h>
 #include "sf_frame.h"
 
-/* ---- buffered byte reader over a file descriptor, gzip-aware ---- */
+/* ---- buffered byte reader over a file descriptor, gzip-aware (sf_reader.c) ---- */
 struct sf_reader;
 /* path NULL or "-" means stdin. Does not detect gzip by itself. */
 enum sf_err sf_reader_open(struct sf_reader **r, const char *path);
@@ -87,6 +87,10 @@ void sf_output_keep(struct sf_output *o);  /* close, leaving TARGET.part for the
 void sf_output_abort(struct sf_output *o); /* close and remove TARGET.part */
 /* Whether a regular file is open as an input (an output must not replace it). */
 int sf_io_is_input(dev_t dev, ino_t ino);
+/* Register a descriptor being read (a regular file: its slot, else -1) and
+ * remove it again (sf_reader_open / sf_reader_close). */
+int sf_io_input_add(int fd);
+void sf_io_input_remove(int slot);
 
 /* ---- frame sinks ----
  * Every frame reaches the operating system as it is written (one write per
@@ -124,7 +128,7 @@ enum sf_err sf_outfile_open(struct sf_outfile *o, const char *path);
 enum sf_err sf_outfile_commit(struct sf_outfile *o);
 void sf_outfile_abort(struct sf_outfile *o);
 
-/* Checked close of stdout before exit 0 (sbase style). */
+/* Checked close of stdout before exit 0 (sbase style; sf_output.c). */
 enum sf_err sf_io_close_stdout(void);
 
 /* ---- the stream codec (sf_stream.c) ---- */

@@ -202,3 +202,41 @@ void sf_output_abort(struct sf_output *o)
     if (o->part && o->fd >= 0) unlink(o->part);
     output_free(o);
 }
+
+/* Regular files open for reading, so that an output never replaces one
+ * while it is read (sf_io_is_input). */
+#define MAX_INPUTS 256
+static struct { dev_t dev; ino_t ino; int used; } inputs[MAX_INPUTS];
+
+int sf_io_is_input(dev_t dev, ino_t ino)
+{
+    for (int i = 0; i < MAX_INPUTS; i++)
+        if (inputs[i].used && inputs[i].dev == dev && inputs[i].ino == ino) return 1;
+    return 0;
+}
+
+int sf_io_input_add(int fd)
+{
+    struct stat st;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) return -1;
+    for (int i = 0; i < MAX_INPUTS; i++)
+        if (!inputs[i].used) {
+            inputs[i].dev = st.st_dev;
+            inputs[i].ino = st.st_ino;
+            inputs[i].used = 1;
+            return i;
+        }
+    return -1;
+}
+
+void sf_io_input_remove(int slot)
+{
+    if (slot >= 0 && slot < MAX_INPUTS) inputs[slot].used = 0;
+}
+
+enum sf_err sf_io_close_stdout(void)
+{
+    if (fflush(stdout) != 0 || ferror(stdout) || fclose(stdout) != 0)
+        return sf_err_set(SF_ERR_IO, "<stdout>: write failed: %s", strerror(errno));
+    return SF_OK;
+}

@@ -1,11 +1,11 @@
 /* The flow registry: every flow is one descriptor and one line of
- * common/flows/list.h. This test builds the registry (common/sf_flow.c) from
+ * common/flows/list.h. This test builds the registry (common/sf_flow_registry.c) from
  * that list plus one line for a test-only flow (tests/unit/flows/test_cosine.c)
  * and checks that, with no other file touched, the flow is in the catalogue,
  * parses from a scene, and is the flow the engine's drag relaxes particles to;
  * and that the registry is unique and complete. */
 #define SF_FLOW_LIST "flow_list.h"
-#include "../../common/sf_flow.c"
+#include "../../common/sf_flow_registry.c"
 #include "flows/test_cosine.c"
 
 #include "check.h"
