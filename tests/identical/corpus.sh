@@ -78,6 +78,10 @@ for s in kolmogorov kolmogorov-overdamped; do
     c run-$s-40 sf-run -q -j 1 -n 40 -i kol.sf "$sc/$s.scene" -o forty-$s.sf
 done
 c run-list sf-run --list-effects
+# a run that blows up: the last good frame replayed from a checkpoint (issue 12 item 3 moved the loop)
+printf 'flow shear\n  shear_rate 0.01\nintegrator verlet\neffect drag\n' > blow.scene
+c init-blow sf-init -q -b 12,12,12 -p 0.1 -s 1 -o blow.sf
+c run-nonfinite env SF_RUN_CHECKPOINT_SECONDS=0 sf-run -q -n 1000 -e 50 --dt 22 --force -i blow.sf blow.scene -o run-nonfinite.sf
 c run-unstable sf-run -q -n 5 --dt 1 -i kol.sf "$sc/kolmogorov.scene"
 c run-typo sf-run --stepz 3
 printf 'flow kolmogorov\n  amplitude 0.1\nintegrator verlet\neffect contact\n  stifness 1e4\n' > typo.scene
@@ -88,6 +92,10 @@ c fluct sf-fluct -q run-kolmogorov-overdamped.sf -o fluct.sf
 c fluct-3 sf-fluct -q -c 3 -x -e 0.5 run-kolmogorov.sf -o fluct3.sf
 c fluct-h5 sf-fluct -q run.h5 -o fluct.h5
 c fluct-typo sf-fluct --epsilom 1
+# a frame from sf-fluct into sf-run (sf-run drops the delta_u it does not compute), and on into sf-fluct
+c run-fluct sh -c 'sf-run -v -j 1 -n 10 -i fluct3.sf -o run-fluct.sf 2>&1 | grep -v " steps in "'
+c run-fluct-od sf-run -q -j 1 -n 10 -i fluct.sf -o run-fluct-od.sf
+c fluct-again sf-fluct -q run-fluct.sf -o fluct-again.sf
 
 # sf-bin: assignments, errors, formats, stale-field input
 c bin-centre sf-bin -q -w 2 fluct.sf
