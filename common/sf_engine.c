@@ -171,21 +171,12 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     /* time origin: kept from the frame when it was written with the same dt */
     e->origin_step = frame->step;
     e->origin_time = frame->time;
-    const char *odt = sf_frame_meta_get(frame, "sf.run.dt");
-    const char *ostep = sf_frame_meta_get(frame, "sf.run.origin_step");
-    const char *otime = sf_frame_meta_get(frame, "sf.run.origin_time");
-    if (odt && ostep && otime) {
-        char buf[64];
-        snprintf(buf, sizeof buf, "%.17g", e->dt);
-        if (!strcmp(buf, odt)) {
-            int64_t os;
-            double ot;
-            if ((err = sf_frame_meta_i64(frame, "sf.run.origin_step", INT64_MIN, INT64_MAX, &os)) ||
-                (err = sf_frame_meta_f64(frame, "sf.run.origin_time", &ot)))
-                goto fail;
-            e->origin_step = os;
-            e->origin_time = ot;
-        }
+    if (sf_frame_meta_get(frame, sf_engine_meta[SF_ENGINE_META_DT].key)) {
+        double odt;
+        if ((err = sf_meta_get_number(frame, &sf_engine_meta[SF_ENGINE_META_DT], &odt))) goto fail;
+        /* (%.17g reads back exactly: the same dt as the one written) */
+        if (odt == e->dt && (err = sf_engine_read_origin(e, frame)) && err != SF_EOF) goto fail;
+        err = SF_OK;
     }
     *out = e;
     return SF_OK;
@@ -283,22 +274,21 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
     err = sf_frame_set_scene(fr, scene);
     free(scene);
     if (err) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.integrator", "%s", e->integrator->about.name))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.dt", "%.17g", e->dt))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.tau_lub", "%.17g", e->tau_lub))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.dt_over_tau_lub", "%.17g", e->dt / e->tau_lub))) return err;
-    /* (no header carries a non-finite number: no limit is "none") */
-    if ((err = isfinite(e->dt_limit) ? sf_frame_meta_setf(fr, "sf.run.dt_limit", "%.17g", e->dt_limit)
-                                     : sf_frame_meta_set(fr, "sf.run.dt_limit", "none")))
+    const struct sf_meta_desc *m = sf_engine_meta;
+    if ((err = sf_meta_set_text(fr, &m[SF_ENGINE_META_INTEGRATOR], e->integrator->about.name)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_DT], e->dt)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_TAU_LUB], e->tau_lub)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_DT_OVER_TAU_LUB], e->dt / e->tau_lub)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_DT_LIMIT], e->dt_limit)) || /* "none": no limit */
+        (err = sf_meta_set_text(fr, &m[SF_ENGINE_META_DT_LIMIT_BY], e->limit_name)) ||
+        (err = sf_meta_set_integer(fr, &m[SF_ENGINE_META_ORIGIN_STEP], e->origin_step)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_ORIGIN_TIME], e->origin_time)) ||
+        (err = sf_meta_set_integer(fr, &m[SF_ENGINE_META_THREADS], e->threads)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_SKIN], e->skin)) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_A_SMALL], e->a_small)) ||
+        (err = sf_meta_set_text(fr, &m[SF_ENGINE_META_ROTATION], e->rotation ? "on" : "off")) ||
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_MAX_OVERLAP], e->max_overlap)))
         return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.dt_limit_by", "%s", e->limit_name))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.origin_step", "%lld", (long long)e->origin_step))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.origin_time", "%.17g", e->origin_time))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.threads", "%d", e->threads))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.skin", "%.17g", e->skin))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.a_small", "%.17g", e->a_small))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.rotation", "%s", e->rotation ? "on" : "off"))) return err;
-    if ((err = sf_frame_meta_setf(fr, "sf.run.max_overlap", "%.17g", e->max_overlap))) return err;
     if ((err = stamp_effects(e, fr))) return err;
     if (e->integrator->to_frame && (err = e->integrator->to_frame(e, fr))) return err;
     return SF_OK;
@@ -325,4 +315,26 @@ void sf_engine_info(const struct sf_engine *e, struct sf_engine_info *info)
     info->n_builds = e->n_builds;
     info->integrator = e->integrator->about.name;
     info->status = e->integrator_status;
+}
+
+int sf_engine_writes_meta(const struct sf_engine *e, const char *key)
+{
+    if (sf_meta_find(sf_engine_meta, SF_ENGINE_META_COUNT, key)) return 1;
+    for (size_t k = 0; k < sf_effect_count(); k++) {
+        const struct sf_effect_desc *d = sf_effect_get(k);
+        for (size_t m = 0; m < d->n_meta; m++)
+            if (!strcmp(d->meta[m].key, key)) return 1;
+    }
+    return sf_meta_find(e->integrator->meta, e->integrator->n_meta, key) != NULL;
+}
+
+int sf_engine_writes_field(const struct sf_engine *e, const char *name)
+{
+    static const char *const own[] = {SF_FIELD_ID,    SF_FIELD_SPECIES, SF_FIELD_RADIUS, SF_FIELD_POSITION, SF_FIELD_VELOCITY,
+                                      SF_FIELD_OMEGA, SF_FIELD_STRESS,  "force",         "torque"};
+    for (size_t k = 0; k < sizeof own / sizeof *own; k++)
+        if (!strcmp(own[k], name)) return 1;
+    for (size_t k = 0; k < e->integrator->n_fields; k++)
+        if (!strcmp(e->integrator->fields[k], name)) return 1;
+    return 0;
 }

@@ -77,6 +77,14 @@ void sf_engine_destroy(struct sf_engine *e);
  * stress, force, [torque], step, time, LE offset, sf.run.* metadata). */
 enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *frame);
 
+/* What a frame sf_engine_to_frame writes carries: whether `key` is a
+ * metadata key the engine, a registered effect or this run's integrator
+ * writes, and whether `name` is a field it writes (position, velocity,
+ * angular_velocity, stress, force, torque, the integrator's checkpoint
+ * fields) or one of the particles' identity it keeps (id, species, radius). */
+int sf_engine_writes_meta(const struct sf_engine *e, const char *key);
+int sf_engine_writes_field(const struct sf_engine *e, const char *name);
+
 /* tau_lub = (2/9)(rho/eta) h_c a_i a_j (a_i+a_j)^2/(a_i^3+a_j^3) (SPEC §2.2). */
 double sf_engine_tau_lub(double density, double viscosity, double h_c, double ai, double aj);
 

@@ -331,3 +331,34 @@ void sf_engine_restore_motion(struct sf_engine *e, const struct sf_engine_motion
 }
 
 void sf_engine_invalidate_pairs(struct sf_engine *e) { e->pairs_invalid = 1; }
+
+const struct sf_meta_desc sf_engine_meta[SF_ENGINE_META_COUNT] = {
+    {"sf.run.integrator", SF_META_TEXT, "", NULL, "the integrator"},
+    {"sf.run.dt", SF_META_NUMBER, "time", NULL, "timestep (adaptive: the next step's)"},
+    {"sf.run.tau_lub", SF_META_NUMBER, "time", NULL, "small-small lubrication relaxation time"},
+    {"sf.run.dt_over_tau_lub", SF_META_NUMBER, "", NULL, "dt / tau_lub"},
+    {"sf.run.dt_limit", SF_META_NUMBER, "time", "none", "the stability limit dt was checked against"},
+    {"sf.run.dt_limit_by", SF_META_TEXT, "", NULL, "what sets dt_limit"},
+    {"sf.run.origin_step", SF_META_INTEGER, "", NULL, "step of the run's time origin"},
+    {"sf.run.origin_time", SF_META_NUMBER, "time", NULL, "time at origin_step: time = origin_time + (step - origin_step) dt"},
+    {"sf.run.threads", SF_META_INTEGER, "", NULL, "OpenMP threads"},
+    {"sf.run.skin", SF_META_NUMBER, "a", NULL, "neighbour-list skin"},
+    {"sf.run.a_small", SF_META_NUMBER, "a", NULL, "smallest radius"},
+    {"sf.run.rotation", SF_META_CHOICE, "", "on|off", "angular velocities carried"},
+    {"sf.run.max_overlap", SF_META_NUMBER, "a", NULL, "largest overlap at the last pair update"},
+};
+
+enum sf_err sf_engine_read_origin(struct sf_engine *e, const struct sf_frame *frame)
+{
+    const struct sf_meta_desc *ds = &sf_engine_meta[SF_ENGINE_META_ORIGIN_STEP];
+    const struct sf_meta_desc *dt = &sf_engine_meta[SF_ENGINE_META_ORIGIN_TIME];
+    if (!sf_frame_meta_get(frame, ds->key) || !sf_frame_meta_get(frame, dt->key)) return SF_EOF;
+    long long os;
+    double ot;
+    enum sf_err err;
+    if ((err = sf_meta_get_integer(frame, ds, INT64_MIN, INT64_MAX, &os)) || (err = sf_meta_get_number(frame, dt, &ot)))
+        return err;
+    e->origin_step = os;
+    e->origin_time = ot;
+    return SF_OK;
+}

@@ -82,6 +82,7 @@
 #include "sf_err.h"
 #include "sf_flow.h"
 #include "sf_frame.h"
+#include "sf_meta.h"
 #include "sf_scene.h"
 
 struct sf_neighbor;
@@ -219,6 +220,13 @@ struct sf_integrator_desc {
     /* Extra checkpoint fields / metadata (may be NULL). */
     enum sf_err (*to_frame)(const struct sf_engine *e, struct sf_frame *frame);
     void (*free)(struct sf_engine *e);
+    /* The metadata keys to_frame writes (and start reads back), through
+     * sf_meta_set_* / sf_meta_get_* with these descriptors. */
+    const struct sf_meta_desc *meta;
+    size_t n_meta;
+    /* The checkpoint fields to_frame may write. */
+    const char *const *fields;
+    size_t n_fields;
 };
 /* The registered integrators (common/sf_integrator.c, from
  * common/integrators/list.h), in list order; the first is a scene's default. */
@@ -351,5 +359,19 @@ void sf_engine_save_motion(const struct sf_engine *e, struct sf_engine_motion *m
 void sf_engine_restore_motion(struct sf_engine *e, const struct sf_engine_motion *m);
 /* Make the next sf_engine_update_pairs rebuild the neighbour list. */
 void sf_engine_invalidate_pairs(struct sf_engine *e);
+
+/* The keys the engine writes into every frame (sf_engine_to_frame), in
+ * order; indices SF_ENGINE_META_*. */
+enum {
+    SF_ENGINE_META_INTEGRATOR, SF_ENGINE_META_DT, SF_ENGINE_META_TAU_LUB, SF_ENGINE_META_DT_OVER_TAU_LUB,
+    SF_ENGINE_META_DT_LIMIT, SF_ENGINE_META_DT_LIMIT_BY, SF_ENGINE_META_ORIGIN_STEP, SF_ENGINE_META_ORIGIN_TIME,
+    SF_ENGINE_META_THREADS, SF_ENGINE_META_SKIN, SF_ENGINE_META_A_SMALL, SF_ENGINE_META_ROTATION,
+    SF_ENGINE_META_MAX_OVERLAP, SF_ENGINE_META_COUNT
+};
+extern const struct sf_meta_desc sf_engine_meta[SF_ENGINE_META_COUNT];
+/* The run's time origin (e->origin_step, e->origin_time) from the frame's
+ * sf.run.origin_step and sf.run.origin_time when it has both (SF_EOF when
+ * not; SF_ERR_FORMAT naming the key when one is not a number). */
+enum sf_err sf_engine_read_origin(struct sf_engine *e, const struct sf_frame *frame);
 
 #endif

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "sf_io.h"
+#include "sf_meta.h"
 #include "sf_tool.h"
 
 void sf_run_options_init(struct sf_run_options *o)
@@ -41,6 +42,47 @@ static enum sf_err read_last(const char *input, struct sf_frame *frame, char *na
     sf_source_close(src);
     if (!have) return sf_err_set(SF_ERR_FORMAT, "%s: no frame in the input", name);
     return SF_OK;
+}
+
+/* Append ", WHAT NAME" (the first without the comma) to list. */
+static void note(char *list, size_t size, const char *what, const char *name)
+{
+    size_t len = strlen(list);
+    if (len + 1 < size) snprintf(list + len, size - len, "%s%s %s", len ? ", " : "", what, name);
+}
+
+/* Whether metadata `key` describes what another tool computed from the
+ * positions or velocities this run changes: sf-fluct's delta_u and
+ * window_count (sf.fluct.*). */
+static int derived_key(const char *key) { return !strncmp(key, "sf.fluct.", 9); }
+
+/* Drop from the input frame what the run's frames must not carry: fields the
+ * engine does not write or keep (another tool's delta_u, window_count, a
+ * former integrator's checkpoint), sf.run.* keys this run's components do not
+ * write (a former integrator's), and keys of quantities the run makes stale
+ * (derived_key). Called after sf_engine_start, which has read the frame. */
+static void drop_stale(const struct sf_engine *eng, struct sf_frame *f)
+{
+    char list[1024] = "";
+    size_t n = 0;
+    for (size_t k = 0; k < f->n_fields;) {
+        if (sf_engine_writes_field(eng, f->fields[k].name)) { k++; continue; }
+        char name[SF_NAME_MAX];
+        snprintf(name, sizeof name, "%s", f->fields[k].name);
+        note(list, sizeof list, "field", name);
+        sf_frame_remove_field(f, name);
+        n++;
+    }
+    for (size_t k = 0; k < f->n_meta;) {
+        const char *key = f->meta[k].key;
+        int stale = (!strncmp(key, "sf.run.", 7) && !sf_engine_writes_meta(eng, key)) || derived_key(key);
+        if (!stale) { k++; continue; }
+        note(list, sizeof list, "metadata", key);
+        sf_meta_remove(f, key);
+        n++;
+    }
+    if (n) sf_log_verbose("the input frame's %s: dropped (this run does not compute %s, or changes what %s computed from)",
+                          list, n > 1 ? "them" : "it", n > 1 ? "they were" : "it was");
 }
 
 /* The state before the failed step, replayed from the checkpoint snap
@@ -112,6 +154,7 @@ enum sf_err sf_run(const struct sf_run_options *o, struct sf_run_result *r)
                     I.dt, I.dt_limit, I.dt_limit_by, I.dt / I.tau_lub);
     if ((err = sf_engine_start(eng, &frame))) goto fail_early;
     sf_engine_info(eng, &I);
+    drop_stale(eng, &frame);
     if ((err = sf_frame_history_command(&frame, o->argc, o->argv))) goto fail_early;
     sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s), rotation %s",
                    I.n_particles, I.dt, I.dt / I.tau_lub, I.dt_limit, I.dt_limit_by, I.threads,

@@ -954,20 +954,51 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     return SF_OK;
 }
 
+/* The keys to_frame writes, in order (typed: sf_meta.h); start reads the
+ * solver counters, dt_by and previous_dt back on a restart. */
+enum {
+    M_METHOD, M_PRECONDITIONER, M_MATRIX, M_WARM_START, M_IC_SHIFT, M_IC_FAILURES, M_PREVIOUS_DT, M_DISP_MAX,
+    M_DT_MAX, M_STRAIN_MAX, M_DT_BY, M_TOLERANCE, M_MAX_ITERATIONS, M_ITERATIONS, M_ITERATIONS_STEP,
+    M_ITERATIONS_MAX, M_ITERATIONS_TOTAL, M_SOLVES, M_RESIDUAL, M_UNKNOWNS, M_COUNT
+};
+static const struct sf_meta_desc meta[M_COUNT] = {
+    {"sf.run.method", SF_META_CHOICE, "", "euler|heun", "position update"},
+    {"sf.run.preconditioner", SF_META_CHOICE, "", "jacobi|block|ic", "preconditioner of the resistance solve"},
+    {"sf.run.matrix", SF_META_CHOICE, "", "assembled|matrix-free", "how the resistance matrix is applied"},
+    {"sf.run.warm_start", SF_META_CHOICE, "", "previous|linear", "first guess of each solve"},
+    {"sf.run.ic_shift", SF_META_NUMBER, "", NULL, "diagonal shift the last IC(0) factor needed"},
+    {"sf.run.ic_failures", SF_META_INTEGER, "", NULL, "IC(0) factorisations that fell back to the block diagonal"},
+    {"sf.run.previous_dt", SF_META_NUMBER, "time", NULL, "dt of the last step (linear warm start; 0: no history)"},
+    {"sf.run.disp_max", SF_META_NUMBER, "a", NULL, "largest displacement per step relative to the flow"},
+    {"sf.run.dt_max", SF_META_NUMBER, "time", NULL, "upper bound on the adaptive dt"},
+    {"sf.run.strain_max", SF_META_NUMBER, "", NULL, "largest imposed strain per step"},
+    {"sf.run.dt_by", SF_META_CHOICE, "", "disp_max|dt_max|strain_max|fixed|none", "what set the last dt"},
+    {"sf.run.solver_tolerance", SF_META_NUMBER, "", NULL, "relative residual of the solve"},
+    {"sf.run.solver_max_iterations", SF_META_INTEGER, "", NULL, "iterations before a solve fails"},
+    {"sf.run.solver_iterations", SF_META_INTEGER, "", NULL, "iterations of the last solve"},
+    {"sf.run.solver_iterations_step", SF_META_INTEGER, "", NULL, "iterations of the last step"},
+    {"sf.run.solver_iterations_max", SF_META_INTEGER, "", NULL, "most iterations of one solve"},
+    {"sf.run.solver_iterations_total", SF_META_INTEGER, "", NULL, "iterations of every solve"},
+    {"sf.run.solver_solves", SF_META_INTEGER, "", NULL, "solves"},
+    {"sf.run.solver_residual", SF_META_NUMBER, "", NULL, "relative residual of the last solve"},
+    {"sf.run.solver_unknowns", SF_META_INTEGER, "", NULL, "unknowns of the solve (3n or 6n)"},
+};
+static const char *const fields[] = {FIELD_PREV_V, FIELD_PREV_W};
+
 /* A restart counter from the frame's metadata (0 when absent). */
-static enum sf_err meta_ll(const struct sf_frame *f, const char *key, long long *out)
+static enum sf_err meta_ll(const struct sf_frame *f, int key, long long *out)
 {
-    int64_t v = 0;
-    enum sf_err e = sf_frame_meta_i64(f, key, 0, INT64_MAX, &v);
+    long long v = 0;
+    enum sf_err e = sf_meta_get_integer(f, &meta[key], 0, INT64_MAX, &v);
     if (e == SF_EOF) v = 0, e = SF_OK;
-    *out = (long long)v;
+    *out = v;
     return e;
 }
 
-static enum sf_err meta_num(const struct sf_frame *f, const char *key, double *out)
+static enum sf_err meta_num(const struct sf_frame *f, int key, double *out)
 {
     double v = 0;
-    enum sf_err e = sf_frame_meta_f64(f, key, &v);
+    enum sf_err e = sf_meta_get_number(f, &meta[key], &v);
     if (e == SF_EOF) v = 0, e = SF_OK;
     *out = v;
     return e;
@@ -980,33 +1011,29 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         /* e->v, e->omega are the solved velocities at these positions */
         long long max_seen, last_it, step_it;
         enum sf_err err;
-        if ((err = meta_ll(frame, "sf.run.solver_solves", &s->solves)) ||
-            (err = meta_ll(frame, "sf.run.solver_iterations_total", &s->total_iterations)) ||
-            (err = meta_ll(frame, "sf.run.solver_iterations_max", &max_seen)) ||
-            (err = meta_ll(frame, "sf.run.solver_iterations", &last_it)) ||
-            (err = meta_ll(frame, "sf.run.solver_iterations_step", &step_it)) ||
-            (err = meta_ll(frame, "sf.run.ic_failures", &s->ic_failures)) ||
-            (err = meta_num(frame, "sf.run.ic_shift", &s->ic_shift)) ||
-            (err = meta_num(frame, "sf.run.solver_residual", &s->last_residual)))
+        if ((err = meta_ll(frame, M_SOLVES, &s->solves)) ||
+            (err = meta_ll(frame, M_ITERATIONS_TOTAL, &s->total_iterations)) ||
+            (err = meta_ll(frame, M_ITERATIONS_MAX, &max_seen)) ||
+            (err = meta_ll(frame, M_ITERATIONS, &last_it)) ||
+            (err = meta_ll(frame, M_ITERATIONS_STEP, &step_it)) ||
+            (err = meta_ll(frame, M_IC_FAILURES, &s->ic_failures)) ||
+            (err = meta_num(frame, M_IC_SHIFT, &s->ic_shift)) ||
+            (err = meta_num(frame, M_RESIDUAL, &s->last_residual)))
             return err;
         if (max_seen > LONG_MAX || last_it > LONG_MAX || step_it > LONG_MAX)
             return sf_err_set(SF_ERR_FORMAT, "metadata sf.run.solver_iterations*: out of range");
         s->max_seen = (long)max_seen;
         s->last_iterations = (long)last_it;
         s->step_iterations = (long)step_it;
-        const char *by = sf_frame_meta_get(frame, "sf.run.dt_by");
+        /* dt_by: one of its choices (another value is an error naming the key) */
+        const char *by = NULL;
+        if ((err = sf_meta_get_text(frame, &meta[M_DT_BY], &by)) && err != SF_EOF) return err;
         s->dt_by = by && !strcmp(by, "disp_max") ? "disp_max" : by && !strcmp(by, "dt_max") ? "dt_max"
                    : by && !strcmp(by, "strain_max") ? "strain_max"
                    : by && !strcmp(by, "fixed") ? "fixed" : "none";
         /* the time origin of the run is bookkeeping only here (time is summed
          * step by step), but it travels in the metadata: keep it */
-        if (sf_frame_meta_get(frame, "sf.run.origin_step") && sf_frame_meta_get(frame, "sf.run.origin_time")) {
-            int64_t os;
-            if ((err = sf_frame_meta_i64(frame, "sf.run.origin_step", INT64_MIN, INT64_MAX, &os)) ||
-                (err = sf_frame_meta_f64(frame, "sf.run.origin_time", &e->origin_time)))
-                return err;
-            e->origin_step = os;
-        }
+        if ((err = sf_engine_read_origin(e, frame)) && err != SF_EOF) return err;
         /* the warm-start history: U' now from the velocities, the step
          * before from the checkpoint fields */
         imposed(e, s);
@@ -1014,8 +1041,8 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         const double *pv = sf_frame_f64(frame, FIELD_PREV_V, 3);
         const double *pw = e->rotation ? sf_frame_f64(frame, FIELD_PREV_W, 3) : NULL;
         double pdt;
-        if ((err = meta_num(frame, "sf.run.previous_dt", &pdt))) return err;
-        if (pv && (pw || !e->rotation) && sf_frame_meta_get(frame, "sf.run.previous_dt")) {
+        if ((err = meta_num(frame, M_PREVIOUS_DT, &pdt))) return err;
+        if (pv && (pw || !e->rotation) && sf_frame_meta_get(frame, meta[M_PREVIOUS_DT].key)) {
             memcpy(s->prev, pv, 3 * e->n * sizeof *s->prev);
             if (pw) memcpy(s->prev + 3 * e->n, pw, 3 * e->n * sizeof *s->prev);
             s->last_dt = pdt;
@@ -1040,14 +1067,14 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
 {
     const struct overdamped *s = e->integrator_state;
     enum sf_err err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.method", "%s", s->method == METHOD_EULER ? "euler" : "heun"))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.preconditioner", "%s",
-                   s->precond == PRECOND_JACOBI ? "jacobi" : s->precond == PRECOND_BLOCK ? "block" : "ic")))
+    if ((err = sf_meta_set_text(f, &meta[M_METHOD], s->method == METHOD_EULER ? "euler" : "heun")) ||
+        (err = sf_meta_set_text(f, &meta[M_PRECONDITIONER],
+                                s->precond == PRECOND_JACOBI ? "jacobi" : s->precond == PRECOND_BLOCK ? "block" : "ic")) ||
+        (err = sf_meta_set_text(f, &meta[M_MATRIX], s->assembled ? "assembled" : "matrix-free")) ||
+        (err = sf_meta_set_text(f, &meta[M_WARM_START], s->warm == WARM_LINEAR ? "linear" : "previous")) ||
+        (err = sf_meta_set_number(f, &meta[M_IC_SHIFT], s->ic_shift)) ||
+        (err = sf_meta_set_integer(f, &meta[M_IC_FAILURES], s->ic_failures)))
         return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.matrix", "%s", s->assembled ? "assembled" : "matrix-free"))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.warm_start", "%s", s->warm == WARM_LINEAR ? "linear" : "previous"))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.ic_shift", "%.17g", s->ic_shift))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.ic_failures", "%lld", s->ic_failures))) return err;
     /* the warm-start history (linear): restart continues bit for bit */
     const size_t n = e->n;
     if (s->warm == WARM_LINEAR && s->have_prev) {
@@ -1058,25 +1085,26 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
             if ((err = sf_frame_add_field(f, FIELD_PREV_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
             memcpy(fw->data, s->prev + 3 * n, 3 * n * sizeof *s->prev);
         }
-        if ((err = sf_frame_meta_setf(f, "sf.run.previous_dt", "%.17g", s->last_dt))) return err;
+        if ((err = sf_meta_set_number(f, &meta[M_PREVIOUS_DT], s->last_dt))) return err;
     } else {
         sf_frame_remove_field(f, FIELD_PREV_V);
         sf_frame_remove_field(f, FIELD_PREV_W);
-        if ((err = sf_frame_meta_set(f, "sf.run.previous_dt", "0"))) return err;
+        if ((err = sf_meta_set_number(f, &meta[M_PREVIOUS_DT], 0))) return err;
     }
-    if ((err = sf_frame_meta_setf(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.strain_max", "%.17g", s->strain_max))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.dt_by", "%s", s->dt_by))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_tolerance", "%.17g", s->tolerance))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_max_iterations", "%ld", s->max_iterations))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations", "%ld", s->last_iterations))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations_step", "%ld", s->step_iterations))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations_max", "%ld", s->max_seen))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_iterations_total", "%lld", s->total_iterations))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_solves", "%lld", s->solves))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_residual", "%.17g", s->last_residual))) return err;
-    if ((err = sf_frame_meta_setf(f, "sf.run.solver_unknowns", "%zu", s->m))) return err;
+    if ((err = sf_meta_set_number(f, &meta[M_DISP_MAX], s->disp_max)) ||
+        (err = sf_meta_set_number(f, &meta[M_DT_MAX], s->dt_max)) ||
+        (err = sf_meta_set_number(f, &meta[M_STRAIN_MAX], s->strain_max)) ||
+        (err = sf_meta_set_text(f, &meta[M_DT_BY], s->dt_by)) ||
+        (err = sf_meta_set_number(f, &meta[M_TOLERANCE], s->tolerance)) ||
+        (err = sf_meta_set_integer(f, &meta[M_MAX_ITERATIONS], s->max_iterations)) ||
+        (err = sf_meta_set_integer(f, &meta[M_ITERATIONS], s->last_iterations)) ||
+        (err = sf_meta_set_integer(f, &meta[M_ITERATIONS_STEP], s->step_iterations)) ||
+        (err = sf_meta_set_integer(f, &meta[M_ITERATIONS_MAX], s->max_seen)) ||
+        (err = sf_meta_set_integer(f, &meta[M_ITERATIONS_TOTAL], s->total_iterations)) ||
+        (err = sf_meta_set_integer(f, &meta[M_SOLVES], s->solves)) ||
+        (err = sf_meta_set_number(f, &meta[M_RESIDUAL], s->last_residual)) ||
+        (err = sf_meta_set_integer(f, &meta[M_UNKNOWNS], (long long)s->m)))
+        return err;
     return SF_OK;
 }
 
@@ -1101,4 +1129,8 @@ const struct sf_integrator_desc sf_integrator_overdamped = {
     .step = overdamped_step,
     .to_frame = overdamped_to_frame,
     .free = overdamped_free,
+    .meta = meta,
+    .n_meta = M_COUNT,
+    .fields = fields,
+    .n_fields = sizeof fields / sizeof *fields,
 };
