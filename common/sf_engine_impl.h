@@ -68,10 +68,22 @@
  * An integrator may keep private state in e->integrator_state, and may add
  * checkpoint fields of its own in to_frame/start.
  *
- * Objects and what they need (nm of build/common, no cycles): the tools ->
- * sf_engine (life cycle) -> sf_effect, sf_integrator (registries) ->
- * effects/, integrators/ -> sf_engine_core (pairs, evaluation, motion) ->
- * sf_neighbor, sf_flow. */
+ * Which object needs which (from `nm` of build/common; an arrow points to
+ * what is used; no object reaches itself back):
+ *
+ *   tools/sf-run -> sf_run (loop, checkpoints, replay) -> sf_engine, sf_io, sf_meta
+ *   sf_engine (life cycle, to_frame) -> sf_effect, sf_integrator (registries),
+ *                                       sf_flow_registry, sf_scene, sf_engine_core
+ *   sf_scene (parser + catalogue) -> sf_effect, sf_integrator, sf_flow_registry,
+ *                                    sf_scene_globals, sf_scene_value
+ *   sf_effect -> effects/NAME;  sf_integrator -> integrators/NAME;  sf_flow_registry -> flows/NAME
+ *   effects/NAME, integrators/NAME -> sf_engine_core, sf_scene_value (, sf_meta, sf_flow)
+ *   flows/NAME -> sf_flow (tables, harmonics), sf_scene_value
+ *   sf_engine_core (pairs, evaluation, motion, sf_engine_meta) -> sf_neighbor, sf_flow, sf_meta
+ *
+ * Before issue 12 item 2, sf_engine <-> sf_effect <-> effects/integrators,
+ * sf_scene <-> sf_catalogue <-> the registries and sf_flow <-> flows/NAME were
+ * one cycle: the registries lived beside what their entries call. */
 #ifndef SF_ENGINE_IMPL_H
 #define SF_ENGINE_IMPL_H
 

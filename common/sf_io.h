@@ -8,7 +8,12 @@
  *   "N atoms" in the header after a title line: LAMMPS data file (atom_style sphere)
  * Output: a path ending in .h5/.hdf5/.h5md is written as H5MD; anything else
  * (including stdout) as the stream. File outputs go to PATH.part and are
- * renamed into place by sf_sink_close / sf_outfile_commit (sf_output). */
+ * renamed into place by sf_sink_close / sf_outfile_commit (sf_output).
+ *
+ * Objects (an arrow points to what is used; no cycle): sf_io (sources,
+ * sinks) -> sf_stream, sf_lammps, sf_lammps_data, sf_h5md, sf_dump, sf_reader,
+ * sf_output; the format readers -> sf_reader (the byte reader) -> sf_output
+ * (the open-input registry), sf_tool (interruption); sf_tool -> sf_output. */
 #ifndef SF_IO_H
 #define SF_IO_H
 
