@@ -83,6 +83,7 @@ void sf_scene_free(struct sf_scene *scene);
 /* Canonical text with every parameter (malloc'd). */
 char *sf_scene_format(const struct sf_scene *scene);
 
+/* ---- a parsed scene's values (sf_scene_value.c: what components read) ---- */
 /* The component named `name` among the effects, or NULL when it is off. */
 const struct sf_scene_component *sf_scene_effect(const struct sf_scene *scene, const char *name);
 const struct sf_scene_value *sf_scene_get(const struct sf_scene_component *c, const char *param);

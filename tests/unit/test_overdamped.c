@@ -1,4 +1,4 @@
-/* The overdamped integrator (sf_overdamped.c) against exact oracles:
+/* The overdamped integrator (common/integrators/overdamped.c) against exact oracles:
  * the squeeze law of SPEC §6.1 item 3, a lone sphere moving with u_inf in
  * every flow, the solve against a dense Cholesky solve of the probed
  * resistance matrix, symmetry and positive definiteness of R, the effects'
