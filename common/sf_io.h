@@ -8,7 +8,12 @@
  *   "N atoms" in the header after a title line: LAMMPS data file (atom_style sphere)
  * Output: a path ending in .h5/.hdf5/.h5md is written as H5MD; anything else
  * (including stdout) as the stream. File outputs go to PATH.part and are
- * renamed into place by sf_sink_close / sf_outfile_commit (sf_output). */
+ * renamed into place by sf_sink_close / sf_outfile_commit (sf_output).
+ *
+ * Objects (an arrow points to what is used; no cycle): sf_io (sources,
+ * sinks) -> sf_stream, sf_lammps, sf_lammps_data, sf_h5md, sf_dump, sf_reader,
+ * sf_output; the format readers -> sf_reader (the byte reader) -> sf_output
+ * (the open-input registry), sf_tool (interruption); sf_tool -> sf_output. */
 #ifndef SF_IO_H
 #define SF_IO_H
 
@@ -17,7 +22,7 @@
 #include <sys/types.h>
 #include "sf_frame.h"
 
-/* ---- buffered byte reader over a file descriptor, gzip-aware ---- */
+/* ---- buffered byte reader over a file descriptor, gzip-aware (sf_reader.c) ---- */
 struct sf_reader;
 /* path NULL or "-" means stdin. Does not detect gzip by itself. */
 enum sf_err sf_reader_open(struct sf_reader **r, const char *path);
@@ -87,6 +92,10 @@ void sf_output_keep(struct sf_output *o);  /* close, leaving TARGET.part for the
 void sf_output_abort(struct sf_output *o); /* close and remove TARGET.part */
 /* Whether a regular file is open as an input (an output must not replace it). */
 int sf_io_is_input(dev_t dev, ino_t ino);
+/* Register a descriptor being read (a regular file: its slot, else -1) and
+ * remove it again (sf_reader_open / sf_reader_close). */
+int sf_io_input_add(int fd);
+void sf_io_input_remove(int slot);
 
 /* ---- frame sinks ----
  * Every frame reaches the operating system as it is written (one write per
@@ -124,7 +133,7 @@ enum sf_err sf_outfile_open(struct sf_outfile *o, const char *path);
 enum sf_err sf_outfile_commit(struct sf_outfile *o);
 void sf_outfile_abort(struct sf_outfile *o);
 
-/* Checked close of stdout before exit 0 (sbase style). */
+/* Checked close of stdout before exit 0 (sbase style; sf_output.c). */
 enum sf_err sf_io_close_stdout(void);
 
 /* ---- the stream codec (sf_stream.c) ---- */
