@@ -1,5 +1,6 @@
 /* sf-run: integrate a particle frame under a scene (man sf-run.1). The tool
- * parses its options into struct sf_run_options and calls sf_run
+ * is written on the shared skeleton (sf_tool_main, common/sf_tool.h): its
+ * options go into struct sf_run_options, and run() calls sf_run
  * (common/sf_run.c), which runs, writes, checkpoints and replays. */
 #include <getopt.h>
 #include <math.h>
@@ -76,95 +77,96 @@ static void progress(void *context, const struct sf_run_progress *p)
 
 struct options {
     struct sf_run_options run;
-    long threads;  /* -j: 0 = choose (sf_tool_threads) */
+    long threads;       /* -j: 0 = choose (sf_tool_threads) */
+    long steps, every;  /* -n, -e as parsed (long) */
+    int n_len, n_every; /* how many of the length and of the frame options were given */
+    int checkpoint_set; /* --checkpoint given: SF_RUN_CHECKPOINT_SECONDS does not apply */
+    int list;           /* --list-effects */
 };
 
-/* Parse argv into o: -1 to go on, else the exit status (0 after --help,
- * --version, --list-effects; 2 after bad options, all of them reported). */
-static int parse(int argc, char **argv, struct options *o)
+enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL, OPT_EVERY_TIME, OPT_EVERY_STRAIN,
+       OPT_CHECKPOINT };
+static const struct option longopts[] = {
+    {"steps", required_argument, 0, 'n'},   {"strain", required_argument, 0, OPT_STRAIN},
+    {"time", required_argument, 0, OPT_TIME}, {"every", required_argument, 0, 'e'},
+    {"initial", no_argument, 0, OPT_INITIAL}, {"input", required_argument, 0, 'i'},
+    {"output", required_argument, 0, 'o'},  {"dt", required_argument, 0, OPT_DT},
+    {"force", no_argument, 0, OPT_FORCE},   {"threads", required_argument, 0, 'j'},
+    {"list-effects", no_argument, 0, OPT_LIST}, {"every-time", required_argument, 0, OPT_EVERY_TIME},
+    {"every-strain", required_argument, 0, OPT_EVERY_STRAIN}, {"checkpoint", required_argument, 0, OPT_CHECKPOINT},
+    SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
+
+static enum sf_err option(void *opts, int c, const char *arg)
 {
-    enum { OPT_STRAIN = 0x2000, OPT_TIME, OPT_DT, OPT_FORCE, OPT_LIST, OPT_INITIAL, OPT_EVERY_TIME, OPT_EVERY_STRAIN,
-           OPT_CHECKPOINT };
-    static const struct option longopts[] = {
-        {"steps", required_argument, 0, 'n'},   {"strain", required_argument, 0, OPT_STRAIN},
-        {"time", required_argument, 0, OPT_TIME}, {"every", required_argument, 0, 'e'},
-        {"initial", no_argument, 0, OPT_INITIAL}, {"input", required_argument, 0, 'i'},
-        {"output", required_argument, 0, 'o'},  {"dt", required_argument, 0, OPT_DT},
-        {"force", no_argument, 0, OPT_FORCE},   {"threads", required_argument, 0, 'j'},
-        {"list-effects", no_argument, 0, OPT_LIST}, {"every-time", required_argument, 0, OPT_EVERY_TIME},
-        {"every-strain", required_argument, 0, OPT_EVERY_STRAIN}, {"checkpoint", required_argument, 0, OPT_CHECKPOINT},
-        SF_TOOL_LONG_OPTIONS, {0, 0, 0, 0}};
+    struct options *o = opts;
     struct sf_run_options *r = &o->run;
-    sf_run_options_init(r);
-    o->threads = 0;
-    r->argc = argc;
-    r->argv = argv;
-    /* [s] wall time between checkpoints (--checkpoint, SF_RUN_CHECKPOINT_SECONDS) */
+    switch (c) {
+    case 'n': o->n_len++; return sf_parse_long(arg, 0, 1L << 62, "--steps", &o->steps);
+    case OPT_STRAIN: o->n_len++; return sf_parse_double(arg, 0, HUGE_VAL, "--strain", &r->strain);
+    case OPT_TIME: o->n_len++; return sf_parse_double(arg, 0, HUGE_VAL, "--time", &r->time);
+    case 'e': o->n_every++; return sf_parse_long(arg, 0, 1L << 62, "--every", &o->every);
+    case OPT_EVERY_TIME: o->n_every++; return sf_parse_positive(arg, "--every-time", &r->every_time);
+    case OPT_EVERY_STRAIN: o->n_every++; return sf_parse_positive(arg, "--every-strain", &r->every_strain);
+    case OPT_INITIAL: r->initial = 1; return SF_OK;
+    case 'i': r->input = arg; return SF_OK;
+    case 'o': r->output = arg; return SF_OK;
+    case OPT_DT: return sf_parse_positive(arg, "--dt", &r->dt);
+    case OPT_FORCE: r->force = 1; return SF_OK;
+    case OPT_CHECKPOINT: o->checkpoint_set = 1; return sf_parse_double(arg, 0, 1e9, "--checkpoint", &r->checkpoint);
+    case 'j': return sf_parse_long(arg, 1, 4096, "--threads", &o->threads);
+    case OPT_LIST: o->list = 1; return SF_OK;
+    }
+    return SF_OK;
+}
+
+static void check(void *opts, int n_operands, char **operands)
+{
+    struct options *o = opts;
+    struct sf_run_options *r = &o->run;
+    if (o->list) return; /* --list-effects needs nothing else */
+    /* [s] wall time between checkpoints: --checkpoint, else SF_RUN_CHECKPOINT_SECONDS, else 5 */
     const char *snap_env = getenv("SF_RUN_CHECKPOINT_SECONDS");
-    if (snap_env && sf_parse_double(snap_env, 0, 1e9, "SF_RUN_CHECKPOINT_SECONDS", &r->checkpoint))
-        sf_log_warn("%s; using 5", sf_err_message()), r->checkpoint = 5.0;
-    long steps = -1, every = 0;
-    int bad = 0, n_len = 0, n_every = 0;
-    int opt;
-    opterr = 0;
-    while ((opt = getopt_long(argc, argv, "n:e:i:o:j:" SF_TOOL_SHORT_OPTIONS, longopts, NULL)) != -1) {
-        int finished;
-        if (sf_tool_common_option(opt, &finished)) {
-            if (finished) {
-                if (opt == SF_OPT_HELP) usage(stdout);
-                return sf_tool_exit_stdout();
-            }
-            continue;
-        }
-        enum sf_err e = SF_OK;
-        switch (opt) {
-        case 'n': e = sf_parse_long(optarg, 0, 1L << 62, "--steps", &steps); n_len++; break;
-        case OPT_STRAIN: e = sf_parse_double(optarg, 0, HUGE_VAL, "--strain", &r->strain); n_len++; break;
-        case OPT_TIME: e = sf_parse_double(optarg, 0, HUGE_VAL, "--time", &r->time); n_len++; break;
-        case 'e': e = sf_parse_long(optarg, 0, 1L << 62, "--every", &every); n_every++; break;
-        case OPT_EVERY_TIME: e = sf_parse_positive(optarg, "--every-time", &r->every_time); n_every++; break;
-        case OPT_EVERY_STRAIN: e = sf_parse_positive(optarg, "--every-strain", &r->every_strain); n_every++; break;
-        case OPT_INITIAL: r->initial = 1; break;
-        case 'i': r->input = optarg; break;
-        case 'o': r->output = optarg; break;
-        case OPT_DT: e = sf_parse_positive(optarg, "--dt", &r->dt); break;
-        case OPT_FORCE: r->force = 1; break;
-        case OPT_CHECKPOINT: e = sf_parse_double(optarg, 0, 1e9, "--checkpoint", &r->checkpoint); break;
-        case 'j': e = sf_parse_long(optarg, 1, 4096, "--threads", &o->threads); break;
-        case OPT_LIST: list_effects(); return sf_tool_exit_stdout();
-        default: sf_tool_option_error(opt, argv, longopts); bad = 1; break;
-        }
-        if (e) { sf_log_error("%s", sf_err_message()); bad = 1; }
-    }
-    if (n_len > 1) { sf_log_error("--steps, --strain and --time: give only one"); bad = 1; }
-    if (n_every > 1) { sf_log_error("--every, --every-time and --every-strain: give only one"); bad = 1; }
-    if (n_len == 0) { sf_log_error("--steps: give the run length (--steps, --strain or --time)"); bad = 1; }
-    if (argc - optind > 1) { sf_log_error("%s: only one scene operand is allowed", argv[optind + 1]); bad = 1; }
-    if (bad) {
-        usage(stderr);
-        return 2;
-    }
-    r->steps = steps;
-    r->every = every;
-    r->scene = optind < argc ? argv[optind] : NULL;
+    double snap;
+    if (snap_env && sf_parse_double(snap_env, 0, 1e9, "SF_RUN_CHECKPOINT_SECONDS", &snap))
+        sf_log_warn("%s; using 5", sf_err_message());
+    else if (snap_env && !o->checkpoint_set) r->checkpoint = snap;
+    if (o->n_len > 1) sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--steps, --strain and --time: give only one"));
+    if (o->n_every > 1)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--every, --every-time and --every-strain: give only one"));
+    if (o->n_len == 0)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "--steps: give the run length (--steps, --strain or --time)"));
+    if (n_operands > 1)
+        sf_tool_problem(sf_err_set(SF_ERR_USAGE, "%s: only one scene operand is allowed", operands[1]));
+    r->steps = o->steps;
+    r->every = o->every;
+    r->scene = n_operands ? operands[0] : NULL;
+    r->argc = sf_tool_argc();
+    r->argv = sf_tool_argv();
     r->progress = progress;
-    return -1;
+}
+
+static int run(void *opts)
+{
+    struct options *o = opts;
+    if (o->list) {
+        list_effects();
+        return sf_tool_exit_stdout();
+    }
+#ifdef _OPENMP
+    omp_set_num_threads(sf_tool_threads(o->threads));
+#endif
+    sf_tool_catch_signals();
+    struct sf_run_result result;
+    enum sf_err err = sf_run(&o->run, &result); /* reports its own errors */
+    if (err) return sf_err_exit_status(err);
+    if (result.interrupted) return 130;
+    return sf_tool_exit_stdout();
 }
 
 int main(int argc, char **argv)
 {
-    sf_tool_openmp_passive(argv);
-    sf_tool_init("sf-run", argc, argv);
-    struct options o;
-    int status = parse(argc, argv, &o);
-    if (status >= 0) return status;
-#ifdef _OPENMP
-    omp_set_num_threads(sf_tool_threads(o.threads));
-#endif
-    sf_tool_catch_signals();
-    struct sf_run_result result;
-    enum sf_err err = sf_run(&o.run, &result); /* reports its own errors */
-    if (err) return sf_err_exit_status(err);
-    if (result.interrupted) return 130;
-    return sf_tool_exit_stdout();
+    static const struct sf_tool_desc tool = {"sf-run", "n:e:i:o:j:", longopts, usage, option, check, run, 1};
+    struct options o = {.steps = -1};
+    sf_run_options_init(&o.run);
+    return sf_tool_main(&tool, &o, argc, argv);
 }
