@@ -17,17 +17,12 @@ const char *sf_compare_name(int q)
 
 static enum sf_err meta_number(const struct sf_profile *p, const char *key, double *v, int required)
 {
-    const char *s = sf_table_meta(&p->t, key);
-    if (!s) {
-        *v = NAN;
-        return required ? sf_err_set(SF_ERR_FORMAT, "%s: no '%s' in the header", p->path, key) : SF_OK;
-    }
-    char buf[64];
-    snprintf(buf, sizeof buf, "%s", s);
-    char *sp = strpbrk(buf, " \t");
-    if (sp) *sp = '\0';
-    if (sf_parse_double(buf, -HUGE_VAL, HUGE_VAL, key, v))
-        return sf_err_set(SF_ERR_FORMAT, "%s: header '%s': expected a number, got '%s'", p->path, key, s);
+    enum sf_err e = sf_table_meta_number(&p->t, p->path, key, v);
+    if (e == SF_EOF) return required ? sf_err_set(SF_ERR_FORMAT, "%s: no '%s' in the header", p->path, key) : SF_OK;
+    if (e) return e;
+    if (!isfinite(*v)) /* a profile's numbers are all defined */
+        return sf_err_set(SF_ERR_FORMAT, "%s: header '%s': expected a number, got '%s'", p->path, key,
+                          sf_table_meta(&p->t, key));
     return SF_OK;
 }
 
@@ -86,8 +81,16 @@ enum sf_err sf_profile_read(const char *path, struct sf_profile *p)
     memset(p, 0, sizeof *p);
     p->path = path;
     p->amplitude = p->drag_factor = p->P_mean = NAN;
+    p->viscosity = 1;
     enum sf_err e = sf_table_read(path, &p->t);
     if (e) return e;
+    /* the viscosity: absent or undefined (nan) is the default 1 */
+    e = sf_table_meta_number(&p->t, path, "viscosity", &p->viscosity);
+    if (e == SF_EOF || (!e && isnan(p->viscosity))) p->viscosity = 1, e = SF_OK;
+    else if (!e && !(p->viscosity > 0))
+        e = sf_err_set(SF_ERR_FORMAT, "%s: header 'viscosity': expected a positive number, got '%s'", path,
+                       sf_table_meta(&p->t, "viscosity"));
+    if (e) goto fail;
     if ((e = meta_number(p, "Ly", &p->Ly, 1)) || (e = meta_number(p, "phi_mean", &p->phibar, 1)) ||
         (e = meta_number(p, "block_width", &p->width, 1)) || (e = meta_number(p, "P_mean", &p->P_mean, 0)))
         goto fail;
@@ -356,9 +359,7 @@ enum sf_err sf_compare(const struct sf_profile *p, const struct sf_prediction_vi
     }
     r->logJ_rms = r->n_logJ ? sqrt(r->logJ_rms / r->n_logJ) : NAN;
     if (!r->n_logJ) r->logJ_max = NAN;
-    double eta = 1;
-    const char *vs = sf_table_meta(&p->t, "viscosity");
-    if (vs && sf_parse_double(vs, 1e-300, HUGE_VAL, "viscosity", &eta)) eta = 1;
+    double eta = p->viscosity;
     r->P_pred = isfinite(p->amplitude) ? eta * fabs(p->amplitude) / v->Lambda : NAN; /* a = A = 1 */
     r->P_meas = p->P_mean;
     return SF_OK;

@@ -28,6 +28,7 @@ struct sf_profile {
     double drag_factor;              /* <a_drag> a^2 / <a^3> for radii 1, 1.4 in equal numbers; NAN if unknown */
     const char *drag_name;           /* bidisperse | small-radius | the sf-predict drag text */
     double P_mean;                   /* [eta/time] from an sf-bin header, NAN if unknown */
+    double viscosity;                /* [eta] from the header, 1 when it has none */
 };
 
 /* Read and check (rows at the block centres (k + 1/2) W, k = 0 .. n-1). */

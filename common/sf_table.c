@@ -1,5 +1,6 @@
 #include "sf_table.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,6 +36,28 @@ const char *sf_table_meta(const struct sf_table *t, const char *key)
     for (size_t i = 0; i < t->n_meta; i++)
         if (!strcmp(t->meta[i].key, key)) return t->meta[i].value;
     return NULL;
+}
+
+enum sf_err sf_table_meta_number(const struct sf_table *t, const char *name, const char *key, double *v)
+{
+    *v = NAN;
+    const char *s = sf_table_meta(t, key);
+    if (!s) return SF_EOF;
+    /* the first word; what follows it (a unit, a note) is not read */
+    size_t len = strcspn(s, " \t");
+    char word[64];
+    if (len > 0 && len < sizeof word) {
+        memcpy(word, s, len);
+        word[len] = '\0';
+        char *end;
+        errno = 0;
+        double x = strtod(word, &end);
+        if (end != word && !*end && errno != ERANGE && !isinf(x)) {
+            *v = x; /* "nan": the key is there, its value undefined */
+            return SF_OK;
+        }
+    }
+    return sf_err_set(SF_ERR_FORMAT, "%s: header '%s': expected a number, got '%s'", name ? name : "<table>", key, s);
 }
 
 /* split s on tabs into a malloc'd array of malloc'd strings */

@@ -35,6 +35,13 @@ void sf_table_free(struct sf_table *t);
 int sf_table_column(const struct sf_table *t, const char *name); /* index, or -1 */
 double sf_table_get(const struct sf_table *t, size_t row, int column); /* NAN if column < 0 */
 const char *sf_table_meta(const struct sf_table *t, const char *key); /* first match or NULL */
+/* A number in the header, checked: the first word of KEY's value (a unit or
+ * note may follow it). SF_OK with *v ("nan", which tables write for an
+ * undefined value, gives NAN); SF_EOF with *v = NAN when the key is absent
+ * (the caller says whether that is allowed); SF_ERR_FORMAT "NAME: header
+ * 'KEY': expected a number, got 'VALUE'" for anything else. NAME is the
+ * table's file, for the message. */
+enum sf_err sf_table_meta_number(const struct sf_table *t, const char *name, const char *key, double *v);
 
 /* Parse a table held in memory (the same rules as sf_table_read). */
 enum sf_err sf_table_parse(const char *text, size_t len, const char *name, struct sf_table *t);

@@ -364,15 +364,6 @@ struct group {
     int c_phi, c_J, c_mu, c_Th, c_phi_err, c_J_err, c_mu_err, c_Th_err, c_P, c_gd, c_gd_err, c_real, c_y;
 };
 
-static double meta_number(const struct sf_table *t, const char *key)
-{
-    const char *v = sf_table_meta(t, key);
-    if (!v) return NAN;
-    char *end;
-    double x = strtod(v, &end);
-    return end != v && !*end && isfinite(x) ? x : NAN; /* the whole value, finite, or undefined */
-}
-
 /* does column c hold at least one positive finite value? */
 static int column_usable(const struct sf_table *t, int c)
 {
@@ -419,8 +410,9 @@ static enum sf_err read_group(const char *path, const char *mu_column, struct gr
     else if (kind) return sf_err_set(SF_ERR_FORMAT, "%s: kind '%s': expected homogeneous or inhomogeneous", path, kind);
     else g->homogeneous = g->flow && sf_flow_find(g->flow) && sf_flow_find(g->flow)->homogeneous;
     if (!g->flow) g->flow = "-";
-    g->phi_mean = meta_number(t, "phi_mean");
-    g->Ly = meta_number(t, "Ly");
+    /* optional: absent or nan, the group has none */
+    if ((e = sf_table_meta_number(t, path, "phi_mean", &g->phi_mean)) && e != SF_EOF) return e;
+    if ((e = sf_table_meta_number(t, path, "Ly", &g->Ly)) && e != SF_EOF) return e;
     g->n_rows = t->n_rows;
     return SF_OK;
 }

@@ -480,8 +480,11 @@ static enum sf_err case_from_profile(struct opts *o, const struct sf_profile *pr
     /* a box of N spheres reaches a nominal phi only to within one sphere:
      * allow the volume fraction of one large sphere (radius 1.4 a) */
     double Lx = NAN, Lz = NAN, tol_phi = 1e-3;
-    const char *sx = sf_table_meta(&pr->t, "Lx"), *sz = sf_table_meta(&pr->t, "Lz");
-    if (sx && sz && sscanf(sx, "%lf", &Lx) == 1 && sscanf(sz, "%lf", &Lz) == 1 && Lx > 0 && Lz > 0)
+    enum sf_err e = sf_table_meta_number(&pr->t, pr->path, "Lx", &Lx); /* optional: absent, the default */
+    if (e && e != SF_EOF) return sf_err_wrap(e, "--compare");
+    e = sf_table_meta_number(&pr->t, pr->path, "Lz", &Lz);
+    if (e && e != SF_EOF) return sf_err_wrap(e, "--compare");
+    if (Lx > 0 && Lz > 0)
         tol_phi = 4.0 / 3.0 * M_PI * 1.4 * 1.4 * 1.4 / (Lx * pr->Ly * Lz);
     if (o->have_phi && fabs(o->phibar - pr->phibar) > tol_phi)
         return sf_err_set(SF_ERR_USAGE, "--compare: %s has mean phi %.6g, not --phi %g (omit --phi to take the "
@@ -506,7 +509,7 @@ static enum sf_err case_from_profile(struct opts *o, const struct sf_profile *pr
         return sf_err_set(SF_ERR_USAGE, "--compare: %s has no periodic forcing in its header (flow %s)", pr->path,
                           pr->forcing[0] ? pr->forcing : "unknown");
     if (o->have_forcing) {
-        enum sf_err e = make_forcing(o->forcing, o->Ly, flow);
+        e = make_forcing(o->forcing, o->Ly, flow);
         if (e) return e;
         *have_flow = 1;
         if (!sf_flow_same_shape(flow, &pr->flow, o->Ly))
