@@ -836,26 +836,6 @@ static double find_centreline(const struct sf_bin *b)
     return NAN;
 }
 
-enum sf_err sf_bin_table_meta(struct sf_table *t, const char *key, const char *value)
-{
-    struct sf_meta *m = realloc(t->meta, (t->n_meta + 1) * sizeof *m);
-    if (!m) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    t->meta = m;
-    m[t->n_meta].key = strdup(key);
-    m[t->n_meta].value = strdup(value ? value : "");
-    if (!m[t->n_meta].key || !m[t->n_meta].value) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    t->n_meta++;
-    return SF_OK;
-}
-
-static enum sf_err meta_num(struct sf_table *t, const char *key, double v)
-{
-    char buf[64];
-    if (isfinite(v)) snprintf(buf, sizeof buf, "%.17g", v);
-    else snprintf(buf, sizeof buf, "nan");
-    return sf_bin_table_meta(t, key, buf);
-}
-
 static double level_se(const struct level *L, size_t m)
 {
     double n = L->cnt[m];
@@ -1127,51 +1107,51 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         for (size_t k = 0; k < nb; k++) vol += b->total.q[k * NQ + Q_VOL];
         double phi_mean = vol / ((double)b->total.n_frames * b->box[0] * b->box[1] * b->box[2]);
         char buf[64];
-        e = sf_bin_table_meta(t, "kind", kind);
-        if (!e) e = sf_bin_table_meta(t, "flow", b->flow_name);
-        if (!e && b->forcing_key[0]) e = meta_num(t, b->forcing_key, b->forcing);
+        e = sf_table_add_meta(t, "kind", kind);
+        if (!e) e = sf_table_add_meta(t, "flow", b->flow_name);
+        if (!e && b->forcing_key[0]) e = sf_table_add_number(t, b->forcing_key, b->forcing);
         /* a shape given as data (modes), not as a file, travels with the table */
         const struct sf_scene_value *shape = b->has_flow && fd && fd->shape_param && b->scene.flow.desc
                                              ? sf_scene_get(&b->scene.flow, fd->shape_param) : NULL;
-        if (!e && shape && shape->desc->type == SF_PARAM_HARMONICS) e = sf_bin_table_meta(t, fd->shape_param, shape->text);
-        if (!e) e = meta_num(t, "phi_mean", phi_mean);
-        if (!e) e = meta_num(t, "Lx", b->box[0]);
-        if (!e) e = meta_num(t, "Ly", b->box[1]);
-        if (!e) e = meta_num(t, "Lz", b->box[2]);
-        if (!e) e = sf_bin_table_meta(t, "boundary", b->boundary == SF_BOUNDARY_LEES_EDWARDS ? "lees_edwards" : "periodic");
+        if (!e && shape && shape->desc->type == SF_PARAM_HARMONICS) e = sf_table_add_meta(t, fd->shape_param, shape->text);
+        if (!e) e = sf_table_add_number(t, "phi_mean", phi_mean);
+        if (!e) e = sf_table_add_number(t, "Lx", b->box[0]);
+        if (!e) e = sf_table_add_number(t, "Ly", b->box[1]);
+        if (!e) e = sf_table_add_number(t, "Lz", b->box[2]);
+        if (!e) e = sf_table_add_meta(t, "boundary", b->boundary == SF_BOUNDARY_LEES_EDWARDS ? "lees_edwards" : "periodic");
         snprintf(buf, sizeof buf, "%zu", b->n_real);
-        if (!e) e = sf_bin_table_meta(t, "realizations", buf);
+        if (!e) e = sf_table_add_meta(t, "realizations", buf);
         snprintf(buf, sizeof buf, "%zu", b->total.n_frames);
-        if (!e) e = sf_bin_table_meta(t, "frames", buf);
-        if (!e) e = meta_num(t, "block_width", b->cfg.block_width);
+        if (!e) e = sf_table_add_meta(t, "frames", buf);
+        if (!e) e = sf_table_add_number(t, "block_width", b->cfg.block_width);
         snprintf(buf, sizeof buf, "%zu", nb);
-        if (!e) e = sf_bin_table_meta(t, "blocks", buf);
-        if (!e) e = sf_bin_table_meta(t, "block_centres", "(k+1/2) block_width, k = 0 .. blocks-1");
+        if (!e) e = sf_table_add_meta(t, "blocks", buf);
+        if (!e) e = sf_table_add_meta(t, "block_centres", "(k+1/2) block_width, k = 0 .. blocks-1");
         static const char *const assign_name[] = {"centre", "volume", "kernel"};
-        if (!e) e = sf_bin_table_meta(t, "assign", assign_name[b->cfg.assign]);
+        if (!e) e = sf_table_add_meta(t, "assign", assign_name[b->cfg.assign]);
         int kern = b->cfg.assign == SF_BIN_ASSIGN_KERNEL;
-        if (!e) e = sf_bin_table_meta(t, "kernel", !kern ? "none" : b->cfg.kernel == SF_BIN_KERNEL_GAUSS ? "gauss" : "lucy");
-        if (!e) e = meta_num(t, "kernel_width", kern ? b->kernel_width : NAN);
-        if (!e) e = meta_num(t, "kernel_support", kern ? b->kernel_support : NAN);
-        if (!e) e = sf_bin_table_meta(t, "velocity_weight",
+        if (!e) e = sf_table_add_meta(t, "kernel", !kern ? "none" : b->cfg.kernel == SF_BIN_KERNEL_GAUSS ? "gauss" : "lucy");
+        if (!e) e = sf_table_add_number(t, "kernel_width", kern ? b->kernel_width : NAN);
+        if (!e) e = sf_table_add_number(t, "kernel_support", kern ? b->kernel_support : NAN);
+        if (!e) e = sf_table_add_meta(t, "velocity_weight",
                                       b->cfg.velocity_weight == SF_BIN_WEIGHT_VOLUME ? "volume" : "number");
-        if (!e) e = meta_num(t, "viscosity", b->viscosity);
-        if (!e) e = sf_bin_table_meta(t, "drag_radius", b->drag_small ? "small" : "own");
-        if (!e) e = sf_bin_table_meta(t, "fluct_epsilon", b->fluct_eps);
-        if (!e) e = sf_bin_table_meta(t, "fluct_self", b->fluct_self);
-        if (!e) e = meta_num(t, "centreline", b->summary.centreline);
-        if (!e) e = sf_bin_table_meta(t, "error_method", errors_name(method));
+        if (!e) e = sf_table_add_number(t, "viscosity", b->viscosity);
+        if (!e) e = sf_table_add_meta(t, "drag_radius", b->drag_small ? "small" : "own");
+        if (!e) e = sf_table_add_meta(t, "fluct_epsilon", b->fluct_eps);
+        if (!e) e = sf_table_add_meta(t, "fluct_self", b->fluct_self);
+        if (!e) e = sf_table_add_number(t, "centreline", b->summary.centreline);
+        if (!e) e = sf_table_add_meta(t, "error_method", errors_name(method));
         if (method == SF_BIN_ERRORS_BLOCKING) n_samples = samples_min != SIZE_MAX ? samples_min : 0;
         snprintf(buf, sizeof buf, "%zu", n_samples);
-        if (!e) e = sf_bin_table_meta(t, "error_samples", buf);
+        if (!e) e = sf_table_add_meta(t, "error_samples", buf);
         if (!e && method == SF_BIN_ERRORS_BATCH) {
             snprintf(buf, sizeof buf, "%zu", (size_t)1 << batch_level);
-            e = sf_bin_table_meta(t, "batch_frames", buf);
+            e = sf_table_add_meta(t, "batch_frames", buf);
         }
-        if (!e) e = meta_num(t, "n_eff_min", S->n_eff_min);
-        if (!e) e = meta_num(t, "n_eff_median", median_finite(neff, nm, scratch + nm));
-        if (!e) e = meta_num(t, "error_dof_min", dof_min != SIZE_MAX ? (double)dof_min : NAN);
-        if (!e) e = meta_num(t, "t_factor_68", S->t_factor);
+        if (!e) e = sf_table_add_number(t, "n_eff_min", S->n_eff_min);
+        if (!e) e = sf_table_add_number(t, "n_eff_median", median_finite(neff, nm, scratch + nm));
+        if (!e) e = sf_table_add_number(t, "error_dof_min", dof_min != SIZE_MAX ? (double)dof_min : NAN);
+        if (!e) e = sf_table_add_number(t, "t_factor_68", S->t_factor);
         if (!e) {
             /* the fewest effective samples of each column over the blocks */
             char line[2048];
@@ -1184,26 +1164,26 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
                 if (isfinite(mn_c))
                     len += (size_t)snprintf(line + len, sizeof line - len, "%s%s=%.4g", len ? " " : "", columns[c].name, mn_c);
             }
-            e = sf_bin_table_meta(t, "n_eff_columns", len ? line : "-");
+            e = sf_table_add_meta(t, "n_eff_columns", len ? line : "-");
         }
         size_t n_bseries = 0, n_bno = 0;
         for (size_t m = 0; m < nm; m++)
             if (isfinite(se[m]) && isfinite(b->info[m].error)) { n_bseries++; n_bno += !b->info[m].plateau; }
         if (!n_bno) snprintf(buf, sizeof buf, n_bseries ? "yes" : "-");
         else snprintf(buf, sizeof buf, "no (%zu of %zu series)", n_bno, n_bseries);
-        if (!e) e = sf_bin_table_meta(t, "blocking_plateau", buf);
+        if (!e) e = sf_table_add_meta(t, "blocking_plateau", buf);
         for (size_t m = 0; m < nm; m++) scratch[m] = isfinite(se[m]) ? b->info[m].tau_int : NAN;
-        if (!e) e = meta_num(t, "tau_int_max", S->tau_int_max);
-        if (!e) e = meta_num(t, "tau_int_median", median_finite(scratch, nm, scratch + nm));
+        if (!e) e = sf_table_add_number(t, "tau_int_max", S->tau_int_max);
+        if (!e) e = sf_table_add_number(t, "tau_int_median", median_finite(scratch, nm, scratch + nm));
         double span = b->time_span, ni = (double)b->n_intervals;
         if (b->real_frames > 1) { span += b->t_last - b->t_first; ni += (double)(b->real_frames - 1); }
         double dt = ni > 0 ? span / ni : NAN;
-        if (!e) e = meta_num(t, "frame_interval", dt);
-        if (!e) e = meta_num(t, "frame_strain", b->has_flow ? dt * sf_flow_max_gradient(&b->flow) : NAN);
-        if (!e) e = meta_num(t, "P_mean", S->P_mean);
-        if (!e) e = meta_num(t, "P_cv", S->P_cv);
-        if (!e) e = meta_num(t, "momentum_balance", S->momentum_rel_rms);
-        if (!e) e = meta_num(t, "phi_roughness", S->phi_roughness);
+        if (!e) e = sf_table_add_number(t, "frame_interval", dt);
+        if (!e) e = sf_table_add_number(t, "frame_strain", b->has_flow ? dt * sf_flow_max_gradient(&b->flow) : NAN);
+        if (!e) e = sf_table_add_number(t, "P_mean", S->P_mean);
+        if (!e) e = sf_table_add_number(t, "P_cv", S->P_cv);
+        if (!e) e = sf_table_add_number(t, "momentum_balance", S->momentum_rel_rms);
+        if (!e) e = sf_table_add_number(t, "phi_roughness", S->phi_roughness);
     }
 out:
     free(central); free(se); free(sum); free(sum2); free(cnt); free(tmp); free(extra); free(scratch);

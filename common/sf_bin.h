@@ -137,7 +137,4 @@ double sf_bin_kernel_profile(enum sf_bin_kernel k, double W, double a, double d)
  * of a block of width W. */
 double sf_bin_kernel_support(enum sf_bin_kernel k, double W);
 
-/* Append a "key value" metadata line to a table (value copied). */
-enum sf_err sf_bin_table_meta(struct sf_table *t, const char *key, const char *value);
-
 #endif

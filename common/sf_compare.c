@@ -26,29 +26,9 @@ static enum sf_err meta_number(const struct sf_profile *p, const char *key, doub
     return SF_OK;
 }
 
-/* the scene an sf-bin table carries: its "scene" lines, in order */
-static char *scene_text(const struct sf_table *t)
-{
-    size_t len = 0;
-    for (size_t i = 0; i < t->n_meta; i++)
-        if (!strcmp(t->meta[i].key, "scene")) len += strlen(t->meta[i].value) + 1;
-    if (!len) return NULL;
-    char *s = malloc(len + 1), *q = s;
-    if (!s) return NULL;
-    for (size_t i = 0; i < t->n_meta; i++)
-        if (!strcmp(t->meta[i].key, "scene")) {
-            size_t l = strlen(t->meta[i].value);
-            memcpy(q, t->meta[i].value, l);
-            q[l] = '\n';
-            q += l + 1;
-        }
-    *q = '\0';
-    return s;
-}
-
 static enum sf_err flow_from_scene_lines(struct sf_profile *p)
 {
-    char *text = scene_text(&p->t);
+    char *text = sf_table_meta_lines(&p->t, "scene"); /* the scene an sf-bin table carries */
     if (!text) return SF_OK;
     struct sf_scene sc;
     enum sf_err e = sf_scene_parse(text, p->path, &sc);

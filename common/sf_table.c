@@ -1,63 +1,17 @@
+/* sf_table: text tables read, parsed and written, and the dispatch to HDF5
+ * (sf_table_h5.c) by content and by name; the table in memory and its
+ * header are sf_table_core.c. */
 #include "sf_table.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "sf_io.h"
 
-void sf_table_free(struct sf_table *t)
+void sf_table_write_header(FILE *fp, const struct sf_table *t)
 {
-    for (size_t i = 0; i < t->n_meta; i++) { free(t->meta[i].key); free(t->meta[i].value); }
-    for (size_t i = 0; i < t->n_columns; i++) { free(t->names[i]); if (t->units) free(t->units[i]); }
-    free(t->meta);
-    free(t->names);
-    free(t->units);
-    free(t->data);
-    memset(t, 0, sizeof *t);
-}
-
-int sf_table_column(const struct sf_table *t, const char *name)
-{
-    for (size_t i = 0; i < t->n_columns; i++)
-        if (!strcmp(t->names[i], name)) return (int)i;
-    return -1;
-}
-
-double sf_table_get(const struct sf_table *t, size_t row, int column)
-{
-    if (column < 0 || (size_t)column >= t->n_columns || row >= t->n_rows) return NAN;
-    return t->data[row * t->n_columns + (size_t)column];
-}
-
-const char *sf_table_meta(const struct sf_table *t, const char *key)
-{
-    for (size_t i = 0; i < t->n_meta; i++)
-        if (!strcmp(t->meta[i].key, key)) return t->meta[i].value;
-    return NULL;
-}
-
-enum sf_err sf_table_meta_number(const struct sf_table *t, const char *name, const char *key, double *v)
-{
-    *v = NAN;
-    const char *s = sf_table_meta(t, key);
-    if (!s) return SF_EOF;
-    /* the first word; what follows it (a unit, a note) is not read */
-    size_t len = strcspn(s, " \t");
-    char word[64];
-    if (len > 0 && len < sizeof word) {
-        memcpy(word, s, len);
-        word[len] = '\0';
-        char *end;
-        errno = 0;
-        double x = strtod(word, &end);
-        if (end != word && !*end && errno != ERANGE && !isinf(x)) {
-            *v = x; /* "nan": the key is there, its value undefined */
-            return SF_OK;
-        }
-    }
-    return sf_err_set(SF_ERR_FORMAT, "%s: header '%s': expected a number, got '%s'", name ? name : "<table>", key, s);
+    for (size_t i = 0; i < t->n_meta; i++) sf_table_write_meta(fp, t->meta[i].key, t->meta[i].value);
 }
 
 /* split s on tabs into a malloc'd array of malloc'd strings */
@@ -233,7 +187,7 @@ void sf_table_print(FILE *fp, const struct sf_table *t)
 {
     for (size_t i = 0; i < t->n_columns; i++) fprintf(fp, "%s%s", i ? "\t" : "", t->names[i]);
     fputs("\n# sf-table 2\n", fp);
-    for (size_t i = 0; i < t->n_meta; i++) sf_table_write_meta(fp, t->meta[i].key, t->meta[i].value);
+    sf_table_write_header(fp, t);
     fputs("# units", fp);
     for (size_t i = 0; i < t->n_columns; i++)
         fprintf(fp, "\t%s", t->units && t->units[i] && t->units[i][0] ? t->units[i] : "-");

@@ -43,6 +43,24 @@ const char *sf_table_meta(const struct sf_table *t, const char *key); /* first m
  * table's file, for the message. */
 enum sf_err sf_table_meta_number(const struct sf_table *t, const char *name, const char *key, double *v);
 
+/* A table's header, collected in order into t->meta before the table is
+ * written (sf-bin, sf-fit's collapse table, sf-predict): one set of
+ * functions, so every tool writes a key the same way. A value may hold
+ * newlines (a scene, earlier history lines): written, one line each. */
+enum sf_err sf_table_add_meta(struct sf_table *t, const char *key, const char *value);
+enum sf_err sf_table_add_metaf(struct sf_table *t, const char *key, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+/* %.17g (round-trips), "nan" when not finite */
+enum sf_err sf_table_add_number(struct sf_table *t, const char *key, double v);
+/* "history" lines: `previous` (NULL: none; the input's history), then, when
+ * argc > 0, this command's line (sf_frame_history_command). */
+enum sf_err sf_table_add_history(struct sf_table *t, const char *previous, int argc, char **argv);
+/* Every value of `key`, in order, one line each ('\n' after each); NULL when
+ * the header has none (or out of memory). The caller frees it. */
+char *sf_table_meta_lines(const struct sf_table *t, const char *key);
+/* Write t's header lines "# KEY VALUE", in order (sf_table_write_meta). */
+void sf_table_write_header(FILE *fp, const struct sf_table *t);
+
 /* Parse a table held in memory (the same rules as sf_table_read). */
 enum sf_err sf_table_parse(const char *text, size_t len, const char *name, struct sf_table *t);
 /* Write t as a version-2 text table. */

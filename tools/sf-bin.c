@@ -303,30 +303,25 @@ static int run(void *opts)
     char buf[64];
     if (!e) {
         snprintf(buf, sizeof buf, "%ld", skip);
-        e = sf_bin_table_meta(&t, "skip", buf);
+        e = sf_table_add_meta(&t, "skip", buf);
         snprintf(buf, sizeof buf, "%.17g", skip_strain);
-        if (!e) e = sf_bin_table_meta(&t, "skip_strain", buf);
+        if (!e) e = sf_table_add_meta(&t, "skip_strain", buf);
         if (!e && until_strain < HUGE_VAL) {
             snprintf(buf, sizeof buf, "%.17g", until_strain);
-            e = sf_bin_table_meta(&t, "until_strain", buf);
+            e = sf_table_add_meta(&t, "until_strain", buf);
         }
         if (!e && interrupted) {
             /* a table from part of the frames must say so */
             char why[600];
             snprintf(why, sizeof why, "interrupted after %zu frames, in input %d of %d (%.400s): averages over those frames only",
                      total, interrupted, n_inputs, inputs[interrupted - 1]);
-            e = sf_bin_table_meta(&t, "partial", why);
+            e = sf_table_add_meta(&t, "partial", why);
             if (!e) sf_log_warn("%s", why);
         }
-        for (int in = 0; !e && in < n_inputs; in++) e = sf_bin_table_meta(&t, "input", inputs[in]);
+        for (int in = 0; !e && in < n_inputs; in++) e = sf_table_add_meta(&t, "input", inputs[in]);
         const char *sc = scene_text ? scene_text : frame_scene;
-        if (!e && sc) e = sf_bin_table_meta(&t, "scene", sc);
-        if (!e && history) e = sf_bin_table_meta(&t, "history", history);
-        struct sf_frame hf;
-        sf_frame_init(&hf);
-        if (!e) e = sf_frame_history_command(&hf, sf_tool_argc(), sf_tool_argv());
-        if (!e) e = sf_bin_table_meta(&t, "history", hf.history);
-        sf_frame_free(&hf);
+        if (!e && sc) e = sf_table_add_meta(&t, "scene", sc);
+        if (!e) e = sf_table_add_history(&t, history, sf_tool_argc(), sf_tool_argv());
     }
     struct sf_bin_summary sum;
     sf_bin_summary(bin, &sum);

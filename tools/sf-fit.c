@@ -888,25 +888,29 @@ static enum sf_err write_collapse(const struct options *o, struct group *gs, int
     if (e) return e;
     FILE *fp = of.fp;
     sf_table_write_magic(fp);
-    sf_table_write_meta(fp, "kind", "collapse");
-    if (law->history) sf_table_write_meta(fp, "history", law->history);
-    char buf[512];
-    for (int i = 0; i < SF_LAW_N_PARAMS; i++) {
-        snprintf(buf, sizeof buf, "%s %.17g +- %.17g", sf_law_param_name(i), law->value[i], law->sigma[i]);
-        sf_table_write_meta(fp, "law", buf);
-    }
-    sf_table_write_meta(fp, "continuous", law->continuous ? "1" : "0");
-    sf_table_write_meta(fp, "mu_column", o->mu_column);
-    sf_table_write_meta(fp, "relation.1", "lhs1 = J/mu, rhs1 = alpha (phi_J - phi)^2 (plot against phi)");
-    sf_table_write_meta(fp, "relation.2", "lhs2 = Theta^a mu^b, rhs2 = beta J^n1 or vartheta J^n2 (plot against J)");
-    sf_table_write_meta(fp, "relation.3", "lhs3 = J/(Theta^p mu^q), rhs3 = F2(phi) (plot against phi)");
-    for (int g = 0; g < ng; g++) {
+    struct sf_table head = {0}; /* the header, collected, then written */
+    e = sf_table_add_meta(&head, "kind", "collapse");
+    if (!e) e = sf_table_add_history(&head, law->history, 0, NULL); /* the law's history ends with this fit */
+    for (int i = 0; !e && i < SF_LAW_N_PARAMS; i++)
+        e = sf_table_add_metaf(&head, "law", "%s %.17g +- %.17g", sf_law_param_name(i), law->value[i], law->sigma[i]);
+    if (!e) e = sf_table_add_meta(&head, "continuous", law->continuous ? "1" : "0");
+    if (!e) e = sf_table_add_meta(&head, "mu_column", o->mu_column);
+    if (!e) e = sf_table_add_meta(&head, "relation.1", "lhs1 = J/mu, rhs1 = alpha (phi_J - phi)^2 (plot against phi)");
+    if (!e) e = sf_table_add_meta(&head, "relation.2", "lhs2 = Theta^a mu^b, rhs2 = beta J^n1 or vartheta J^n2 (plot against J)");
+    if (!e) e = sf_table_add_meta(&head, "relation.3", "lhs3 = J/(Theta^p mu^q), rhs3 = F2(phi) (plot against phi)");
+    for (int g = 0; !e && g < ng; g++) {
         char pm[32] = "-", ly[32] = "-";
         if (isfinite(gs[g].phi_mean)) snprintf(pm, sizeof pm, "%.17g", gs[g].phi_mean);
         if (isfinite(gs[g].Ly)) snprintf(ly, sizeof ly, "%.17g", gs[g].Ly);
-        snprintf(buf, sizeof buf, "%d file %s kind %s flow %s phi_mean %s Ly %s blocks %zu", g + 1, gs[g].file,
-                 gs[g].homogeneous ? "homogeneous" : "inhomogeneous", gs[g].flow, pm, ly, gs[g].n_used);
-        sf_table_write_meta(fp, "group", buf);
+        e = sf_table_add_metaf(&head, "group", "%d file %s kind %s flow %s phi_mean %s Ly %s blocks %zu", g + 1,
+                               gs[g].file, gs[g].homogeneous ? "homogeneous" : "inhomogeneous", gs[g].flow, pm, ly,
+                               gs[g].n_used);
+    }
+    if (!e) sf_table_write_header(fp, &head);
+    sf_table_free(&head);
+    if (e) {
+        sf_table_out_abort(&of);
+        return e;
     }
     static const char *const names[] = {"group", "homogeneous", "group_phi_mean", "group_Ly", "y", "phi", "J", "mu",
                                         "Theta", "lhs1", "rhs1", "lhs2", "rhs2", "branch2", "lhs3", "rhs3"};

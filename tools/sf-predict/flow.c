@@ -113,7 +113,7 @@ static void hom_sampler_free(struct hom_sampler *hs)
 static enum sf_err flow_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *shape,
                               const struct sf_predict_options *po, const struct sf_predict_solution *nominal,
                               const struct sf_hom_law *hom, double hcov[8][8], struct pr_out *out,
-                              struct meta_list *meta)
+                              struct sf_table *meta)
 {
     const int n = out->n, nq = 5;
     struct law_sampler *ls = NULL;
@@ -196,7 +196,7 @@ static void write_all(const struct opts *o, const struct sf_predict_problem *p, 
                       int n_all, int n_full);
 
 int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl, const struct sf_flow *shape,
-             struct pr_out *out, struct meta_list *meta)
+             struct pr_out *out, struct sf_table *meta)
 {
     struct sf_predict_law pl;
     struct sf_predict_problem p;
@@ -266,50 +266,50 @@ int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_clo
         if ((e = sf_predict_singular_values(&p, s.x, &smin, &smax))) return sf_log_fail(e);
         sf_log_verbose("Jacobian singular values: smallest %.4g, largest %.4g", smin, smax);
     }
-    meta_add(meta, "formulation", "flow (the momentum balance sets the stress; staggered: tau, phi in blocks, u on faces)");
+    sf_table_add_metaf(meta, "formulation", "flow (the momentum balance sets the stress; staggered: tau, phi in blocks, u on faces)");
     if (o->hom_form)
-        meta_add(meta, "closure_form", "homogeneous (phi = %.9g - %.9g J^%.9g, mu = %.9g + %.9g J^%.9g, Theta = %.9g J^%.9g)",
+        sf_table_add_metaf(meta, "closure_form", "homogeneous (phi = %.9g - %.9g J^%.9g, mu = %.9g + %.9g J^%.9g, Theta = %.9g J^%.9g)",
                  hom.phi_J, hom.c_phi, hom.x_phi, hom.mu_J, hom.c_mu, hom.x_mu, hom.c_Theta, hom.x_Theta);
     else
-        meta_add(meta, "closure_form", "relations (1)-(3)");
-    meta_add(meta, "domain", "%s", p.quarter ? "quarter (y in [0, Ly/4], mirror conditions; written over the period)"
+        sf_table_add_metaf(meta, "closure_form", "relations (1)-(3)");
+    sf_table_add_metaf(meta, "domain", "%s", p.quarter ? "quarter (y in [0, Ly/4], mirror conditions; written over the period)"
                                              : "full (periodic)");
-    meta_add(meta, "solve_path", "%s", path);
-    meta_num(meta, "phi_lo", pl.phi_lo);
-    meta_num(meta, "phi_hi", pl.phi_hi);
-    meta_num(meta, "mu_min", pl.mu_min);
-    meta_num(meta, "mu_max", pl.mu_max);
-    meta_add(meta, "core", "|tau| < mu_min: phi = phi_hi, J = %.17g |tau| (J(phi_hi)/mu_min), Theta = Theta(phi_hi)",
+    sf_table_add_metaf(meta, "solve_path", "%s", path);
+    sf_table_add_number(meta, "phi_lo", pl.phi_lo);
+    sf_table_add_number(meta, "phi_hi", pl.phi_hi);
+    sf_table_add_number(meta, "mu_min", pl.mu_min);
+    sf_table_add_number(meta, "mu_max", pl.mu_max);
+    sf_table_add_metaf(meta, "core", "|tau| < mu_min: phi = phi_hi, J = %.17g |tau| (J(phi_hi)/mu_min), Theta = Theta(phi_hi)",
              pl.core_slope);
-    meta_num(meta, "tolerance", o->tol);
-    meta_num(meta, "max_iter", o->max_iter);
-    meta_num(meta, "starts", o->starts);
-    meta_add(meta, "continuation", "%s", o->continuation ? "on" : "off");
-    meta_add(meta, "least_squares", "%s", o->least_squares ? "on" : "off");
-    meta_add(meta, "velocity", "on the faces (k+1) width, offset by the global drag balance; u = mean of a block's faces");
-    meta_num(meta, "Lambda", s.Lambda);
-    meta_num(meta, "P_over_eta_kappa", 1.0 / s.Lambda);
-    meta_num(meta, "residual_norm", s.rnorm);
-    meta_num(meta, "residual_max", s.rmax);
-    meta_num(meta, "mass_error", s.mass_error);
-    meta_num(meta, "iterations", s.iterations);
-    meta_num(meta, "solutions", n_all);
-    meta_add(meta, "admissible", "%s", admissible ? "yes" : "no");
-    meta_num(meta, "periodicity_defect", s.periodicity_defect);
-    meta_num(meta, "symmetry_defect", s.symmetry_defect < 0 ? NAN : s.symmetry_defect); /* - : no symmetry to test */
-    meta_num(meta, "odd_even_ratio", s.odd_even);
-    meta_num(meta, "smallest_singular_value", smin);
-    meta_num(meta, "largest_singular_value", smax);
+    sf_table_add_number(meta, "tolerance", o->tol);
+    sf_table_add_number(meta, "max_iter", o->max_iter);
+    sf_table_add_number(meta, "starts", o->starts);
+    sf_table_add_metaf(meta, "continuation", "%s", o->continuation ? "on" : "off");
+    sf_table_add_metaf(meta, "least_squares", "%s", o->least_squares ? "on" : "off");
+    sf_table_add_metaf(meta, "velocity", "on the faces (k+1) width, offset by the global drag balance; u = mean of a block's faces");
+    sf_table_add_number(meta, "Lambda", s.Lambda);
+    sf_table_add_number(meta, "P_over_eta_kappa", 1.0 / s.Lambda);
+    sf_table_add_number(meta, "residual_norm", s.rnorm);
+    sf_table_add_number(meta, "residual_max", s.rmax);
+    sf_table_add_number(meta, "mass_error", s.mass_error);
+    sf_table_add_number(meta, "iterations", s.iterations);
+    sf_table_add_number(meta, "solutions", n_all);
+    sf_table_add_metaf(meta, "admissible", "%s", admissible ? "yes" : "no");
+    sf_table_add_number(meta, "periodicity_defect", s.periodicity_defect);
+    sf_table_add_number(meta, "symmetry_defect", s.symmetry_defect < 0 ? NAN : s.symmetry_defect); /* - : no symmetry to test */
+    sf_table_add_number(meta, "odd_even_ratio", s.odd_even);
+    sf_table_add_number(meta, "smallest_singular_value", smin);
+    sf_table_add_number(meta, "largest_singular_value", smax);
     char zeros[512] = "";
     for (int i = 0; i < s.n_zero && i < 16; i++) {
         size_t l = strlen(zeros);
         snprintf(zeros + l, sizeof zeros - l, "%s%.6g", i ? " " : "", s.zero[i]);
     }
-    meta_add(meta, "zero_stress_y", "%s", s.n_zero ? zeros : "-");
-    meta_num(meta, "n_core_blocks", s.n_core);
-    meta_num(meta, "n_beyond_blocks", s.n_beyond);
-    meta_add(meta, "flags", "1 = gap (J pinned), 2 = below the closure's mu maximum, 4 = clamped, 8 = core, 16 = beyond mu_max");
-    meta_add(meta, "branch_codes", "1, 2, 3 = gap: the closure's; 4 = core");
+    sf_table_add_metaf(meta, "zero_stress_y", "%s", s.n_zero ? zeros : "-");
+    sf_table_add_number(meta, "n_core_blocks", s.n_core);
+    sf_table_add_number(meta, "n_beyond_blocks", s.n_beyond);
+    sf_table_add_metaf(meta, "flags", "1 = gap (J pinned), 2 = below the closure's mu maximum, 4 = clamped, 8 = core, 16 = beyond mu_max");
+    sf_table_add_metaf(meta, "branch_codes", "1, 2, 3 = gap: the closure's; 4 = core");
     if (o->bands && (e = flow_bands(o, law, shape, &po, &s, o->hom_form ? &hom : NULL, hcov, out, meta)))
         return sf_log_fail(e);
     sf_predict_solution_free(&s);
@@ -338,9 +338,7 @@ static void write_all(const struct opts *o, const struct sf_predict_problem *p, 
     sf_table_write_magic(out.fp);
     sf_table_write_meta(out.fp, "tool", "sf-predict");
     sf_table_write_meta(out.fp, "kind", "all solutions");
-    char *h = history_line();
-    if (h) sf_table_write_meta(out.fp, "history", h);
-    free(h);
+    write_history(out.fp);
     static const char *names[] = {"solution", "y", "phi", "J", "mu", "Theta", "u", "Lambda", "admissible"};
     static const char *units[] = {"-", "a", "-", "-", "-", "-", "aP/eta", "-", "-"};
     sf_table_write_columns(out.fp, 9, names, units);

@@ -94,40 +94,6 @@ static void usage(FILE *fp)
 
 /* ---- small shared pieces ------------------------------------------------------ */
 
-void meta_add(struct meta_list *m, const char *key, const char *fmt, ...)
-{
-    if (m->n == m->cap) {
-        int cap = m->cap ? 2 * m->cap : 64;
-        char **k = realloc(m->key, cap * sizeof *k), **v = k ? realloc(m->val, cap * sizeof *v) : NULL;
-        if (k) m->key = k;
-        if (v) m->val = v;
-        if (!k || !v) return;
-        m->cap = cap;
-    }
-    char buf[2048];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    m->key[m->n] = strdup(key);
-    m->val[m->n] = strdup(buf);
-    if (m->key[m->n] && m->val[m->n]) m->n++;
-}
-
-void meta_num(struct meta_list *m, const char *key, double v)
-{
-    if (isfinite(v)) meta_add(m, key, "%.17g", v);
-    else meta_add(m, key, "nan"); /* undefined, as in the table body */
-}
-
-void meta_free(struct meta_list *m)
-{
-    for (int i = 0; i < m->n; i++) free(m->key[i]), free(m->val[i]);
-    free(m->key);
-    free(m->val);
-    memset(m, 0, sizeof *m);
-}
-
 enum sf_err pr_out_alloc(struct pr_out *o, int n, int bands)
 {
     memset(o, 0, sizeof *o);
@@ -283,7 +249,7 @@ void band_quantiles(const double *samples, int n_ok, int w, double level, double
 }
 
 void bands_store(const struct opts *o, const double *samples, int n_ok, int n_fail, int nq, int n, double *buf,
-                 struct pr_out *out, struct meta_list *meta)
+                 struct pr_out *out, struct sf_table *meta)
 {
     double *lo = buf, *hi = buf + nq * n + 1;
     if (n_ok < 2) sf_log_warn("--bands: only %d of %d samples solved; bands undefined", n_ok, o->bands);
@@ -293,24 +259,21 @@ void bands_store(const struct opts *o, const double *samples, int n_ok, int n_fa
             out->lo[q][k] = lo[q * n + k];
             out->hi[q][k] = hi[q * n + k];
         }
-    meta_num(meta, "bands", o->bands);
-    meta_num(meta, "bands_seed", (double)o->seed);
-    meta_num(meta, "bands_solved", n_ok);
-    meta_num(meta, "bands_failed", n_fail);
-    meta_add(meta, "bands_quantiles", "%.4g %.4g (central %.4g)", 0.5 * (1 - o->band_level), 0.5 * (1 + o->band_level),
+    sf_table_add_number(meta, "bands", o->bands);
+    sf_table_add_number(meta, "bands_seed", (double)o->seed);
+    sf_table_add_number(meta, "bands_solved", n_ok);
+    sf_table_add_number(meta, "bands_failed", n_fail);
+    sf_table_add_metaf(meta, "bands_quantiles", "%.4g %.4g (central %.4g)", 0.5 * (1 - o->band_level), 0.5 * (1 + o->band_level),
              o->band_level);
-    meta_num(meta, "Lambda_lo", lo[nq * n]);
-    meta_num(meta, "Lambda_hi", hi[nq * n]);
+    sf_table_add_number(meta, "Lambda_lo", lo[nq * n]);
+    sf_table_add_number(meta, "Lambda_hi", hi[nq * n]);
 }
 
-char *history_line(void)
+void write_history(FILE *fp)
 {
-    struct sf_frame f;
-    sf_frame_init(&f);
-    sf_frame_history_command(&f, sf_tool_argc(), sf_tool_argv());
-    char *h = f.history ? strdup(f.history) : NULL;
-    sf_frame_free(&f);
-    return h;
+    struct sf_table h = {0};
+    if (sf_table_add_history(&h, NULL, sf_tool_argc(), sf_tool_argv()) == SF_OK) sf_table_write_header(fp, &h);
+    sf_table_free(&h);
 }
 
 /* ---- options ------------------------------------------------------------------- */
@@ -523,31 +486,31 @@ static enum sf_err case_from_profile(struct opts *o, const struct sf_profile *pr
     return SF_OK;
 }
 
-static void write_comparison_meta(struct meta_list *meta, const struct sf_profile *pr, const struct sf_compare_result *c)
+static void write_comparison_meta(struct sf_table *meta, const struct sf_profile *pr, const struct sf_compare_result *c)
 {
-    meta_add(meta, "compare", "%s", pr->path);
-    meta_num(meta, "compare_blocks", c->n_blocks);
-    meta_num(meta, "compare_block_width", pr->width);
+    sf_table_add_metaf(meta, "compare", "%s", pr->path);
+    sf_table_add_number(meta, "compare_blocks", c->n_blocks);
+    sf_table_add_number(meta, "compare_block_width", pr->width);
     for (int q = 0; q < SF_COMPARE_NQ; q++) {
         char key[48];
         snprintf(key, sizeof key, "compare_%s", sf_compare_name(q));
         if (c->n[q])
-            meta_add(meta, key, "rms %.17g max %.17g n %ld nrms %.17g%s", c->rms[q], c->max[q], c->n[q], c->nrms[q],
+            sf_table_add_metaf(meta, key, "rms %.17g max %.17g n %ld nrms %.17g%s", c->rms[q], c->max[q], c->n[q], c->nrms[q],
                      q == SF_COMPARE_U ? " (u/kappa against u/Lambda, A = 1)" : "");
         else
-            meta_add(meta, key, "nan (no data)");
+            sf_table_add_metaf(meta, key, "nan (no data)");
         if (isfinite(c->rel_rms[q])) {
             snprintf(key, sizeof key, "compare_%s_relative", sf_compare_name(q));
-            meta_add(meta, key, "rms %.17g max %.17g", c->rel_rms[q], c->rel_max[q]);
+            sf_table_add_metaf(meta, key, "rms %.17g max %.17g", c->rel_rms[q], c->rel_max[q]);
         }
         if (isfinite(c->inside[q])) {
             snprintf(key, sizeof key, "compare_%s_in_band", sf_compare_name(q));
-            meta_add(meta, key, "%.17g (with its error bar: %.17g)", c->inside[q], c->overlap[q]);
+            sf_table_add_metaf(meta, key, "%.17g (with its error bar: %.17g)", c->inside[q], c->overlap[q]);
         }
     }
-    if (c->n_logJ) meta_add(meta, "compare_log10_J", "rms %.17g max %.17g n %ld", c->logJ_rms, c->logJ_max, c->n_logJ);
-    meta_num(meta, "compare_P_predicted", c->P_pred);
-    meta_num(meta, "compare_P_measured", c->P_meas);
+    if (c->n_logJ) sf_table_add_metaf(meta, "compare_log10_J", "rms %.17g max %.17g n %ld", c->logJ_rms, c->logJ_max, c->n_logJ);
+    sf_table_add_number(meta, "compare_P_predicted", c->P_pred);
+    sf_table_add_number(meta, "compare_P_measured", c->P_meas);
 }
 
 static enum sf_err write_comparison(const char *path, const struct sf_profile *pr, const struct sf_compare_result *c)
@@ -559,9 +522,7 @@ static enum sf_err write_comparison(const char *path, const struct sf_profile *p
     sf_table_write_meta(out.fp, "tool", PROG);
     sf_table_write_meta(out.fp, "kind", "comparison");
     sf_table_write_meta(out.fp, "profile", pr->path);
-    char *h = history_line();
-    if (h) sf_table_write_meta(out.fp, "history", h);
-    free(h);
+    write_history(out.fp);
     static const char *cols[] = {"phi", "J", "mu", "Theta", "ux"};
     const char *names[32] = {"y"}, *units[32] = {"a"};
     static char nm[32][24];
@@ -602,7 +563,7 @@ static enum sf_err write_comparison(const char *path, const struct sf_profile *p
 }
 
 static enum sf_err write_table(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
-                               const struct pr_out *r, const struct meta_list *meta)
+                               const struct pr_out *r, const struct sf_table *meta)
 {
     struct sf_table_out out;
     enum sf_err e = sf_table_out_open(&out, o->output, "prediction");
@@ -610,49 +571,41 @@ static enum sf_err write_table(const struct opts *o, const struct sf_law *law, c
     FILE *fp = out.fp;
     char buf[128];
     sf_table_write_magic(fp);
-    sf_table_write_meta(fp, "tool", PROG);
-    char *h = history_line();
-    if (h) sf_table_write_meta(fp, "history", h);
-    free(h);
-    sf_table_write_meta(fp, "status", r->status);
-    sf_table_write_meta(fp, "law", o->law);
+    struct sf_table head = {0}; /* the header, collected, then written before the formulation's lines */
+    sf_table_add_meta(&head, "tool", PROG);
+    sf_table_add_history(&head, NULL, sf_tool_argc(), sf_tool_argv());
+    sf_table_add_meta(&head, "status", r->status);
+    sf_table_add_meta(&head, "law", o->law);
     /* where the law comes from: the paper's constants, or a fit (its source line) */
     const char *src = sf_law_get_extra(law, "source"), *used = sf_law_get_extra(law, "blocks.used");
     char fitted[128];
     snprintf(fitted, sizeof fitted, "fitted by sf-fit to %s blocks", used ? used : "?");
-    sf_table_write_meta(fp, "law_source", !strcmp(o->law, "paper") ? "Bhowmik & Ness, published constants"
-                                          : src ? src : fitted);
+    sf_table_add_meta(&head, "law_source", !strcmp(o->law, "paper") ? "Bhowmik & Ness, published constants"
+                                           : src ? src : fitted);
     /* the constants of relations (1)-(3) and their closure, unless the
      * homogeneous laws predict (closure_form then gives those, and nothing
      * here may suggest relations the prediction never used) */
     for (int i = 0; i < SF_LAW_N_PARAMS && !o->hom_form; i++) {
         snprintf(buf, sizeof buf, "law_%s", sf_law_param_name(i));
-        if (isfinite(law->value[i])) {
-            char v[64];
-            snprintf(v, sizeof v, "%.17g", law->value[i]);
-            sf_table_write_meta(fp, buf, v);
-        } else {
-            sf_table_write_meta(fp, buf, "nan");
-        }
+        sf_table_add_number(&head, buf, law->value[i]);
     }
-    struct meta_list head = {0};
     if (!o->hom_form) {
-        sf_table_write_meta(fp, "closure", cl->continuous ? "continuous (max of both branches)"
-                                                          : "paper (switch at J_switch; gap pinned)");
-        meta_num(&head, "gap_lo", cl->gap_lo);
-        meta_num(&head, "gap_hi", cl->gap_hi);
-        meta_num(&head, "phi_mu_max", cl->phi_mu_max);
+        sf_table_add_meta(&head, "closure", cl->continuous ? "continuous (max of both branches)"
+                                                           : "paper (switch at J_switch; gap pinned)");
+        sf_table_add_number(&head, "gap_lo", cl->gap_lo);
+        sf_table_add_number(&head, "gap_hi", cl->gap_hi);
+        sf_table_add_number(&head, "phi_mu_max", cl->phi_mu_max);
     }
-    meta_add(&head, "forcing", "%s", o->forcing);
-    meta_num(&head, "Ly", o->Ly);
-    meta_num(&head, "phi_mean", o->phibar);
-    meta_num(&head, "block_width", r->dy);
-    meta_num(&head, "n_blocks", r->n);
-    meta_add(&head, "drag", "%s (%.17g x 9/2 phi)", o->drag_name, o->drag);
-    meta_add(&head, "u_unit", "u eta/(a P); u_inf = Lambda f(y)");
-    for (int i = 0; i < head.n; i++) sf_table_write_meta(fp, head.key[i], head.val[i]);
-    meta_free(&head);
-    for (int i = 0; i < meta->n; i++) sf_table_write_meta(fp, meta->key[i], meta->val[i]);
+    sf_table_add_metaf(&head, "forcing", "%s", o->forcing);
+    sf_table_add_number(&head, "Ly", o->Ly);
+    sf_table_add_number(&head, "phi_mean", o->phibar);
+    sf_table_add_number(&head, "block_width", r->dy);
+    sf_table_add_number(&head, "n_blocks", r->n);
+    sf_table_add_metaf(&head, "drag", "%s (%.17g x 9/2 phi)", o->drag_name, o->drag);
+    sf_table_add_metaf(&head, "u_unit", "u eta/(a P); u_inf = Lambda f(y)");
+    sf_table_write_header(fp, &head);
+    sf_table_free(&head);
+    sf_table_write_header(fp, meta);
     const char *names[32] = {"y", "phi", "J", "mu", "Theta", "u", "u_inf", "sign", "branch", "flags"};
     const char *units[32] = {"a", "-", "-", "-", "-", "aP/eta", "aP/eta", "-", "-", "-"};
     int nc = 10;
@@ -717,7 +670,7 @@ static int run(void *opts)
         return rc;
     }
     struct pr_out r;
-    struct meta_list meta = {0};
+    struct sf_table meta = {0};
     int rc = o.formulation == FORM_PAPER ? run_paper(&o, &law, &cl, &flow, &r, &meta)
                                          : run_flow(&o, &law, &cl, &flow, &r, &meta);
     if (rc) return rc;
@@ -730,10 +683,10 @@ static int run(void *opts)
         if (!r.have_bands)
             return sf_log_fail(sf_err_set(SF_ERR_USAGE, "--model-error widens the bands: give --bands N too"));
         widen_bands(&r, o.model_err, zq);
-        meta_add(&meta, "model_error", "phi %.6g, ln J %.6g, ln mu %.6g (one sigma; added to the bands in quadrature, "
+        sf_table_add_metaf(&meta, "model_error", "phi %.6g, ln J %.6g, ln mu %.6g (one sigma; added to the bands in quadrature, "
                                        "times %.4g)", o.model_err[0], o.model_err[1], o.model_err[2], zq);
     }
-    meta_num(&meta, "band_level", o.band_level);
+    sf_table_add_number(&meta, "band_level", o.band_level);
     if (o.compare) {
         struct sf_prediction_view v = {.n = r.n, .dy = r.dy, .Lambda = r.Lambda, .phi = r.phi, .tau = r.tau,
                                        .Theta = r.Theta, .u = r.u};
@@ -763,7 +716,7 @@ static int run(void *opts)
         sf_compare_free(&c);
     }
     if ((e = write_table(&o, &law, &cl, &r, &meta))) return sf_log_fail(e);
-    meta_free(&meta);
+    sf_table_free(&meta);
     pr_out_free(&r);
     if (have_flow == 1) sf_flow_free(&flow);
     if (o.compare) sf_profile_free(&prof);

@@ -25,7 +25,7 @@ static enum sf_err solve_one(struct sf_paper_model *m, const struct opts *o, con
 /* --bands: solve for samples of the law's parameters */
 static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, const struct sf_flow *flow,
                                const struct sf_paper_options *po, const struct sf_paper_result *nominal, struct pr_out *out,
-                               struct meta_list *meta)
+                               struct sf_table *meta)
 {
     const int n = out->n, nq = 5;
     struct law_sampler *ls;
@@ -85,7 +85,7 @@ static enum sf_err paper_bands(const struct opts *o, const struct sf_law *law, c
 }
 
 int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
-              const struct sf_flow *shape, struct pr_out *out, struct meta_list *meta)
+              const struct sf_flow *shape, struct pr_out *out, struct sf_table *meta)
 {
     struct sf_paper_model m;
     enum sf_err e;
@@ -140,31 +140,31 @@ int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_cl
         out->branch[k] = r.branch[k];
         out->flags[k] = r.flags[k];
     }
-    meta_add(meta, "formulation", "paper (the paper's discrete problem: face-averaged stress, "
+    sf_table_add_metaf(meta, "formulation", "paper (the paper's discrete problem: face-averaged stress, "
                                   "tau = 0 at the forcing's sign changes, u from y = 0)");
-    meta_add(meta, "solver", "%s", o->solver ? "lorentzian (periodic Lorentzian ansatz)"
+    sf_table_add_metaf(meta, "solver", "%s", o->solver ? "lorentzian (periodic Lorentzian ansatz)"
                                               : "fv (finite volume, Levenberg-Marquardt, logistic bounds)");
-    if (o->solver) meta_num(meta, "lorentzian_peaks", n_peaks);
-    else meta_add(meta, "solve_path", "%s", path);
-    meta_add(meta, "centring", "%s", o->centring == SF_PAPER_CENTRE_HALF ? "half ((k+1/2) width)" : "integer (k width)");
-    meta_add(meta, "velocity", "midpoint cumulative from y = 0");
-    meta_num(meta, "phi_lo", o->phi_lo);
-    meta_num(meta, "phi_hi", o->phi_hi);
-    meta_num(meta, "tolerance", o->tol);
-    meta_num(meta, "mass_tolerance", o->mass_tol);
-    meta_num(meta, "max_iter", o->max_iter);
-    meta_add(meta, "continuation", "%s", o->continuation ? "on" : "off");
-    meta_add(meta, "least_squares", "%s", o->least_squares ? "on" : "off");
-    meta_num(meta, "Lambda", r.Lambda);
-    meta_num(meta, "residual_norm", r.rnorm);
-    meta_num(meta, "residual_max", r.rmax);
-    meta_num(meta, "mass_error", r.mass_error);
-    meta_num(meta, "iterations", r.iterations);
-    meta_num(meta, "n_gap_blocks", n_gap);
-    meta_num(meta, "n_low_blocks", n_low);
-    meta_num(meta, "n_clamped_blocks", n_clamped);
-    meta_num(meta, "n_zero_sign_blocks", n_zero);
-    meta_add(meta, "flags", "1 = gap (J pinned), 2 = below the mu maximum, 4 = clamped");
+    if (o->solver) sf_table_add_number(meta, "lorentzian_peaks", n_peaks);
+    else sf_table_add_metaf(meta, "solve_path", "%s", path);
+    sf_table_add_metaf(meta, "centring", "%s", o->centring == SF_PAPER_CENTRE_HALF ? "half ((k+1/2) width)" : "integer (k width)");
+    sf_table_add_metaf(meta, "velocity", "midpoint cumulative from y = 0");
+    sf_table_add_number(meta, "phi_lo", o->phi_lo);
+    sf_table_add_number(meta, "phi_hi", o->phi_hi);
+    sf_table_add_number(meta, "tolerance", o->tol);
+    sf_table_add_number(meta, "mass_tolerance", o->mass_tol);
+    sf_table_add_number(meta, "max_iter", o->max_iter);
+    sf_table_add_metaf(meta, "continuation", "%s", o->continuation ? "on" : "off");
+    sf_table_add_metaf(meta, "least_squares", "%s", o->least_squares ? "on" : "off");
+    sf_table_add_number(meta, "Lambda", r.Lambda);
+    sf_table_add_number(meta, "residual_norm", r.rnorm);
+    sf_table_add_number(meta, "residual_max", r.rmax);
+    sf_table_add_number(meta, "mass_error", r.mass_error);
+    sf_table_add_number(meta, "iterations", r.iterations);
+    sf_table_add_number(meta, "n_gap_blocks", n_gap);
+    sf_table_add_number(meta, "n_low_blocks", n_low);
+    sf_table_add_number(meta, "n_clamped_blocks", n_clamped);
+    sf_table_add_number(meta, "n_zero_sign_blocks", n_zero);
+    sf_table_add_metaf(meta, "flags", "1 = gap (J pinned), 2 = below the mu maximum, 4 = clamped");
     if (o->bands && (e = paper_bands(o, law, shape, &po, &r, out, meta))) return sf_log_fail(e);
     sf_paper_result_free(&r);
     sf_paper_model_free(&m);
@@ -214,10 +214,8 @@ int derive_forcing(const struct opts *o, const struct sf_closure *cl, const stru
     if (sf_table_path_is_h5(o->output))
         e = sf_err_set(SF_ERR_USAGE, "--derive-forcing: writes a two-column text file (y u), not HDF5: '%s'", o->output);
     if (e || (e = sf_outfile_open(&out, o->output))) return sf_log_fail(e);
-    char *h = history_line();
     fprintf(out.fp, "# forcing that balances the phi(y) of %s (Lambda = 1)\n", o->derive);
-    if (h) fprintf(out.fp, "# history %s\n", h);
-    free(h);
+    write_history(out.fp);
     for (int k = 0; k < m.n; k++) fprintf(out.fp, "%.17g\t%.17g\n", m.y[k], Lf[k]);
     free(phi);
     free(Lf);

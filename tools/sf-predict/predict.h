@@ -12,6 +12,7 @@
 
 #include <stdio.h>
 #include "sf_law.h"
+#include "sf_table.h"
 
 enum { FORM_FLOW = 0, FORM_PAPER = 1 };
 
@@ -30,14 +31,8 @@ struct opts {
     int have_tol;          /* --tolerance given */
 };
 
-/* header lines collected by a formulation, written by the shared writer */
-struct meta_list {
-    int n, cap;
-    char **key, **val;
-};
-void meta_add(struct meta_list *m, const char *key, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
-void meta_num(struct meta_list *m, const char *key, double v);
-void meta_free(struct meta_list *m);
+/* header lines collected by a formulation, written by the shared writer: a
+ * struct sf_table holding only metadata (sf_table_add_metaf, _add_number) */
 
 /* a prediction over the full period, ready to write and compare */
 struct pr_out {
@@ -66,14 +61,14 @@ void band_quantiles(const double *samples, int n_ok, int w, double level, double
  * then Lambda) into out's _lo/_hi columns and their header lines into meta;
  * buf holds 2 (nq*n + 1) doubles of scratch */
 void bands_store(const struct opts *o, const double *samples, int n_ok, int n_fail, int nq, int n, double *buf,
-                 struct pr_out *out, struct meta_list *meta);
+                 struct pr_out *out, struct sf_table *meta);
 
 /* the two formulations: fill out (and meta); return 0, or an exit status */
 int run_flow(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl, const struct sf_flow *shape,
-             struct pr_out *out, struct meta_list *meta);
+             struct pr_out *out, struct sf_table *meta);
 int run_paper(const struct opts *o, const struct sf_law *law, const struct sf_closure *cl,
-              const struct sf_flow *shape, struct pr_out *out, struct meta_list *meta);
+              const struct sf_flow *shape, struct pr_out *out, struct sf_table *meta);
 int derive_forcing(const struct opts *o, const struct sf_closure *cl, const struct sf_flow *flow);
-char *history_line(void);
+void write_history(FILE *fp); /* this command's "# history" line */
 
 #endif

@@ -1,6 +1,7 @@
 # No object of libsf needs an object that needs it back (issue 12 item 2):
 # from `nm` of build/common/**/*.o (objects whose source still exists), the
-# graph "A uses a symbol B defines" has no cycle except the one listed here.
+# graph "A uses a symbol B defines" has no cycle (the last, sf_table <->
+# sf_table_h5, went with sf_table_core: the table in memory and its header).
 # Prints the strongly connected components it finds.
 set -e
 top=${SF_TOP:?}
@@ -21,7 +22,7 @@ sort -u "$tmp/use" > "$tmp/use.s"
 join -t "$(printf '\t')" "$tmp/use.s" "$tmp/def.s" | awk -F'\t' '$2 != $3 { print $2, $3 }' | sort -u > "$tmp/edges"
 "$SF_PYTHON" - "$tmp/edges" <<'PY'
 import collections, sys
-allowed = [{"sf_table", "sf_table_h5"}]  # tables: text <-> HDF5 dispatch (not yet split)
+allowed = []  # none left
 g = collections.defaultdict(set)
 for line in open(sys.argv[1]):
     a, b = line.split()
