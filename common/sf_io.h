@@ -23,6 +23,11 @@
 #include "sf_frame.h"
 
 /* ---- buffered byte reader over a file descriptor, gzip-aware (sf_reader.c) ---- */
+/* A whole (small) file into *text, NUL-terminated (*len bytes before the
+ * NUL, when len is not NULL; the caller frees *text). SF_ERR_USAGE "PATH:
+ * cannot open WHAT: why" when it cannot be opened (WHAT names the kind of
+ * file: "scene"), SF_ERR_IO "PATH: read failed", SF_ERR_NOMEM. */
+enum sf_err sf_read_file(const char *path, const char *what, char **text, size_t *len);
 struct sf_reader;
 /* path NULL or "-" means stdin. Does not detect gzip by itself. */
 enum sf_err sf_reader_open(struct sf_reader **r, const char *path);

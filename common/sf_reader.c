@@ -253,3 +253,34 @@ void sf_reader_close(struct sf_reader *r)
     free(r);
 }
 
+enum sf_err sf_read_file(const char *path, const char *what, char **text, size_t *len)
+{
+    *text = NULL;
+    if (len) *len = 0;
+    FILE *fp = fopen(path, "rb");
+    if (!fp) return sf_err_set(SF_ERR_USAGE, "%s: cannot open %s: %s", path, what, strerror(errno));
+    size_t cap = 4096, n = 0;
+    char *buf = malloc(cap);
+    for (;;) {
+        if (!buf) { fclose(fp); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
+        size_t k = fread(buf + n, 1, cap - n - 1, fp);
+        n += k;
+        if (k == 0) break;
+        if (n + 1 == cap) {
+            cap *= 2;
+            char *b = realloc(buf, cap);
+            if (!b) free(buf);
+            buf = b;
+        }
+    }
+    int bad = ferror(fp);
+    fclose(fp);
+    if (bad) {
+        free(buf);
+        return sf_err_set(SF_ERR_IO, "%s: read failed", path);
+    }
+    buf[n] = '\0';
+    *text = buf;
+    if (len) *len = n;
+    return SF_OK;
+}

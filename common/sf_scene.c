@@ -1,5 +1,7 @@
 #include "sf_scene.h"
 
+#include "sf_io.h"
+
 #include "sf_engine_impl.h" /* the effect and integrator registries */
 #include "sf_flow.h"
 
@@ -316,26 +318,14 @@ enum sf_err sf_scene_parse_file(const char *name, struct sf_scene *s)
     memset(s, 0, sizeof *s);
     char *path = sf_scene_find(name);
     if (!path) return SF_ERR_USAGE;
-    FILE *fp = fopen(path, "r");
-    if (!fp) {
-        enum sf_err e = sf_err_set(SF_ERR_USAGE, "%s: cannot open scene: %s", path, strerror(errno));
+    char *buf;
+    size_t len;
+    enum sf_err e = sf_read_file(path, "scene", &buf, &len);
+    if (e) {
         free(path);
         return e;
     }
-    size_t cap = 4096, len = 0;
-    char *buf = malloc(cap);
-    for (;;) {
-        if (!buf) { fclose(fp); free(path); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
-        size_t k = fread(buf + len, 1, cap - len - 1, fp);
-        len += k;
-        if (k == 0) break;
-        if (len + 1 == cap) { cap *= 2; char *b = realloc(buf, cap); if (!b) free(buf); buf = b; }
-    }
-    int bad = ferror(fp);
-    fclose(fp);
-    enum sf_err e = SF_OK;
-    if (bad) e = sf_err_set(SF_ERR_IO, "%s: read failed", path);
-    else if (buf[len] = '\0', memchr(buf, '\0', len)) e = sf_err_set(SF_ERR_USAGE, "%s: not a text file", path);
+    if (memchr(buf, '\0', len)) e = sf_err_set(SF_ERR_USAGE, "%s: not a text file", path);
     else e = sf_scene_parse(buf, path, s);
     free(buf);
     free(path);

@@ -51,27 +51,6 @@ static void usage(FILE *fp)
             SF_TOOL_COMMON_HELP);
 }
 
-static char *slurp(const char *path)
-{
-    FILE *fp = fopen(path, "rb");
-    if (!fp) return NULL;
-    size_t cap = 4096, len = 0;
-    char *s = malloc(cap);
-    size_t n;
-    while (s && (n = fread(s + len, 1, cap - len - 1, fp)) > 0) {
-        len += n;
-        if (cap - len < 2) {
-            char *t = realloc(s, cap * 2);
-            if (!t) { free(s); s = NULL; break; }
-            s = t;
-            cap *= 2;
-        }
-    }
-    if (s) s[len] = '\0';
-    fclose(fp);
-    return s;
-}
-
 /* Reference shear rate for --skip-strain: |LE rate|, else max |du_inf/dy| of the scene. */
 static double strain_rate(const struct sf_frame *f, const char *scene_text)
 {
@@ -217,12 +196,9 @@ static int run(void *opts)
     if (scene_path) {
         char *found = sf_scene_find(scene_path);
         if (!found) return sf_log_fail(SF_ERR_USAGE);
-        scene_text = slurp(found);
+        enum sf_err re = sf_read_file(found, "scene", &scene_text, NULL);
         free(found);
-        if (!scene_text) {
-            sf_log_error("%s: cannot read the scene file", scene_path);
-            return 2;
-        }
+        if (re) return sf_log_fail(re);
         struct sf_scene sc;
         if (sf_scene_parse(scene_text, scene_path, &sc)) {
             for (size_t i = 0; i < sc.n_errors; i++) sf_log_error("%s", sc.errors[i]);
