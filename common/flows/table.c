@@ -13,8 +13,9 @@
  * --forcing (sf_flow.h). Strict, so that a table means one thing: two
  * numbers a row ('#' comments and blank lines aside), y increasing within
  * [0, Ly]; rows at both 0 and Ly are one point of the period and must agree
- * (the last is dropped). Errors: SF_ERR_IO (open), SF_ERR_FORMAT, naming
- * path:line. */
+ * (the last is dropped). Errors: SF_ERR_IO (open), SF_ERR_USAGE for a value
+ * that is not a number (sf_parse_double's), SF_ERR_FORMAT for the rest,
+ * naming path:line (tests/unit/test_flow_table.c). */
 enum sf_err sf_flow_read_table(struct sf_flow *flow, const char *path)
 {
     double Ly = flow->Ly; /* [a] */
