@@ -32,6 +32,8 @@ static const struct sf_param_desc overdamped_params[] = {
     {"tolerance", SF_PARAM_NUMBER, "", "1e-3", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
     {"max_iterations", SF_PARAM_INTEGER, "", "2000", 0, 1, 1e9, NULL, "conjugate-gradient iterations before the solve fails"},
     {"preconditioner", SF_PARAM_CHOICE, "", "ic", 0, 0, 0, "jacobi|block|ic", "diagonal, 3x3/6x6 block-diagonal, or block incomplete Cholesky IC(0) of the assembled matrix"},
+    {"ordering", SF_PARAM_CHOICE, "", "cells", 0, 0, 0, "cells|index", "the solver's order of the particles (assembled matrix): cell order in ic_domains slabs along the longest axis, the slabs' interfaces last (IC(0) then factors and applies the slabs in parallel), or the particles' own order in one piece"},
+    {"ic_domains", SF_PARAM_INTEGER, "", NULL, 0, 1, 64, NULL, "slabs of the cells ordering; when unset, the largest power of 2 <= min(N/1000, 16, L/(10 a)) along the longest side L (a function of the system only: results never depend on the thread count)"},
     {"warm_start", SF_PARAM_CHOICE, "", "previous", 0, 0, 0, "previous|linear", "first guess of each solve: the last solution, or extrapolated linearly in time from the last two"},
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };

@@ -58,6 +58,7 @@
 enum { METHOD_EULER = 0, METHOD_HEUN = 1 };
 enum { PRECOND_JACOBI = 0, PRECOND_BLOCK = 1, PRECOND_IC = 2 };
 enum { WARM_PREVIOUS = 0, WARM_LINEAR = 1 };
+enum { ORDER_INDEX = 0, ORDER_CELLS = 1 };
 enum { GUESS_PREVIOUS = 0, GUESS_EXTRAPOLATE = 1, GUESS_STAR = 2 };
 /* checkpoint fields of the linear warm start: U' of the step before the last */
 #define FIELD_PREV_V "overdamped_previous_velocity"
@@ -94,7 +95,27 @@ struct overdamped {
     double *fdinv;          /* m, particle-major: 1 / the diagonal of each factored diagonal block (w = 6) */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
     size_t cap_blocks, cap_pairs;
-    double *xa, *ya;        /* m, particle-major work vectors */
+    double *xa, *ya;        /* m, particle-major work vectors (solver order) */
+    /* the solver's order of the particles (the assembled matrix, its factor
+     * and the work vectors xa, ya use it): ordering index = the particles'
+     * own order in one domain; cells = cell order in n_domains slabs of equal
+     * particle count along the longest box axis, the particles of each slab
+     * that interact with no other slab first (slab after slab), then those
+     * that do (the separator). IC(0) on that order factors and applies the
+     * slabs' rows independently (in parallel) and the separator's after them;
+     * each row is computed with the same operations in the same order
+     * whatever the threads. */
+    int ordering;
+    long domains_param;     /* ic_domains: 0 = automatic (a function of n and the box only) */
+    int n_domains;
+    int32_t *perm, *iperm;  /* n: solver position -> particle, particle -> position */
+    size_t *dom_start;      /* n_domains + 2: rows of slab d are dom_start[d] ..< dom_start[d+1]; separator from dom_start[n_domains] */
+    int32_t *okey, *odom, *osorted; /* n: cell key, slab, particles sorted by key */
+    size_t *ocount;         /* cells + 1 */
+    size_t ocells;          /* cells allocated in ocount */
+    size_t *mpos;           /* per block: for an entry (k, i < k), the position of (i, k) in row i */
+    size_t *src;            /* per block: the first pair entry it sums (SIZE_MAX: the diagonal) */
+    int32_t *srccnt;        /* per block: how many consecutive pair entries it sums */
     int ic_ok;              /* the IC(0) factor of this solve exists */
     double ic_shift;        /* diagonal shift the last IC(0) factor needed */
     long long ic_failures;  /* factorisations that fell back to the block diagonal */
@@ -151,6 +172,38 @@ static double update(struct overdamped *s, double alpha)
         s->partial[c] = t;
     }
     return sum_chunks(s, nc);
+}
+
+/* r = b - q; returns |r|^2 */
+static double residual(struct overdamped *s)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+#pragma omp parallel for schedule(static) if (nc > 1)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) {
+            s->r[k] = s->b[k] - s->q[k];
+            t += s->r[k] * s->r[k];
+        }
+        s->partial[c] = t;
+    }
+    return sum_chunks(s, nc);
+}
+
+/* p = z + beta p (beta = 0: p = z) */
+static void direction(struct overdamped *s, double beta)
+{
+    const size_t m = s->m;
+    double *p = s->p;
+    const double *z = s->z;
+    if (beta == 0) {
+#pragma omp parallel for schedule(static) if (m > CHUNK)
+        for (size_t k = 0; k < m; k++) p[k] = z[k];
+        return;
+    }
+#pragma omp parallel for schedule(static) if (m > CHUNK)
+    for (size_t k = 0; k < m; k++) p[k] = z[k] + beta * p[k];
 }
 
 /* index of unknown d (0..w-1) of particle i in the solver layout [u (3n) | omega (3n)] */
@@ -210,23 +263,31 @@ static inline void row6_axpy(struct sf_row6 *r, double c, const double *p)
 }
 
 /* out = R in with the assembled matrix (same layout as matvec_free), w = 3:
- * the unknowns are already particle-major */
+ * in gathered into the solver order, each row's product scattered back */
 static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n = e->n;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        double acc[3] = {0, 0, 0};
-        for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
-            const double *B = s->val + 9 * q;
-            const double *xj = in + 3 * (size_t)s->col[q];
-            for (int a = 0; a < 3; a++) {
-                double t = 0;
-                for (int b = 0; b < 3; b++) t += B[3 * a + b] * xj[b];
-                acc[a] += t;
+    double *xa = s->ya;
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < 3; d++) xa[3 * k + (size_t)d] = in[3 * (size_t)s->perm[k] + (size_t)d];
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++) {
+            double acc[3] = {0, 0, 0};
+            for (size_t q = s->row[k]; q < s->row[k + 1]; q++) {
+                const double *B = s->val + 9 * q;
+                const double *xj = xa + 3 * (size_t)s->col[q];
+                for (int a = 0; a < 3; a++) {
+                    double t = 0;
+                    for (int b = 0; b < 3; b++) t += B[3 * a + b] * xj[b];
+                    acc[a] += t;
+                }
             }
+            const size_t i = (size_t)s->perm[k];
+            for (int d = 0; d < 3; d++) out[3 * i + (size_t)d] = acc[d];
         }
-        for (int d = 0; d < 3; d++) out[3 * i + (size_t)d] = acc[d];
     }
 }
 
@@ -236,26 +297,31 @@ static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, c
 static void matvec_bsr6(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n = e->n, n3 = 3 * n;
-    double *xa = s->ya; /* in, particle-major */
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 6; d++) xa[6 * i + (size_t)d] = in[uidx(n3, i, d)];
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        sf_v2 a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0};
-        for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
-            const double *Bt = s->tval + 36 * q;
-            const double *xj = xa + 6 * (size_t)s->col[q];
-            for (int b = 0; b < 6; b++) {
-                const sf_v2 xb = {xj[b], xj[b]};
-                a0 += load2(Bt + 6 * b) * xb;
-                a1 += load2(Bt + 6 * b + 2) * xb;
-                a2 += load2(Bt + 6 * b + 4) * xb;
+    double *xa = s->ya; /* in, particle-major in the solver order */
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < 6; d++) xa[6 * k + (size_t)d] = in[uidx(n3, (size_t)s->perm[k], d)];
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++) {
+            sf_v2 a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0};
+            for (size_t q = s->row[k]; q < s->row[k + 1]; q++) {
+                const double *Bt = s->tval + 36 * q;
+                const double *xj = xa + 6 * (size_t)s->col[q];
+                for (int b = 0; b < 6; b++) {
+                    const sf_v2 xb = {xj[b], xj[b]};
+                    a0 += load2(Bt + 6 * b) * xb;
+                    a1 += load2(Bt + 6 * b + 2) * xb;
+                    a2 += load2(Bt + 6 * b + 4) * xb;
+                }
             }
+            const size_t i = (size_t)s->perm[k];
+            store2(out + 3 * i, a0);
+            out[3 * i + 2] = a1[0];
+            out[n3 + 3 * i] = a1[1];
+            store2(out + n3 + 3 * i + 1, a2);
         }
-        store2(out + 3 * i, a0);
-        out[3 * i + 2] = a1[0];
-        out[n3 + 3 * i] = a1[1];
-        store2(out + n3 + 3 * i + 1, a2);
     }
 }
 
@@ -306,9 +372,109 @@ static void assemble_blocks(const struct sf_engine *e, int w, double *blocks)
     }
 }
 
-/* R in block sparse rows: the diagonal blocks (in s->blocks, unfactored)
- * and the effects' pair blocks, the entries of a particle seen through two
- * images merged; columns ascending. */
+/* The solver order (see struct overdamped): perm, iperm, n_domains, dom_start,
+ * from the current positions and pairs only (so a restart recomputes it). */
+static enum sf_err order_particles(const struct sf_engine *e, struct overdamped *s)
+{
+    const size_t n = e->n;
+    if (s->ordering == ORDER_INDEX || n == 0) {
+        for (size_t i = 0; i < n; i++) s->perm[i] = s->iperm[i] = (int32_t)i;
+        s->n_domains = 1;
+        s->dom_start[0] = 0;
+        s->dom_start[1] = s->dom_start[2] = n;
+        return SF_OK;
+    }
+    /* the axis of the slabs: the longest (ties: y, x, z) */
+    static const int pref[3] = {1, 0, 2};
+    int ax = pref[0];
+    for (int k = 1; k < 3; k++)
+        if (e->box[pref[k]] > e->box[ax]) ax = pref[k];
+    const int o1 = ax == 0 ? 1 : 0, o2 = ax == 2 ? 1 : 2;
+    const double side = 3 * e->a_small; /* [a] cell side, about one interaction range */
+    size_t nc[3];
+    for (int a = 0; a < 3; a++) {
+        double c = floor(e->box[a] / side);
+        nc[a] = c < 1 ? 1 : c > 1024 ? 1024 : (size_t)c;
+    }
+    const size_t cells = nc[0] * nc[1] * nc[2], layers = nc[ax];
+    if (cells + 1 > s->ocells) {
+        size_t *t = realloc(s->ocount, (cells + 1) * sizeof *t);
+        if (!t) return sf_err_set(SF_ERR_NOMEM, "out of memory for the solver order");
+        s->ocount = t;
+        s->ocells = cells + 1;
+    }
+    /* slabs: a function of n and the box, never of the threads */
+    long K = s->domains_param;
+    if (K <= 0) {
+        double lim = fmin((double)n / 1000.0, e->box[ax] / (10 * e->a_small));
+        K = 1;
+        while (2 * K <= lim && 2 * K <= 16) K *= 2;
+    }
+    if ((size_t)K > layers) K = (long)layers;
+    if (K < 1) K = 1;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        size_t c[3];
+        for (int a = 0; a < 3; a++) {
+            double u = e->x[3 * i + (size_t)a] / e->box[a];
+            u -= floor(u);
+            double f = floor(u * (double)nc[a]);
+            c[a] = f < 0 ? 0 : f >= (double)nc[a] ? nc[a] - 1 : (size_t)f;
+        }
+        s->okey[i] = (int32_t)((c[ax] * nc[o1] + c[o1]) * nc[o2] + c[o2]);
+    }
+    /* counting sort by key, stable (particle index ascending within a cell) */
+    memset(s->ocount, 0, (cells + 1) * sizeof *s->ocount);
+    for (size_t i = 0; i < n; i++) s->ocount[(size_t)s->okey[i] + 1]++;
+    for (size_t c = 0; c < cells; c++) s->ocount[c + 1] += s->ocount[c];
+    /* slab of each layer: by the particle count before its middle */
+    const size_t per_layer = cells / layers;
+    for (size_t i = 0; i < n; i++) s->osorted[s->ocount[s->okey[i]]++] = (int32_t)i;
+    /* ocount[c] is now the end of cell c */
+    for (size_t i = 0; i < n; i++) {
+        const size_t layer = (size_t)s->okey[i] / per_layer;
+        const size_t before = layer ? s->ocount[layer * per_layer - 1] : 0, end = s->ocount[(layer + 1) * per_layer - 1];
+        long d = (long)floor((double)K * 0.5 * (double)(before + end) / (double)n);
+        s->odom[i] = (int32_t)(d < 0 ? 0 : d >= K ? K - 1 : d);
+    }
+    /* the separator: particles with a pair in another slab (marked by odom + K) */
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const int32_t di = s->odom[i];
+        int sep = 0;
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        for (int32_t q = 0; q < e->pair_count[i] && !sep; q++) {
+            int32_t dj = s->odom[p[q].j];
+            if (dj >= K) dj -= (int32_t)K;
+            sep = dj != di;
+        }
+        s->iperm[i] = sep; /* scratch */
+    }
+    size_t pos = 0;
+    for (long d = 0; d < K; d++) s->dom_start[d] = 0;
+    /* slabs are contiguous in key order (the slab grows with the layer) */
+    long cur = -1;
+    for (size_t k = 0; k < n; k++) {
+        const int32_t i = s->osorted[k];
+        if (s->iperm[i]) continue;
+        while (cur < s->odom[i]) s->dom_start[++cur] = pos;
+        s->perm[pos++] = i;
+    }
+    while (cur < K) s->dom_start[++cur] = pos;
+    for (size_t k = 0; k < n; k++) {
+        const int32_t i = s->osorted[k];
+        if (s->iperm[i]) s->perm[pos++] = i;
+    }
+    s->dom_start[K + 1] = n;
+    for (size_t k = 0; k < n; k++) s->iperm[s->perm[k]] = (int32_t)k;
+    s->n_domains = (int)K;
+    return SF_OK;
+}
+
+/* R in block sparse rows in the solver order: the diagonal blocks (in
+ * s->blocks, unfactored) and the effects' pair blocks, the entries of a
+ * particle seen through two images merged (summed in pair-list order);
+ * columns ascending. With ordering index this is the particles' order. */
 static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped *s)
 {
     const int w = s->w;
@@ -331,48 +497,107 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         if (tv) s->tval = tv;
         double *tf = realloc(s->tfac, ww * cap * sizeof *tf);
         if (tf) s->tfac = tf;
-        if (!c || !v || !f || !tv || !tf) return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
+        size_t *mp = realloc(s->mpos, cap * sizeof *mp);
+        if (mp) s->mpos = mp;
+        size_t *sr = realloc(s->src, cap * sizeof *sr);
+        if (sr) s->src = sr;
+        int32_t *sc = realloc(s->srccnt, cap * sizeof *sc);
+        if (sc) s->srccnt = sc;
+        if (!c || !v || !f || !tv || !tf || !mp || !sr || !sc)
+            return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
         s->cap_blocks = cap;
     }
-    if (np) memset(s->pblk, 0, ww * np * sizeof *s->pblk);
+    if (np) {
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+        for (size_t i = 0; i < n; i++)
+            memset(s->pblk + ww * e->pair_start[i], 0, ww * (size_t)e->pair_count[i] * sizeof *s->pblk);
+    }
     for (size_t k = 0; k < e->n_effects; k++) {
         const struct sf_effect_desc *d = e->effects[k].desc;
         if ((d->classes & SF_EFFECT_RESISTIVE) && d->offdiagonal) d->offdiagonal(e->effects[k].state, e, s->pblk);
     }
-    size_t pos = 0;
-    for (size_t i = 0; i < n; i++) {
-        s->row[i] = pos;
+    enum sf_err err = order_particles(e, s);
+    if (err) return err;
+    /* row sizes: the diagonal and one block per distinct j */
+    s->row[0] = 0;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t k = 0; k < n; k++) {
+        const size_t i = (size_t)s->perm[k];
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        size_t c = 1;
+        for (int32_t q = 0; q < e->pair_count[i]; q++) c += q == 0 || p[q].j != p[q - 1].j;
+        s->row[k + 1] = c;
+    }
+    for (size_t k = 0; k < n; k++) s->row[k + 1] += s->row[k];
+    int bad = 0;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN) reduction(| : bad)
+    for (size_t k = 0; k < n; k++) {
+        const size_t i = (size_t)s->perm[k], base = s->row[k];
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t cnt = e->pair_count[i];
-        int diag = 0;
-        for (int32_t q = 0; q <= cnt; q++) {
-            const int32_t j = q < cnt ? p[q].j : INT32_MAX;
-            if (!diag && (size_t)j >= i) { /* the diagonal block in its place */
-                s->dpos[i] = pos;
-                s->col[pos] = (int32_t)i;
-                memcpy(s->val + ww * pos, s->blocks + ww * i, ww * sizeof *s->val);
-                pos++;
-                diag = 1;
-            }
-            if (q == cnt) break;
-            const double *B = s->pblk + ww * (e->pair_start[i] + (size_t)q);
-            if (pos > s->row[i] && s->col[pos - 1] == j) { /* same particle through another image */
-                for (size_t a = 0; a < ww; a++) s->val[ww * (pos - 1) + a] += B[a];
-            } else if (pos > s->row[i] && s->col[pos - 1] > j) {
-                return sf_err_set(SF_ERR_NUMERIC, "pair list of particle %zu is not in increasing j", i);
+        /* (column, source) per block, inserted in column order */
+        size_t len = 0;
+        for (int32_t q = -1; q < cnt; q++) {
+            int32_t c;
+            size_t from;
+            if (q < 0) {
+                c = (int32_t)k;
+                from = SIZE_MAX;
+            } else if (q > 0 && p[q].j == p[q - 1].j) {
+                continue;
             } else {
-                s->col[pos] = j;
-                memcpy(s->val + ww * pos, B, ww * sizeof *s->val);
-                pos++;
+                if (q > 0 && p[q].j < p[q - 1].j) bad = 1;
+                c = s->iperm[p[q].j];
+                from = e->pair_start[i] + (size_t)q;
             }
+            int32_t run = 1;
+            if (q >= 0)
+                while (q + run < cnt && p[q + run].j == p[q].j) run++;
+            size_t at = len;
+            while (at > 0 && s->col[base + at - 1] > c) {
+                s->col[base + at] = s->col[base + at - 1];
+                s->src[base + at] = s->src[base + at - 1];
+                s->srccnt[base + at] = s->srccnt[base + at - 1];
+                at--;
+            }
+            s->col[base + at] = c;
+            s->src[base + at] = from;
+            s->srccnt[base + at] = run;
+            len++;
+        }
+        for (size_t q = base; q < base + len; q++) {
+            double *V = s->val + ww * q;
+            if (s->src[q] == SIZE_MAX) {
+                s->dpos[k] = q;
+                memcpy(V, s->blocks + ww * i, ww * sizeof *V);
+                continue;
+            }
+            const double *B = s->pblk + ww * s->src[q];
+            memcpy(V, B, ww * sizeof *V);
+            for (int32_t r = 1; r < s->srccnt[q]; r++)
+                for (size_t a = 0; a < ww; a++) V[a] += B[ww * (size_t)r + a];
         }
     }
-    s->row[n] = pos;
+    if (bad) return sf_err_set(SF_ERR_NUMERIC, "a pair list is not in increasing j");
+    const size_t pos = s->row[n];
     if (w == 6)
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
         for (size_t q = 0; q < pos; q++)
             for (int a = 0; a < 6; a++)
                 for (int b = 0; b < 6; b++) s->tval[36 * q + (size_t)(6 * b + a)] = s->val[36 * q + (size_t)(6 * a + b)];
+    if (s->precond == PRECOND_IC)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+        for (size_t k = 0; k < n; k++)
+            for (size_t q = s->row[k]; q < s->dpos[k]; q++) { /* (k, i < k): find (i, k) in row i */
+                const size_t i = (size_t)s->col[q];
+                size_t lo = s->dpos[i] + 1, hi = s->row[i + 1];
+                while (lo < hi) {
+                    size_t mid = lo + (hi - lo) / 2;
+                    if ((size_t)s->col[mid] < k) lo = mid + 1;
+                    else hi = mid;
+                }
+                s->mpos[q] = lo; /* the pattern is symmetric: col[lo] == k */
+            }
     return SF_OK;
 }
 
@@ -397,52 +622,69 @@ SF_INLINE void lower_solve_block(const double *L, double *B, const int w)
         }
 }
 
-/* Block incomplete Cholesky IC(0) on the pattern of R: R ~ U^T U with
- * U_ii = L_i^T (L_i lower, in the diagonal block) and U_ij (j > i) in the
- * upper blocks. shift scales the diagonal (1 + shift). 0 on success. */
-SF_INLINE int ic_factor_w(const struct sf_engine *e, struct overdamped *s, double shift, const int w)
+/* Block incomplete Cholesky IC(0) on the pattern of R (solver order):
+ * R ~ U^T U with U_kk = L_k^T (L_k lower, in the diagonal block) and U_kj
+ * (j > k) in the upper blocks. shift scales the diagonal (1 + shift).
+ * Row k is computed from the finished rows i < k it couples to ("up-looking"):
+ * T_kj = R_kj - sum_i U_ik^T U_ij, i ascending, then factored. These are the
+ * operations, in the order, of the right-looking sweep (each T_kj receives its
+ * updates in ascending i either way), so the factor is bitwise the same; rows
+ * of different slabs never couple, so the slabs run in parallel. 0 on success. */
+SF_INLINE int ic_row_w(struct overdamped *s, size_t k, double shift, const int w)
 {
-    const size_t ww = (size_t)w * w, n = e->n;
-    for (size_t i = 0; i < n; i++) {
-        memcpy(s->fac + ww * s->dpos[i], s->val + ww * s->dpos[i], ww * (s->row[i + 1] - s->dpos[i]) * sizeof *s->fac);
-        if (shift > 0)
-            for (int d = 0; d < w; d++) s->fac[ww * s->dpos[i] + (size_t)(w + 1) * d] *= 1 + shift;
-    }
-    for (size_t i = 0; i < n; i++) {
-        double *D = s->fac + ww * s->dpos[i];
-        if (cholesky_w(D, w)) return 1;
-        const size_t end = s->row[i + 1];
-        for (size_t q = s->dpos[i] + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
-        for (size_t q1 = s->dpos[i] + 1; q1 < end; q1++) {
-            const size_t j = (size_t)s->col[q1];
-            const double *Ua = s->fac + ww * q1;
-            size_t p = s->dpos[j];
-            for (size_t q2 = q1; q2 < end; q2++) {
-                const int32_t k = s->col[q2];
-                while (p < s->row[j + 1] && s->col[p] < k) p++;
-                if (p == s->row[j + 1]) break;
-                if (s->col[p] != k) continue;
-                const double *Ub = s->fac + ww * q2;
-                double *T = s->fac + ww * p;
-                if (w == 6) {
-                    for (int a = 0; a < 6; a++) {
-                        struct sf_row6 t = {{{0, 0}, {0, 0}, {0, 0}}};
-                        for (int c = 0; c < 6; c++) row6_axpy(&t, Ua[6 * c + a], Ub + 6 * c);
-                        struct sf_row6 r = row6_load(T + 6 * a);
-                        for (int h = 0; h < 3; h++) r.v[h] -= t.v[h];
-                        row6_store(T + 6 * a, r);
-                    }
-                    continue;
+    const size_t ww = (size_t)w * w, dk = s->dpos[k], end = s->row[k + 1];
+    memcpy(s->fac + ww * dk, s->val + ww * dk, ww * (end - dk) * sizeof *s->fac);
+    if (shift > 0)
+        for (int d = 0; d < w; d++) s->fac[ww * dk + (size_t)(w + 1) * d] *= 1 + shift;
+    for (size_t q = s->row[k]; q < dk; q++) {
+        const size_t i = (size_t)s->col[q], qa = s->mpos[q], iend = s->row[i + 1];
+        const double *Ua = s->fac + ww * qa;
+        size_t p = dk;
+        for (size_t q2 = qa; q2 < iend; q2++) {
+            const int32_t c = s->col[q2];
+            while (p < end && s->col[p] < c) p++;
+            if (p == end) break;
+            if (s->col[p] != c) continue;
+            const double *Ub = s->fac + ww * q2;
+            double *T = s->fac + ww * p;
+            if (w == 6) {
+                for (int a = 0; a < 6; a++) {
+                    struct sf_row6 t = {{{0, 0}, {0, 0}, {0, 0}}};
+                    for (int cc = 0; cc < 6; cc++) row6_axpy(&t, Ua[6 * cc + a], Ub + 6 * cc);
+                    struct sf_row6 r = row6_load(T + 6 * a);
+                    for (int h = 0; h < 3; h++) r.v[h] -= t.v[h];
+                    row6_store(T + 6 * a, r);
                 }
-                for (int a = 0; a < w; a++)
-                    for (int b = 0; b < w; b++) {
-                        double t = 0;
-                        for (int c = 0; c < w; c++) t += Ua[w * c + a] * Ub[w * c + b];
-                        T[w * a + b] -= t;
-                    }
+                continue;
             }
+            for (int a = 0; a < w; a++)
+                for (int b = 0; b < w; b++) {
+                    double t = 0;
+                    for (int cc = 0; cc < w; cc++) t += Ua[w * cc + a] * Ub[w * cc + b];
+                    T[w * a + b] -= t;
+                }
         }
     }
+    double *D = s->fac + ww * dk;
+    if (cholesky_w(D, w)) return 1;
+    for (size_t q = dk + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
+    return 0;
+}
+
+SF_INLINE int ic_factor_w(const struct sf_engine *e, struct overdamped *s, double shift, const int w)
+{
+    const size_t K = (size_t)s->n_domains, n = e->n;
+    int fail = 0;
+#pragma omp parallel for schedule(dynamic, 1) if (K > 1 && n >= SF_OMP_MIN) reduction(| : fail)
+    for (size_t d = 0; d < K; d++)
+        for (size_t k = s->dom_start[d]; k < s->dom_start[d + 1]; k++)
+            if (ic_row_w(s, k, shift, w)) {
+                fail = 1;
+                break;
+            }
+    if (fail) return 1;
+    for (size_t k = s->dom_start[K]; k < n; k++)
+        if (ic_row_w(s, k, shift, w)) return 1;
     return 0;
 }
 
@@ -451,86 +693,54 @@ static int ic_factor(const struct sf_engine *e, struct overdamped *s, double shi
     return s->w == 6 ? ic_factor_w(e, s, shift, 6) : ic_factor_w(e, s, shift, 3);
 }
 
-/* z = (U^T U)^-1 r through the particle-major work vectors; returns r . z */
-SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, const int w)
+/* U^T y = r, row k: y_k = L_k^-1 (t_k - sum_{i < k} U_ik^T y_i), i ascending
+ * (the order in which the column sweep subtracted them) */
+SF_INLINE void ic_forward_row(const struct overdamped *s, double *t, size_t k, const int w)
 {
-    const size_t ww = (size_t)w * w, n = e->n, n3 = 3 * n;
-    double *t = s->xa;
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < w; d++) t[(size_t)w * i + (size_t)d] = s->r[uidx(n3, i, d)];
-    /* U^T y = r: y_i = L_i^-1 t_i, then t_j -= U_ij^T y_i */
-    for (size_t i = 0; i < n; i++) {
-        const double *L = s->fac + ww * s->dpos[i];
-        double *y = t + (size_t)w * i;
-        for (int a = 0; a < w; a++) {
-            double v = y[a];
-            for (int k = 0; k < a; k++) v -= L[w * a + k] * y[k];
-            y[a] = v / L[w * a + a];
+    const size_t ww = (size_t)w * w, dk = s->dpos[k];
+    double *y = t + (size_t)w * k;
+    if (w == 6) {
+        struct sf_row6 acc = row6_load(y);
+        for (size_t q = s->row[k]; q < dk; q++) {
+            const double *U = s->fac + 36 * s->mpos[q];
+            const double *yi = t + 6 * (size_t)s->col[q];
+            struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
+            for (int a = 0; a < 6; a++) row6_axpy(&v, yi[a], U + 6 * a);
+            for (int h = 0; h < 3; h++) acc.v[h] -= v.v[h];
         }
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
-            const double *U = s->fac + ww * q;
-            double *tj = t + (size_t)w * (size_t)s->col[q];
-            for (int b = 0; b < w; b++) {
-                double v = 0;
-                for (int a = 0; a < w; a++) v += U[w * a + b] * y[a];
-                tj[b] -= v;
-            }
-        }
-    }
-    /* U z = y: z_i = L_i^-T (y_i - sum_j U_ij z_j), i descending */
-    for (size_t i = n; i-- > 0;) {
-        const double *L = s->fac + ww * s->dpos[i];
-        double *z = t + (size_t)w * i;
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
-            const double *U = s->fac + ww * q;
-            const double *zj = t + (size_t)w * (size_t)s->col[q];
-            for (int a = 0; a < w; a++) {
-                double v = 0;
-                for (int b = 0; b < w; b++) v += U[w * a + b] * zj[b];
-                z[a] -= v;
-            }
-        }
-        for (int a = w - 1; a >= 0; a--) {
-            double v = z[a];
-            for (int k = a + 1; k < w; k++) v -= L[w * k + a] * z[k];
-            z[a] = v / L[w * a + a];
-        }
-    }
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < w; d++) s->z[uidx(n3, i, d)] = t[(size_t)w * i + (size_t)d];
-    return dot(s, s->r, s->z);
-}
-
-/* ic_apply_w for w = 6, the block products on rows of six (same sums, same order) */
-static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
-{
-    const size_t n = e->n, n3 = 3 * n;
-    double *t = s->xa;
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 6; d++) t[6 * i + (size_t)d] = s->r[uidx(n3, i, d)];
-    for (size_t i = 0; i < n; i++) {
-        const double *L = s->fac + 36 * s->dpos[i];
-        double *y = t + 6 * i;
-        const double *dinv = s->fdinv + 6 * i;
+        row6_store(y, acc);
+        const double *L = s->fac + 36 * dk, *dinv = s->fdinv + 6 * k;
         for (int a = 0; a < 6; a++) {
             double v = y[a];
-            for (int k = 0; k < a; k++) v -= L[6 * a + k] * y[k];
+            for (int c = 0; c < a; c++) v -= L[6 * a + c] * y[c];
             y[a] = v * dinv[a];
         }
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
-            const double *U = s->fac + 36 * q;
-            double *tj = t + 6 * (size_t)s->col[q];
-            struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
-            for (int a = 0; a < 6; a++) row6_axpy(&v, y[a], U + 6 * a);
-            struct sf_row6 r = row6_load(tj);
-            for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
-            row6_store(tj, r);
+        return;
+    }
+    for (size_t q = s->row[k]; q < dk; q++) {
+        const double *U = s->fac + ww * s->mpos[q];
+        const double *yi = t + (size_t)w * (size_t)s->col[q];
+        for (int b = 0; b < w; b++) {
+            double v = 0;
+            for (int a = 0; a < w; a++) v += U[w * a + b] * yi[a];
+            y[b] -= v;
         }
     }
-    for (size_t i = n; i-- > 0;) {
-        const double *L = s->fac + 36 * s->dpos[i];
-        double *z = t + 6 * i;
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
+    const double *L = s->fac + ww * dk;
+    for (int a = 0; a < w; a++) {
+        double v = y[a];
+        for (int c = 0; c < a; c++) v -= L[w * a + c] * y[c];
+        y[a] = v / L[w * a + a];
+    }
+}
+
+/* U z = y, row k: z_k = L_k^-T (y_k - sum_{j > k} U_kj z_j) */
+SF_INLINE void ic_backward_row(const struct overdamped *s, double *t, size_t k, const int w)
+{
+    const size_t ww = (size_t)w * w, dk = s->dpos[k];
+    double *z = t + (size_t)w * k;
+    if (w == 6) {
+        for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
             const double *Ut = s->tfac + 36 * q;
             const double *zj = t + 6 * (size_t)s->col[q];
             struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
@@ -539,21 +749,64 @@ static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
             for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
             row6_store(z, r);
         }
-        const double *dinv = s->fdinv + 6 * i;
+        const double *L = s->fac + 36 * dk, *dinv = s->fdinv + 6 * k;
         for (int a = 5; a >= 0; a--) {
             double v = z[a];
-            for (int k = a + 1; k < 6; k++) v -= L[6 * k + a] * z[k];
+            for (int c = a + 1; c < 6; c++) v -= L[6 * c + a] * z[c];
             z[a] = v * dinv[a];
         }
+        return;
     }
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 6; d++) s->z[uidx(n3, i, d)] = t[6 * i + (size_t)d];
+    for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
+        const double *U = s->fac + ww * q;
+        const double *zj = t + (size_t)w * (size_t)s->col[q];
+        for (int a = 0; a < w; a++) {
+            double v = 0;
+            for (int b = 0; b < w; b++) v += U[w * a + b] * zj[b];
+            z[a] -= v;
+        }
+    }
+    const double *L = s->fac + ww * dk;
+    for (int a = w - 1; a >= 0; a--) {
+        double v = z[a];
+        for (int c = a + 1; c < w; c++) v -= L[w * c + a] * z[c];
+        z[a] = v / L[w * a + a];
+    }
+}
+
+/* z = (U^T U)^-1 r through the work vector in the solver order; returns r . z.
+ * Forward: the slabs in parallel, then the separator; backward: the
+ * separator, then the slabs in parallel. */
+SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, const int w)
+{
+    const size_t n = e->n, n3 = 3 * n, K = (size_t)s->n_domains, sep = s->dom_start[K];
+    double *t = s->xa;
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < w; d++) t[(size_t)w * k + (size_t)d] = s->r[uidx(n3, (size_t)s->perm[k], d)];
+#pragma omp for schedule(dynamic, 1)
+        for (size_t d = 0; d < K; d++)
+            for (size_t k = s->dom_start[d]; k < s->dom_start[d + 1]; k++) ic_forward_row(s, t, k, w);
+#pragma omp single
+        {
+            for (size_t k = sep; k < n; k++) ic_forward_row(s, t, k, w);
+            for (size_t k = n; k-- > sep;) ic_backward_row(s, t, k, w);
+        }
+#pragma omp for schedule(dynamic, 1)
+        for (size_t d = 0; d < K; d++)
+            for (size_t k = s->dom_start[d + 1]; k-- > s->dom_start[d];) ic_backward_row(s, t, k, w);
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < w; d++) s->z[uidx(n3, (size_t)s->perm[k], d)] = t[(size_t)w * k + (size_t)d];
+    }
     return dot(s, s->r, s->z);
 }
 
 static double ic_apply(const struct sf_engine *e, struct overdamped *s)
 {
-    return s->w == 6 ? ic_apply6(e, s) : ic_apply_w(e, s, 3);
+    return s->w == 6 ? ic_apply_w(e, s, 6) : ic_apply_w(e, s, 3);
 }
 
 /* tfac: the upper off-diagonal blocks of the factor transposed, and fdinv
@@ -694,12 +947,11 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
             /* (re)start from the true residual (the assembled product when there is
              * one: tests/unit/test_overdamped.c checks it against the matrix-free one) */
             matvec(e, s, s->x, s->q);
-            for (size_t k = 0; k < m; k++) s->r[k] = s->b[k] - s->q[k];
-            double rr = dot(s, s->r, s->r);
+            double rr = residual(s);
             res = sqrt(rr);
             if (res <= goal || !isfinite(res) || it >= s->max_iterations) break;
             double rz = precondition(e, s);
-            memcpy(s->p, s->z, m * sizeof *s->p);
+            direction(s, 0.0);
             while (it < s->max_iterations) {
                 matvec(e, s, s->p, s->q);
                 double pq = dot(s, s->p, s->q);
@@ -711,7 +963,7 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
                 double rz_new = precondition(e, s);
                 double beta = rz_new / rz;
                 rz = rz_new;
-                for (size_t k = 0; k < m; k++) s->p[k] = s->z[k] + beta * s->p[k];
+                direction(s, beta);
             }
             if (!isfinite(rr)) { res = NAN; break; }
         }
@@ -884,6 +1136,16 @@ static void overdamped_free(struct sf_engine *e)
     free(s->cur);
     free(s->prev);
     free(s->ustar);
+    free(s->perm);
+    free(s->iperm);
+    free(s->dom_start);
+    free(s->okey);
+    free(s->odom);
+    free(s->osorted);
+    free(s->ocount);
+    free(s->mpos);
+    free(s->src);
+    free(s->srccnt);
     free(s);
     e->integrator_state = NULL;
 }
@@ -910,6 +1172,10 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
                                                                                                 : PRECOND_IC;
     const char *warm = sf_scene_text(c, "warm_start");
     s->warm = warm && !strcmp(warm, "previous") ? WARM_PREVIOUS : WARM_LINEAR;
+    const char *ord = sf_scene_text(c, "ordering");
+    s->ordering = ord && !strcmp(ord, "index") ? ORDER_INDEX : ORDER_CELLS;
+    s->domains_param = sf_scene_is_set(c, "ic_domains") ? (long)sf_scene_number(c, "ic_domains") : 0;
+    s->n_domains = 1;
     /* the assembled matrix needs every resistive pair effect's off-diagonal blocks */
     s->assembled = 1;
     for (size_t k = 0; k < e->n_effects; k++) {
@@ -938,6 +1204,13 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     bad |= !(s->vn = calloc(3 * n, sizeof(double)));
     bad |= !(s->row = calloc(n + 1, sizeof(size_t)));
     bad |= !(s->dpos = calloc(n ? n : 1, sizeof(size_t)));
+    bad |= !(s->perm = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->iperm = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->okey = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->odom = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->osorted = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->dom_start = calloc(64 + 2, sizeof(size_t)));
+    for (size_t i = 0; i < n && !bad; i++) s->perm[i] = s->iperm[i] = (int32_t)i;
     if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
 
     /* stability of the explicit position update (SPEC §2.3): 0.5 (c_d + 2 c(h_c))/k,
@@ -1056,6 +1329,9 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
                    s->precond == PRECOND_JACOBI ? "jacobi" : s->precond == PRECOND_BLOCK ? "block" : "ic")))
         return err;
     if ((err = sf_frame_meta_setf(f, "sf.run.matrix", "%s", s->assembled ? "assembled" : "matrix-free"))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.ordering", "%s", s->ordering == ORDER_INDEX ? "index" : "cells"))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.ic_domains", "%d", s->n_domains))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.ic_separator", "%zu", e->n - s->dom_start[s->n_domains]))) return err;
     if ((err = sf_frame_meta_setf(f, "sf.run.warm_start", "%s", s->warm == WARM_LINEAR ? "linear" : "previous"))) return err;
     if ((err = sf_frame_meta_setf(f, "sf.run.ic_shift", "%.17g", s->ic_shift))) return err;
     if ((err = sf_frame_meta_setf(f, "sf.run.ic_failures", "%lld", s->ic_failures))) return err;

@@ -496,6 +496,85 @@ static void test_restart(const char *method, const char *warm)
     threads(2);
 }
 
+/* The cells ordering with slabs (ic_domains): the slabs' IC(0) rows run in
+ * parallel, so check that 1 and 2 threads give bitwise the same trajectory,
+ * that a restart continues bit for bit, and that the solve agrees with the
+ * particles' own order (ordering index, sequential IC(0)) to the tolerance. */
+static void run_slabs(const char *ordering, int w6, int steps, int nthreads, int restart_at, double tol, struct sys *out)
+{
+    enum { S = 8, N = S * S * S };
+    double spacing = 2.25, L = S * spacing, box[3] = {L, L, L};
+    static double r[N], x[3 * N];
+    lattice(S, spacing, 5, r, x);
+    char scene[512];
+    snprintf(scene, sizeof scene,
+             "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  ordering %s\n  ic_domains 4\n  tolerance %g\n"
+             "  disp_max 0.002\neffect contact\n  stiffness 1e4\neffect lubrication\n%seffect drag\n",
+             ordering, tol, w6 ? "effect lubrication_tangential\n" : "");
+    threads(nthreads);
+    CHECK(sys_open(out, scene, N, box, r, x, NULL, 0, 0) == 0);
+    for (int k = 0; k < steps; k++) {
+        if (k == restart_at) {
+            struct sf_frame fr;
+            sf_frame_init(&fr);
+            sf_frame_copy(&fr, &out->frame);
+            out->e->want_stress = 1;
+            CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
+            sf_engine_destroy(out->e);
+            out->e = NULL;
+            CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
+            CHECK(sf_engine_start(out->e, &fr) == SF_OK);
+            sf_frame_free(&out->frame);
+            out->frame = fr;
+        }
+        CHECK(sf_engine_step(out->e) == SF_OK);
+    }
+}
+
+static void test_slabs(int w6)
+{
+    struct sys a, b, c, d;
+    run_slabs("cells", w6, 12, 2, -1, 1e-3, &a);
+    run_slabs("cells", w6, 12, 1, -1, 1e-3, &b);
+    run_slabs("cells", w6, 12, 2, 6, 1e-3, &c);
+    const size_t n3 = 3 * a.e->n;
+    CHECK(a.e->time == b.e->time && a.e->time == c.e->time);
+    CHECK(memcmp(a.e->x, b.e->x, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->v, b.e->v, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->x, c.e->x, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->v, c.e->v, n3 * sizeof(double)) == 0);
+    if (w6) {
+        CHECK(memcmp(a.e->omega, b.e->omega, n3 * sizeof(double)) == 0);
+        CHECK(memcmp(a.e->omega, c.e->omega, n3 * sizeof(double)) == 0);
+    }
+    /* the metadata say how it was solved: 4 slabs and a separator */
+    struct sf_frame fr;
+    sf_frame_init(&fr);
+    sf_frame_copy(&fr, &a.frame);
+    CHECK(sf_engine_to_frame(a.e, &fr) == SF_OK);
+    CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.ordering"), "cells"));
+    CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.ic_domains"), "4"));
+    long sep = atol(sf_frame_meta_get(&fr, "sf.run.ic_separator"));
+    CHECK(sep > 0 && sep < (long)a.e->n);
+    sf_frame_free(&fr);
+    sys_close(&a);
+    sys_close(&b);
+    sys_close(&c);
+    /* the same system solved tightly in both orders: the same velocities */
+    run_slabs("cells", w6, 1, 2, -1, 1e-11, &a);
+    run_slabs("index", w6, 1, 2, -1, 1e-11, &d);
+    double dv = 0, mv = 0;
+    for (size_t k = 0; k < n3; k++) {
+        dv = fmax(dv, fabs(a.e->v[k] - d.e->v[k]));
+        mv = fmax(mv, fabs(a.e->v[k]));
+    }
+    CHECK(dv <= 1e-8 * mv);
+    CHECK(mv > 0);
+    sys_close(&a);
+    sys_close(&d);
+    threads(2);
+}
+
 static void test_errors(void)
 {
     enum { S = 4, N = S * S * S };
@@ -547,6 +626,8 @@ int main(int argc, char **argv)
     RUN("restart euler", test_restart("euler", "previous"));
     RUN("restart heun linear", test_restart("heun", "linear"));
     RUN("restart euler linear", test_restart("euler", "linear"));
+    RUN("slabs", test_slabs(1));
+    RUN("slabs squeeze", test_slabs(0));
     RUN("errors", test_errors());
     CHECK_DONE();
 }
