@@ -91,11 +91,31 @@ void sf_tool_init(const char *program, int argc, char **argv)
     saved_argv = argv;
 }
 
+/* cores the 1-minute load average leaves idle, `own` of that load being this
+ * process's running threads (at least 1, at most all cores) */
+static int idle_cores(int n, double own)
+{
+    double load[1];
+    if (n > 1 && getloadavg(load, 1) == 1) {
+        double others = load[0] - own;
+        int idle = n - (int)floor((others > 0 ? others : 0) + 0.5);
+        n = idle < 1 ? 1 : idle < n ? idle : n;
+    }
+    return n;
+}
+
 void sf_tool_openmp_passive(char **argv)
 {
 #if defined(_OPENMP) && defined(__linux__)
     if (getenv("OMP_WAIT_POLICY") || getenv("SF_OMP_REEXEC")) return;
     if (setenv("OMP_WAIT_POLICY", "passive", 1) || setenv("SF_OMP_REEXEC", "1", 1)) return;
+    /* cores left idle: a bounded spin before sleeping (libgomp's GOMP_SPINCOUNT,
+     * honoured with the passive policy too), so that the many short parallel
+     * regions of a step do not each wait for a futex wake-up; with busy cores
+     * none (a spinning thread then takes the core its partner needs) */
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    if (!getenv("GOMP_SPINCOUNT") && cores > 1 && idle_cores((int)cores, 0) > 1)
+        setenv("GOMP_SPINCOUNT", SF_TOOL_SPINCOUNT, 1);
     execv("/proc/self/exe", argv);
     /* exec failed: go on with the policy libgomp already read */
     unsetenv("OMP_WAIT_POLICY");
@@ -104,21 +124,35 @@ void sf_tool_openmp_passive(char **argv)
 #endif
 }
 
+static int threads_follow_load; /* neither -j nor OMP_NUM_THREADS: the count follows the load */
+
 int sf_tool_threads(long requested)
 {
 #ifdef _OPENMP
     if (requested > 0) return requested > 4096 ? 4096 : (int)requested;
     if (getenv("OMP_NUM_THREADS")) return omp_get_max_threads();
-    int n = omp_get_num_procs();
-    double load[1];
-    if (n > 1 && getloadavg(load, 1) == 1) {
-        int idle = n - (int)floor(load[0] + 0.5);
-        n = idle < 1 ? 1 : idle < n ? idle : n;
-    }
-    return n;
+    threads_follow_load = 1;
+    return idle_cores(omp_get_num_procs(), 0);
 #else
     (void)requested;
     return 1;
+#endif
+}
+
+int sf_tool_threads_recheck(int current)
+{
+#ifdef _OPENMP
+    static double last = -1;
+    if (!threads_follow_load) return current;
+    double now = sf_tool_now();
+    if (last < 0) last = now;
+    if (now - last < SF_TOOL_RECHECK) return current;
+    last = now;
+    int n = idle_cores(omp_get_num_procs(), current);
+    if (n != current) omp_set_num_threads(n);
+    return n;
+#else
+    return current;
 #endif
 }
 

@@ -174,9 +174,10 @@ int main(int argc, char **argv)
                     eng->dt, eng->dt_limit, eng->limit_name, eng->dt / eng->tau_lub);
     if ((err = sf_engine_start(eng, &frame))) goto fail_early;
     if ((err = sf_frame_history_command(&frame, argc, argv))) goto fail_early;
-    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s), rotation %s",
+    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s%s%s), rotation %s",
                    eng->n, eng->dt, eng->dt / eng->tau_lub, eng->dt_limit, eng->limit_name, eng->threads,
                    getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "libgomp's default",
+                   getenv("GOMP_SPINCOUNT") ? ", GOMP_SPINCOUNT " : "", getenv("GOMP_SPINCOUNT") ? getenv("GOMP_SPINCOUNT") : "",
                    eng->rotation ? "on" : "off");
 
     long long total = steps;
@@ -248,6 +249,7 @@ int main(int argc, char **argv)
         if ((err = sf_engine_step(eng))) break;
         if ((err = sf_engine_check_finite(eng))) { nonfinite = 1; break; }
         done = s;
+        eng->threads = sf_tool_threads_recheck(eng->threads); /* follow the load (results do not depend on it) */
         if (every_t > 0 && floor(eng->time / every_t) > floor(tb / every_t)) out = 1;
         if (!warned && eng->max_overlap > eng->overlap_warn * eng->a_small) {
             sf_log_warn("step %lld: largest overlap %.4g a exceeds overlap_warn %g a", (long long)eng->step,

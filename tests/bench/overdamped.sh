@@ -39,6 +39,9 @@
 #   BENCH_JOBS=2           settings run in parallel (CPU time is per process)
 #   BENCH_THREADS=1        OpenMP threads per run
 #   BENCH_BIN=DIR          binaries to run (a frozen copy of bin/; default bin/)
+#   BENCH_BASE_BIN=DIR     baseline binaries (e.g. a build of an older commit): every
+#                          setting (not the reference) runs with them too, interleaved
+#                          with the new ones, as rows "SETTING @base"
 # Timing is user+sys CPU seconds (wall time on a loaded machine is noise).
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
@@ -92,15 +95,19 @@ else
     sf-run -q --strain "${BENCH_PRESHEAR:-0.3}" "$work/pre.scene" < "$work/init.sf" > "$work/pre.sf"
     start=$work/pre.sf
 fi
+load0=$(cut -d' ' -f1-3 /proc/loadavg)
 t0=$(hdr "$start" time)
 s0=$(hdr "$start" step)
 
-# one setting: method:disp:tol:precond -> $work/<tag>.{scene,sf,time}
+# the sf-run of a list entry: SETTING@base runs the baseline binaries
+sfrun() { case $1 in *@base) echo "$BENCH_BASE_BIN/sf-run" ;; *) echo sf-run ;; esac; }
+# one setting: method:disp:tol:precond[@base] -> $work/<tag>.{scene,sf,time}
 one() {
-    tag=$(echo "$1" | tr ':' '_')
+    tag=$(echo "$1" | tr ':@' '__')
+    run=$(sfrun "$1")
     [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/$tag.time" ] && return 0
     IFS=: read -r m d t p x <<EOF
-$1
+${1%@base}
 EOF
     dtl=""; [ -n "$x" ] && dtl="  dt_max $x\n"
     scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n$dtl  max_iterations 20000\n" \
@@ -112,12 +119,12 @@ EOF
         /usr/bin/time -f '%U %S' -o "$work/$tag.time" \
             sf-run -q --strain "$w" --every-strain "$es" -i "$start" -o "$work/$tag.sf" "$work/$tag.scene"
     else
-        timed "$work/$tag.time" sf-run -q --strain "$w" --every-strain "$es" -i "$start" -o "$work/$tag.sf" "$work/$tag.scene"
+        timed "$work/$tag.time" $run -q --strain "$w" --every-strain "$es" -i "$start" -o "$work/$tag.sf" "$work/$tag.scene"
     fi
 }
 {
     echo "$ref"
-    for s in $settings; do echo "$s"; done
+    for s in $settings; do echo "$s"; if [ -n "${BENCH_BASE_BIN:-}" ]; then echo "$s@base"; fi; done
 } > "$work/list"
 export work win nframes st ref
 # run the list, $jobs at a time
@@ -156,11 +163,11 @@ for cst in ${BENCH_COST_ST:-}; do
     # wherever dt_max (a time, from the contact stability) binds
     while read -r s; do
         [ "$s" = "$ref" ] && continue
-        tag=$(echo "$s" | tr ':' '_')
+        tag=$(echo "$s" | tr ':@' '__')
         sed "s/^  shear_rate .*/  shear_rate $cst/" "$work/$tag.scene" > "$work/$tag-St$cst.scene"
         [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/$tag-St$cst.time" ] ||
         timed "$work/$tag-St$cst.time" \
-            sf-run -q --strain "${BENCH_COST_STRAIN:-0.2}" -i "$start" -o "$work/$tag-St$cst.sf" "$work/$tag-St$cst.scene"
+            $(sfrun "$s") -q --strain "${BENCH_COST_STRAIN:-0.2}" -i "$start" -o "$work/$tag-St$cst.sf" "$work/$tag-St$cst.scene"
     done < "$work/list"
 done
 
@@ -178,6 +185,8 @@ tmp="$out.tmp"
     echo "setting's frame times, ± from 4 blocks of the frame-by-frame difference (overdamped_rheo.py FILE 0 REF)."
     echo "CPU = user+sys seconds per unit strain; with BENCH_REPEAT = $repeat the median run (range in brackets)."
     echo "Build: $(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown), binaries from ${BENCH_BIN:-$top/bin}."
+    if [ -n "${BENCH_BASE_BIN:-}" ]; then echo "Rows marked @base: the baseline binaries $BENCH_BASE_BIN ($(git -C "$BENCH_BASE_BIN/.." describe --always --dirty 2>/dev/null || echo unknown)), run interleaved with the others."; fi
+    echo "Load average at the start: $load0; at the end: $(cut -d' ' -f1-3 /proc/loadavg). Machine: $(uname -n), $(nproc) cores."
     echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vstrain strain (exact: constant per step)."
     [ "${BENCH_REF_STRAIN:-$win}" = "$win" ] || echo "The reference ran a shorter window, ${BENCH_REF_STRAIN} strain: the paired errors cover that window."
     [ -n "$costcols" ] && echo "At St = ${BENCH_COST_ST}: cost only, Verlet from ${BENCH_COST_STEPS:-5000} steps and every setting from ${BENCH_COST_STRAIN:-0.2} strain (same checkpoint); the column gives Verlet's CPU per strain over the setting's at that St, and the setting's CPU s per strain in brackets (it depends on St where dt_max binds)."
@@ -203,7 +212,7 @@ EOF
         echo "$row - | - | - | - |"
     done
     while read -r s; do
-        tag=$(echo "$s" | tr ':' '_')
+        tag=$(echo "$s" | tr ':@' '__')
         f="$work/$tag.sf"
         ot=$(cpu "$work/$tag.time")
         strain=$(awk -v a="$t0" -v b="$(hdr "$f" time)" -v g="$st" 'BEGIN { printf "%.6g", (b - a) * g }')

@@ -8,9 +8,14 @@
 # the ratio to -j 1 go to tests/bench/RESULTS-threads.md, with the load
 # average each block saw. An overdamped Kolmogorov run, N ~ SF_BENCH_THREADS_N
 # (default 3000), phi 0.55, SF_BENCH_THREADS_STRAIN strain (default 0.5).
+# SF_BENCH_BASE_BIN=DIR: the same four with those (baseline) binaries too,
+# interleaved with the new ones in every repeat, one more row per block.
+# SF_BENCH_BIN=DIR: the binaries to measure (default bin/; a frozen copy
+# keeps a rebuild from changing them mid-run).
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
-bin="$top/bin"
+bin=${SF_BENCH_BIN:-$top/bin}
+base=${SF_BENCH_BASE_BIN:-}
 repeat=${SF_BENCH_REPEAT:-5}
 n=${SF_BENCH_THREADS_N:-3000}
 strain=${SF_BENCH_THREADS_STRAIN:-0.5}
@@ -24,14 +29,15 @@ amp=$(awk -v L="$Ly" 'BEGIN {printf "%.6g", 0.01 * L / 6.283185307}')
 "$bin/sf-init" -q --phi 0.55 --box 20,"$Ly",20 --seed 1 --flow kolmogorov --amplitude "$amp" -o "$work/init.sf"
 N=$("$bin/sf-bin" -q -n 1 "$work/init.sf" | awk -F'\t' 'NR == 1 {for (i = 1; i <= NF; i++) if ($i == "N") c = i; next} !/^#/ {printf "%d", $c; exit}')
 scene="$top/pipelines/scenes/kolmogorov-overdamped.scene"
-run() { # CFG: wall seconds of one run, appended to $work/CFG
+run() { # CFG [BIN]: wall seconds of one run, appended to $work/CFG (CFG-base with the baseline)
+    b=$bin; c=$1
+    [ -n "${2:-}" ] && b=$2 && c=$1-base
     case $1 in
-        j1) set -- "$1" env -u OMP_NUM_THREADS -u OMP_WAIT_POLICY "$bin/sf-run" -j 1 ;;
-        j2) set -- "$1" env -u OMP_NUM_THREADS -u OMP_WAIT_POLICY "$bin/sf-run" -j 2 ;;
-        default) set -- "$1" env -u OMP_NUM_THREADS -u OMP_WAIT_POLICY "$bin/sf-run" ;;
-        spin) set -- "$1" env -u OMP_NUM_THREADS OMP_WAIT_POLICY=active "$bin/sf-run" -j 2 ;;
+        j1) set -- env -u OMP_NUM_THREADS -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT "$b/sf-run" -j 1 ;;
+        j2) set -- env -u OMP_NUM_THREADS -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT "$b/sf-run" -j 2 ;;
+        default) set -- env -u OMP_NUM_THREADS -u OMP_WAIT_POLICY -u GOMP_SPINCOUNT "$b/sf-run" ;;
+        spin) set -- env -u OMP_NUM_THREADS -u GOMP_SPINCOUNT OMP_WAIT_POLICY=active "$b/sf-run" -j 2 ;;
     esac
-    c=$1; shift
     /usr/bin/time -f '%e' -o "$work/t" "$@" -q --strain "$strain" -i "$work/init.sf" "$scene" -o /dev/null >/dev/null 2>&1 \
         || echo NaN > "$work/t"
     printf '%s ' "$(cat "$work/t")" >> "$work/$c"
@@ -43,9 +49,11 @@ stats() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{a[NR] = $1} END {printf "
     echo "$(date -u +%Y-%m-%d), $(uname -n), $cores cores ($(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')); N = $N, phi 0.55,"
     echo "Kolmogorov, overdamped, $strain strain; wall seconds, median [min, max] of $repeat, interleaved."
     echo "Command: sh tests/bench/threads.sh (make bench). busy: one busy-loop process per core beside the run."
+    echo "Binaries: $bin ($(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown))${base:+; baseline $base ($(git -C "$base/.." describe --always --dirty 2>/dev/null || echo unknown)), interleaved}."
+    echo "The load average is the 1-minute one before and after each block (the machine is shared: other users' work is in it)."
     echo
-    echo "| machine | load average | -j 1 | -j 2 | default | -j 2 spinning (old default) | default / -j 1 | -j 2 / -j 1 |"
-    echo "|---|---|---|---|---|---|---|---|"
+    echo "| machine | build | load average | -j 1 | -j 2 | default | -j 2 spinning (OMP_WAIT_POLICY=active) | -j 1 / default | -j 1 / -j 2 |"
+    echo "|---|---|---|---|---|---|---|---|---|"
 } > "$out.tmp"
 for load in idle busy; do
     if [ $load = busy ]; then
@@ -54,19 +62,25 @@ for load in idle busy; do
         sleep 30 # the load average follows the background in about a minute
     fi
     la0=$(cut -d' ' -f1 /proc/loadavg)
-    for c in j1 j2 default spin; do : > "$work/$c"; done
+    for c in j1 j2 default spin; do : > "$work/$c"; : > "$work/$c-base"; done
     r=0
     while [ $r -lt "$repeat" ]; do
-        for c in j1 j2 default spin; do run $c; done
+        for c in j1 j2 default spin; do
+            run $c
+            if [ -n "$base" ]; then run $c "$base"; fi
+        done
         r=$((r + 1))
     done
     la1=$(cut -d' ' -f1 /proc/loadavg)
-    set -- $(stats < "$work/j1"); m1=$1; r1="[$2, $3]"
-    set -- $(stats < "$work/j2"); m2=$1; r2="[$2, $3]"
-    set -- $(stats < "$work/default"); md=$1; rd="[$2, $3]"
-    set -- $(stats < "$work/spin"); ms=$1; rs="[$2, $3]"
-    awk -v l="$load" -v la="$la0-$la1" -v m1="$m1" -v m2="$m2" -v md="$md" -v ms="$ms" -v r1="$r1" -v r2="$r2" -v rd="$rd" -v rs="$rs" \
-        'BEGIN {printf "| %s | %s | %s %s | %s %s | %s %s | %s %s | %.2f | %.2f |\n", l, la, m1, r1, m2, r2, md, rd, ms, rs, md / m1, m2 / m1}' >> "$out.tmp"
+    for sfx in "" -base; do
+        [ -z "$sfx" ] || [ -n "$base" ] || continue
+        set -- $(stats < "$work/j1$sfx"); m1=$1; r1="[$2, $3]"
+        set -- $(stats < "$work/j2$sfx"); m2=$1; r2="[$2, $3]"
+        set -- $(stats < "$work/default$sfx"); md=$1; rd="[$2, $3]"
+        set -- $(stats < "$work/spin$sfx"); ms=$1; rs="[$2, $3]"
+        awk -v l="$load" -v b="${sfx:+baseline}" -v la="$la0-$la1" -v m1="$m1" -v m2="$m2" -v md="$md" -v ms="$ms" -v r1="$r1" -v r2="$r2" -v rd="$rd" -v rs="$rs" \
+            'BEGIN {printf "| %s | %s | %s | %s %s | %s %s | %s %s | %s %s | %.2f | %.2f |\n", l, b == "" ? "new" : b, la, m1, r1, m2, r2, md, rd, ms, rs, m1 / md, m1 / m2}' >> "$out.tmp"
+    done
     for p in $bg; do kill $p 2>/dev/null; done
     bg=""
 done
