@@ -18,9 +18,14 @@
  * max_iterations is an error naming the step and the residual.
  * The preconditioner is the diagonal (jacobi), the 3x3/6x6 per-particle
  * blocks of R (block, Cholesky-factored), or the block incomplete Cholesky
- * IC(0) of the assembled R on its own pattern (ic; sequential, so thread
- * independent; on breakdown retried with the diagonal scaled by 1 + shift,
- * then block). The warm start is the previous step's U', i.e. the frame's
+ * IC(0) of the assembled R on its own pattern (ic; on breakdown retried with
+ * the diagonal scaled by 1 + shift, then block). The assembled matrix is
+ * stored in the solver's own particle order (ordering cells: cell order in
+ * ic_domains slabs along the longest axis, the particles that couple two
+ * slabs last), so that IC(0) factors and applies the slabs' rows in parallel
+ * and the separator's after them, every row with the same operations in the
+ * same order whatever the thread count (ordering index: the particles' own
+ * order, one slab). The warm start is the previous step's U', i.e. the frame's
  * velocities minus U_inf at the new positions (previous), or that plus the
  * linear extrapolation dt_n/dt_{n-1} (U'_n - U'_{n-1}) (linear, whose
  * history is carried in checkpoint fields); the Heun corrector starts from
@@ -63,6 +68,10 @@ enum { GUESS_PREVIOUS = 0, GUESS_EXTRAPOLATE = 1, GUESS_STAR = 2 };
 /* checkpoint fields of the linear warm start: U' of the step before the last */
 #define FIELD_PREV_V "overdamped_previous_velocity"
 #define FIELD_PREV_W "overdamped_previous_angular_velocity"
+/* checkpoint fields of the implicit contact: the velocities the next step moves
+ * with (the frame's own velocities are the instantaneous, explicit solve) */
+#define FIELD_IMP_V "overdamped_implicit_velocity"
+#define FIELD_IMP_W "overdamped_implicit_angular_velocity"
 #define CHUNK 2048
 #define DT_FLOOR 1e-12 /* the adaptive dt's floor, in units of dt_max */
 
@@ -125,12 +134,24 @@ struct overdamped {
     double *cur, *prev;     /* m: U' = U - U_inf at the last two accepted steps */
     double last_dt;         /* [time] dt of the last step (prev -> cur) */
     double *ustar;          /* m: U' solved at the Heun predictor */
+    /* implicit contact (contact_implicit on): the solve of a step of length
+     * kdt is (R + kdt K) U' = b' - kdt K U_inf, K the linearised normal contact
+     * stiffness k n n^T of every pair in contact, so that the overlaps relax
+     * implicitly and no contact-stability bound limits dt */
+    int implicit;
+    double k_contact;       /* [eta*a/time] Hookean stiffness of the contact effects (their timescale hooks) */
+    double kdt;             /* [time] the dt of the solve in progress (0: explicit) */
+    double next_dt;         /* [time] the dt the stored U was solved for: the next step's */
+    double *uimp;           /* m: the implicit U while e->v holds the explicit one (frames) */
+    int uimp_saved;
     /* statistics */
     long last_iterations, step_iterations, max_seen;
     double last_residual;
     long long solves, total_iterations;
     const char *dt_by;
 };
+
+static void contact_offdiagonal(const struct sf_engine *e, const struct overdamped *s, double *pblk);
 
 /* ---- deterministic vector operations (chunked, fixed summation order) ---- */
 
@@ -516,6 +537,7 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         const struct sf_effect_desc *d = e->effects[k].desc;
         if ((d->classes & SF_EFFECT_RESISTIVE) && d->offdiagonal) d->offdiagonal(e->effects[k].state, e, s->pblk);
     }
+    if (s->kdt > 0) contact_offdiagonal(e, s, s->pblk);
     enum sf_err err = order_particles(e, s);
     if (err) return err;
     /* row sizes: the diagonal and one block per distinct j */
@@ -824,11 +846,67 @@ static void ic_transpose(const struct sf_engine *e, struct overdamped *s)
     }
 }
 
+/* kdt k n n^T of every pair in contact into the translational part of the
+ * diagonal blocks (w x w per particle) */
+static void contact_diagonal(const struct sf_engine *e, const struct overdamped *s, double *blocks)
+{
+    const size_t n = e->n, w = (size_t)s->w;
+    const double kk = s->kdt * s->k_contact;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        double *B = blocks + w * w * i;
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (!(p[q].gap < 0)) continue;
+            for (size_t a = 0; a < 3; a++)
+                for (size_t b = 0; b < 3; b++) B[w * a + b] += kk * p[q].n[a] * p[q].n[b];
+        }
+    }
+}
+
+/* -kdt k n n^T into the pair blocks of the pairs in contact */
+static void contact_offdiagonal(const struct sf_engine *e, const struct overdamped *s, double *pblk)
+{
+    const size_t n = e->n, w = (size_t)s->w;
+    const double kk = s->kdt * s->k_contact;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (!(p[q].gap < 0)) continue;
+            double *B = pblk + w * w * (e->pair_start[i] + (size_t)q);
+            for (size_t a = 0; a < 3; a++)
+                for (size_t b = 0; b < 3; b++) B[w * a + b] -= kk * p[q].n[a] * p[q].n[b];
+        }
+    }
+}
+
+/* b' -= kdt K U_inf: the overlap change of the imposed flow over the step
+ * (relative imposed velocity u_inf(y_i) - u_inf(y_j) - image le_velocity, along x) */
+static void contact_rhs(const struct sf_engine *e, const struct overdamped *s, double *b)
+{
+    const size_t n = e->n;
+    const double kk = s->kdt * s->k_contact;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        double acc[3] = {0, 0, 0};
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (!(p[q].gap < 0)) continue;
+            const double rel = s->uinf[3 * i] - s->uinf[3 * (size_t)p[q].j] - (double)p[q].image * e->le_velocity;
+            const double nv = p[q].n[0] * rel;
+            for (int a = 0; a < 3; a++) acc[a] += kk * p[q].n[a] * nv;
+        }
+        for (int a = 0; a < 3; a++) b[3 * i + (size_t)a] -= acc[a];
+    }
+}
+
 static enum sf_err build_preconditioner(const struct sf_engine *e, struct overdamped *s)
 {
     const int w = s->w;
     const size_t n = e->n, n3 = 3 * n;
     assemble_blocks(e, w, s->blocks);
+    if (s->kdt > 0) contact_diagonal(e, s, s->blocks);
     s->ic_ok = 0;
     if (s->assembled) {
         enum sf_err err = assemble_matrix(e, s);
@@ -924,6 +1002,7 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
                    e->rotation ? s->b + n3 : NULL, NULL);
     if (e->external_force)
         for (size_t k = 0; k < n3; k++) s->b[k] += e->external_force[k];
+    if (s->kdt > 0) contact_rhs(e, s, s->b);
     double bnorm = sqrt(dot(s, s->b, s->b));
     long it = 0;
     double res = 0;
@@ -986,13 +1065,37 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
 }
 
 /* Forces (the residual of the balance), torques and stress with the solved velocities. */
-static void finish(struct sf_engine *e, struct overdamped *s)
+static enum sf_err finish(struct sf_engine *e, struct overdamped *s)
 {
     /* nothing in the next step uses them: only a step that writes a frame
      * (sf-run sets want_stress then) needs forces, torques and stress */
+    if (e->want_stress && s->implicit) {
+        /* the frame's velocities and stress: the instantaneous (explicit)
+         * solve at these positions; the implicit U waits in uimp for the next step */
+        const size_t n3 = 3 * e->n;
+        memcpy(s->uimp, e->v, n3 * sizeof *e->v);
+        if (e->rotation) memcpy(s->uimp + n3, e->omega, n3 * sizeof *e->omega);
+        s->uimp_saved = 1;
+        const double kdt = s->kdt;
+        s->kdt = 0;
+        enum sf_err err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0);
+        s->kdt = kdt;
+        if (err) return err;
+    }
     if (e->want_stress) sf_engine_forces(e);
     snprintf(e->integrator_status, sizeof e->integrator_status, "dt %.3g (%s) CG %ld it residual %.2g", e->dt,
              s->dt_by, s->step_iterations, s->last_residual);
+    return SF_OK;
+}
+
+/* the implicit U back into e->v, e->omega (after a frame's explicit solve) */
+static void restore_implicit(struct sf_engine *e, struct overdamped *s)
+{
+    if (!s->uimp_saved) return;
+    const size_t n3 = 3 * e->n;
+    memcpy(e->v, s->uimp, n3 * sizeof *e->v);
+    if (e->rotation) memcpy(e->omega, s->uimp + n3, n3 * sizeof *e->omega);
+    s->uimp_saved = 0;
 }
 
 /* ---- stepping ---- */
@@ -1044,7 +1147,10 @@ static enum sf_err overdamped_step(struct sf_engine *e)
     const size_t n3 = 3 * e->n;
     enum sf_err err;
     s->step_iterations = 0;
-    double dt = choose_dt(e, s);
+    restore_implicit(e, s);
+    /* implicit contact: the stored U was solved for next_dt, so the step is that long */
+    double dt = s->implicit ? s->next_dt : choose_dt(e, s);
+    s->kdt = s->implicit ? dt : 0;
     /* the adaptive step's floor: below it the run would crawl (or, once
      * time + dt == time, never end) */
     double floor_dt = e->dt_override > 0 ? 0 : DT_FLOOR * s->dt_max;
@@ -1094,12 +1200,16 @@ static enum sf_err overdamped_step(struct sf_engine *e)
         sf_engine_advance(e, dt, e->v);
         if ((err = sf_engine_update_pairs(e))) return err;
     }
+    if (s->implicit) { /* the next step's dt, from the velocities of this one, then its U */
+        s->next_dt = choose_dt(e, s);
+        s->kdt = s->next_dt;
+    }
     if ((err = solve(e, s, (long long)e->step + 1, last, ratio))) return err;
     e->step++;
     e->time += dt;
     remember(e, s, dt, 1);
-    finish(e, s);
-    return SF_OK;
+    if (s->implicit) e->dt = s->next_dt;
+    return finish(e, s);
 }
 
 /* ---- life cycle ---- */
@@ -1146,6 +1256,7 @@ static void overdamped_free(struct sf_engine *e)
     free(s->mpos);
     free(s->src);
     free(s->srccnt);
+    free(s->uimp);
     free(s);
     e->integrator_state = NULL;
 }
@@ -1175,6 +1286,8 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     const char *ord = sf_scene_text(c, "ordering");
     s->ordering = ord && !strcmp(ord, "index") ? ORDER_INDEX : ORDER_CELLS;
     s->domains_param = sf_scene_is_set(c, "ic_domains") ? (long)sf_scene_number(c, "ic_domains") : 0;
+    const char *imp = sf_scene_text(c, "contact_implicit");
+    s->implicit = imp && !strcmp(imp, "on");
     s->n_domains = 1;
     /* the assembled matrix needs every resistive pair effect's off-diagonal blocks */
     s->assembled = 1;
@@ -1211,7 +1324,11 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     bad |= !(s->osorted = calloc(n ? n : 1, sizeof(int32_t)));
     bad |= !(s->dom_start = calloc(64 + 2, sizeof(size_t)));
     for (size_t i = 0; i < n && !bad; i++) s->perm[i] = s->iperm[i] = (int32_t)i;
+    if (s->implicit) bad |= !(s->uimp = calloc(m ? m : 1, sizeof(double)));
     if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
+    if (s->implicit && !s->assembled)
+        return sf_err_set(SF_ERR_USAGE, "contact_implicit on needs the assembled matrix (every resistive pair effect "
+                                        "with an offdiagonal hook)");
 
     /* stability of the explicit position update (SPEC §2.3): 0.5 (c_d + 2 c(h_c))/k,
      * the resistances and the stiffness as the effects' timescale hooks state them */
@@ -1226,8 +1343,17 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     }
     /* unset dt_max: a fraction of that limit (without contacts nothing sets a
      * time scale but the flow and disp_max: one time unit) */
+    s->k_contact = t.stiffness;
     if (!sf_scene_is_set(c, "dt_max"))
         s->dt_max = isfinite(e->dt_limit) ? sf_scene_number(c, "dt_max_over_limit") * e->dt_limit : 1.0;
+    /* implicit contact: no stability bound from the contacts; unset, dt_max is
+     * 100 times the explicit limit (a guard, not a limit: disp_max and
+     * strain_max set dt) */
+    if (s->implicit && !sf_scene_is_set(c, "dt_max") && isfinite(e->dt_limit)) s->dt_max = 100 * e->dt_limit;
+    if (s->implicit) {
+        e->dt_limit = HUGE_VAL;
+        snprintf(e->limit_name, sizeof e->limit_name, "none (contact implicit)");
+    }
     double top = e->dt_override > 0 ? e->dt_override : s->dt_max;
     if (top > e->dt_limit && !e->force_unstable)
         return sf_err_set(SF_ERR_USAGE,
@@ -1291,6 +1417,25 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
                 return err;
             e->origin_step = os;
         }
+        /* implicit contact: the velocities the next step moves with, and its dt */
+        int have_imp = 0;
+        if (s->implicit) {
+            const double *iv = sf_frame_f64(frame, FIELD_IMP_V, 3);
+            const double *iw = e->rotation ? sf_frame_f64(frame, FIELD_IMP_W, 3) : NULL;
+            double ndt = 0;
+            if ((err = meta_num(frame, "sf.run.implicit_dt", &ndt))) return err;
+            if (iv && (iw || !e->rotation) && ndt > 0) {
+                memcpy(e->v, iv, 3 * e->n * sizeof *e->v);
+                if (iw) memcpy(e->omega, iw, 3 * e->n * sizeof *e->omega);
+                s->next_dt = ndt;
+                have_imp = 1;
+            } else { /* from a frame without them: as a fresh start does */
+                s->next_dt = choose_dt(e, s);
+                s->kdt = s->next_dt;
+                if ((err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0))) return err;
+                have_imp = 1;
+            }
+        }
         /* the warm-start history: U' now from the velocities, the step
          * before from the checkpoint fields */
         imposed(e, s);
@@ -1305,19 +1450,26 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
             s->last_dt = pdt;
             s->have_prev = s->last_dt > 0;
         }
-        e->dt = choose_dt(e, s); /* the next step's dt: what sf-run sizes --strain/--time with */
+        /* the next step's dt: what sf-run sizes --strain/--time with */
+        e->dt = have_imp ? s->next_dt : choose_dt(e, s);
         return SF_OK;
     }
+    s->kdt = 0;
     enum sf_err err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0);
     if (err) return err;
+    if (s->implicit) { /* the first step's dt from the explicit solve, then U for it */
+        s->next_dt = choose_dt(e, s);
+        s->kdt = s->next_dt;
+        if ((err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0))) return err;
+    }
     remember(e, s, 0, 0);
     s->step_iterations = s->last_iterations;
     int want = e->want_stress;
     e->want_stress = 1;
-    e->dt = choose_dt(e, s);
-    finish(e, s);
+    e->dt = s->implicit ? s->next_dt : choose_dt(e, s);
+    err = finish(e, s);
     e->want_stress = want;
-    return SF_OK;
+    return err;
 }
 
 static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_frame *f)
@@ -1350,6 +1502,21 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
         sf_frame_remove_field(f, FIELD_PREV_V);
         sf_frame_remove_field(f, FIELD_PREV_W);
         if ((err = sf_frame_meta_set(f, "sf.run.previous_dt", "0"))) return err;
+    }
+    if ((err = sf_frame_meta_setf(f, "sf.run.contact_implicit", "%s", s->implicit ? "on" : "off"))) return err;
+    if (s->implicit) {
+        struct sf_field *fv, *fw;
+        const double *u = s->uimp_saved ? s->uimp : e->v, *w = s->uimp_saved ? s->uimp + 3 * n : e->omega;
+        if ((err = sf_frame_add_field(f, FIELD_IMP_V, SF_DTYPE_F64, 3, "a/time", &fv))) return err;
+        memcpy(fv->data, u, 3 * n * sizeof *u);
+        if (e->rotation) {
+            if ((err = sf_frame_add_field(f, FIELD_IMP_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
+            memcpy(fw->data, w, 3 * n * sizeof *w);
+        }
+        if ((err = sf_frame_meta_setf(f, "sf.run.implicit_dt", "%.17g", s->next_dt))) return err;
+    } else {
+        sf_frame_remove_field(f, FIELD_IMP_V);
+        sf_frame_remove_field(f, FIELD_IMP_W);
     }
     if ((err = sf_frame_meta_setf(f, "sf.run.disp_max", "%.17g", s->disp_max))) return err;
     if ((err = sf_frame_meta_setf(f, "sf.run.dt_max", "%.17g", s->dt_max))) return err;

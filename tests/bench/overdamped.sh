@@ -29,7 +29,8 @@
 #   BENCH_COST_ST=""       e.g. "0.001": Verlet cost only at these Stokes numbers
 #   BENCH_COST_STEPS=5000  steps of each of those cost runs
 #   BENCH_COST_STRAIN=0.2  strain of the overdamped cost runs at those Stokes numbers
-#   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner[:dt_max] ..." (see below;
+#   BENCH_SETTINGS="method:disp_max:tolerance:preconditioner[:dt_max[:key=value...]] ..." (see below;
+#                          key=value: more integrator parameters, e.g. heun:0.08:1e-3:ic::contact_implicit=on;
 #                          without dt_max the integrator's default: 0.85 of the
 #                          stability limit, 0.401 here; the old default was 0.1)
 #   BENCH_REPEAT=1         run every timed setting (not the reference) and each Verlet
@@ -106,10 +107,12 @@ one() {
     tag=$(echo "$1" | tr ':@' '__')
     run=$(sfrun "$1")
     [ -n "${BENCH_REUSE:-}" ] && [ -s "$work/$tag.time" ] && return 0
-    IFS=: read -r m d t p x <<EOF
+    IFS=: read -r m d t p x more <<EOF
 ${1%@base}
 EOF
     dtl=""; [ -n "$x" ] && dtl="  dt_max $x\n"
+    # fields after dt_max: key=value integrator parameters (e.g. contact_implicit=on)
+    for kv in $(echo "$more" | tr ':' ' '); do dtl="$dtl  ${kv%%=*} ${kv#*=}\n"; done
     scene "integrator overdamped\n  method $m\n  disp_max $d\n  tolerance $t\n  preconditioner $p\n$dtl  max_iterations 20000\n" \
         > "$work/$tag.scene"
     w=$win
@@ -124,7 +127,8 @@ EOF
 }
 {
     echo "$ref"
-    for s in $settings; do echo "$s"; if [ -n "${BENCH_BASE_BIN:-}" ]; then echo "$s@base"; fi; done
+    # @base: not for settings with key=value parameters (the baseline may not know them)
+    for s in $settings; do echo "$s"; if [ -n "${BENCH_BASE_BIN:-}" ]; then case $s in *=*) ;; *) echo "$s@base" ;; esac; fi; done
 } > "$work/list"
 export work win nframes st ref
 # run the list, $jobs at a time
@@ -186,7 +190,7 @@ tmp="$out.tmp"
     echo "CPU = user+sys seconds per unit strain; with BENCH_REPEAT = $repeat the median run (range in brackets)."
     echo "Build: $(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown), binaries from ${BENCH_BIN:-$top/bin}."
     if [ -n "${BENCH_BASE_BIN:-}" ]; then echo "Rows marked @base: the baseline binaries $BENCH_BASE_BIN ($(git -C "$BENCH_BASE_BIN/.." describe --always --dirty 2>/dev/null || echo unknown)), run interleaved with the others."; fi
-    echo "Load average at the start: $load0; at the end: $(cut -d' ' -f1-3 /proc/loadavg). Machine: $(uname -n), $(nproc) cores."
+    echo "Load average at the start: $load0; at the end: $(cut -d' ' -f1-3 /proc/loadavg). Machine: $(uname -n), $(getconf _NPROCESSORS_ONLN) cores."
     echo "Verlet: dt = 0.2 tau_lub, $vsteps steps per strain, cost measured over $vstrain strain (exact: constant per step)."
     [ "${BENCH_REF_STRAIN:-$win}" = "$win" ] || echo "The reference ran a shorter window, ${BENCH_REF_STRAIN} strain: the paired errors cover that window."
     [ -n "$costcols" ] && echo "At St = ${BENCH_COST_ST}: cost only, Verlet from ${BENCH_COST_STEPS:-5000} steps and every setting from ${BENCH_COST_STRAIN:-0.2} strain (same checkpoint); the column gives Verlet's CPU per strain over the setting's at that St, and the setting's CPU s per strain in brackets (it depends on St where dt_max binds)."

@@ -19,7 +19,7 @@ base=${SF_BENCH_BASE_BIN:-}
 repeat=${SF_BENCH_REPEAT:-5}
 n=${SF_BENCH_THREADS_N:-3000}
 strain=${SF_BENCH_THREADS_STRAIN:-0.5}
-cores=$(nproc)
+cores=$(getconf _NPROCESSORS_ONLN) # not nproc: it follows OMP_NUM_THREADS
 work=$(mktemp -d)
 bg=""
 trap 'for p in $bg; do kill $p 2>/dev/null; done; rm -rf "$work"' EXIT

@@ -575,6 +575,107 @@ static void test_slabs(int w6)
     threads(2);
 }
 
+/* Implicit contact on a pair that only contact and drag act on, along x: the
+ * linearised solve is exact for it (n stays fixed), so the overlap follows
+ * the closed forms delta_n = delta_0 / (1 + z)^n (euler) and
+ * delta_0 (1 - z/2 (1/(1+z) + 1/(1+z)^2))^n (heun), z = dt k (1/c_1 + 1/c_2),
+ * c_i = 6 pi a_i, also at a dt 10x above the explicit stability limit; and a
+ * frame's velocities are the explicit ones, k delta / c_i. */
+static void test_implicit_pair(const char *method)
+{
+    char scene[512];
+    snprintf(scene, sizeof scene,
+             "flow rest\nintegrator overdamped\n  method %s\n  contact_implicit on\n  tolerance 1e-13\n"
+             "effect contact\n  stiffness 1e4\neffect drag\n", method);
+    const double k = 1e4, d0 = 0.1, c1 = 6 * M_PI * 1.0, c2 = 6 * M_PI * 1.2;
+    double r[2] = {1, 1.2}, x[6] = {8, 10, 10, 8 + 2.2 - d0, 10, 10};
+    const double limit = 0.5 * c1 / k; /* the explicit bound (drag only) */
+    const double dt = 10 * limit, z = dt * k * (1 / c1 + 1 / c2);
+    const double g = !strcmp(method, "euler") ? 1 / (1 + z) : 1 - 0.5 * z * (1 / (1 + z) + 1 / ((1 + z) * (1 + z)));
+    threads(1);
+    struct sys s;
+    CHECK(sys_open(&s, scene, 2, BOX, r, x, NULL, 0, dt) == 0);
+    double expect = d0;
+    for (int q = 0; q < 6; q++) {
+        s.e->want_stress = q == 3;
+        CHECK(sf_engine_step(s.e) == SF_OK);
+        expect *= g;
+        const double delta = 2.2 - (s.e->x[3] - s.e->x[0]);
+        CHECK_CLOSE(delta, expect, 1e-9, 1e-15);
+        CHECK_CLOSE(s.e->x[1], 10, 0, 1e-12);
+        if (q == 3) { /* the explicit solve of the frame */
+            CHECK_CLOSE(s.e->v[0], -k * delta / c1, 1e-9, 1e-15);
+            CHECK_CLOSE(s.e->v[3], k * delta / c2, 1e-9, 1e-15);
+        }
+    }
+    CHECK(expect < 0.5 * d0);
+    sys_close(&s);
+    /* explicit, the same dt is refused (above the stability limit) */
+    char ex[512];
+    snprintf(ex, sizeof ex, "flow rest\nintegrator overdamped\n  method %s\neffect contact\n  stiffness 1e4\neffect drag\n",
+             method);
+    memset(&s, 0, sizeof s);
+    sys_frame(&s.frame, 2, BOX, r, x, NULL);
+    CHECK(sf_scene_parse(ex, "t", &s.scene) == SF_OK);
+    CHECK(sf_engine_create(&s.e, &s.scene, &s.frame, 0, dt) == SF_ERR_USAGE);
+    sys_close(&s);
+    threads(2);
+}
+
+/* Implicit contact in a dense sheared system with slabs: 1 and 2 threads and a
+ * restart from a frame (explicit velocities, implicit ones in the checkpoint)
+ * give bitwise the same trajectory, whichever steps compute frames. */
+static void run_implicit(int nthreads, int restart_at, int frames_every, struct sys *out)
+{
+    enum { S = 8, N = S * S * S };
+    double spacing = 2.2, L = S * spacing, box[3] = {L, L, L};
+    static double r[N], x[3 * N];
+    lattice(S, spacing, 7, r, x);
+    const char *scene = "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  contact_implicit on\n  ic_domains 4\n"
+                        "  disp_max 0.02\neffect contact\n  stiffness 1e4\neffect lubrication\neffect lubrication_tangential\n"
+                        "effect drag\n";
+    threads(nthreads);
+    CHECK(sys_open(out, scene, N, box, r, x, NULL, 0, 0) == 0);
+    for (int k = 0; k < 12; k++) {
+        if (k == restart_at) {
+            struct sf_frame fr;
+            sf_frame_init(&fr);
+            sf_frame_copy(&fr, &out->frame);
+            CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
+            CHECK(sf_frame_f64(&fr, "overdamped_implicit_velocity", 3) != NULL);
+            CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.contact_implicit"), "on"));
+            sf_engine_destroy(out->e);
+            out->e = NULL;
+            CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
+            CHECK(sf_engine_start(out->e, &fr) == SF_OK);
+            sf_frame_free(&out->frame);
+            out->frame = fr;
+        }
+        out->e->want_stress = k + 1 == restart_at || (frames_every && k % frames_every == 0 && k < 11);
+        CHECK(sf_engine_step(out->e) == SF_OK);
+    }
+}
+
+static void test_implicit_restart(void)
+{
+    struct sys a, b, c;
+    run_implicit(2, -1, 0, &a);
+    run_implicit(1, -1, 3, &b);
+    run_implicit(2, 6, 4, &c);
+    const size_t n3 = 3 * a.e->n;
+    CHECK(a.e->max_overlap > 0);
+    CHECK(a.e->time == b.e->time && a.e->time == c.e->time);
+    CHECK(memcmp(a.e->x, b.e->x, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->v, b.e->v, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->omega, b.e->omega, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->x, c.e->x, n3 * sizeof(double)) == 0);
+    CHECK(memcmp(a.e->v, c.e->v, n3 * sizeof(double)) == 0);
+    sys_close(&a);
+    sys_close(&b);
+    sys_close(&c);
+    threads(2);
+}
+
 static void test_errors(void)
 {
     enum { S = 4, N = S * S * S };
@@ -628,6 +729,9 @@ int main(int argc, char **argv)
     RUN("restart euler linear", test_restart("euler", "linear"));
     RUN("slabs", test_slabs(1));
     RUN("slabs squeeze", test_slabs(0));
+    RUN("implicit pair euler", test_implicit_pair("euler"));
+    RUN("implicit pair heun", test_implicit_pair("heun"));
+    RUN("implicit restart", test_implicit_restart());
     RUN("errors", test_errors());
     CHECK_DONE();
 }
