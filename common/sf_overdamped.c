@@ -140,7 +140,8 @@ struct overdamped {
      * implicitly and no contact-stability bound limits dt */
     int implicit;
     double k_contact;       /* [eta*a/time] Hookean stiffness of the contact effects (their timescale hooks) */
-    double kdt;             /* [time] the dt of the solve in progress (0: explicit) */
+    double theta;           /* implicit_theta: K enters with theta dt (1: backward Euler in the overlaps, 1/2: trapezoidal) */
+    double kdt;             /* [time] theta times the dt of the solve in progress (0: explicit) */
     double next_dt;         /* [time] the dt the stored U was solved for: the next step's */
     double *uimp;           /* m: the implicit U while e->v holds the explicit one (frames) */
     int uimp_saved;
@@ -1150,7 +1151,7 @@ static enum sf_err overdamped_step(struct sf_engine *e)
     restore_implicit(e, s);
     /* implicit contact: the stored U was solved for next_dt, so the step is that long */
     double dt = s->implicit ? s->next_dt : choose_dt(e, s);
-    s->kdt = s->implicit ? dt : 0;
+    s->kdt = s->implicit ? s->theta * dt : 0;
     /* the adaptive step's floor: below it the run would crawl (or, once
      * time + dt == time, never end) */
     double floor_dt = e->dt_override > 0 ? 0 : DT_FLOOR * s->dt_max;
@@ -1202,7 +1203,7 @@ static enum sf_err overdamped_step(struct sf_engine *e)
     }
     if (s->implicit) { /* the next step's dt, from the velocities of this one, then its U */
         s->next_dt = choose_dt(e, s);
-        s->kdt = s->next_dt;
+        s->kdt = s->theta * s->next_dt;
     }
     if ((err = solve(e, s, (long long)e->step + 1, last, ratio))) return err;
     e->step++;
@@ -1288,6 +1289,7 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     s->domains_param = sf_scene_is_set(c, "ic_domains") ? (long)sf_scene_number(c, "ic_domains") : 0;
     const char *imp = sf_scene_text(c, "contact_implicit");
     s->implicit = imp && !strcmp(imp, "on");
+    s->theta = sf_scene_number(c, "implicit_theta");
     s->n_domains = 1;
     /* the assembled matrix needs every resistive pair effect's off-diagonal blocks */
     s->assembled = 1;
@@ -1431,7 +1433,7 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
                 have_imp = 1;
             } else { /* from a frame without them: as a fresh start does */
                 s->next_dt = choose_dt(e, s);
-                s->kdt = s->next_dt;
+                s->kdt = s->theta * s->next_dt;
                 if ((err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0))) return err;
                 have_imp = 1;
             }
@@ -1459,7 +1461,7 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
     if (err) return err;
     if (s->implicit) { /* the first step's dt from the explicit solve, then U for it */
         s->next_dt = choose_dt(e, s);
-        s->kdt = s->next_dt;
+        s->kdt = s->theta * s->next_dt;
         if ((err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0))) return err;
     }
     remember(e, s, 0, 0);
@@ -1504,6 +1506,7 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
         if ((err = sf_frame_meta_set(f, "sf.run.previous_dt", "0"))) return err;
     }
     if ((err = sf_frame_meta_setf(f, "sf.run.contact_implicit", "%s", s->implicit ? "on" : "off"))) return err;
+    if ((err = sf_frame_meta_setf(f, "sf.run.implicit_theta", "%.17g", s->implicit ? s->theta : 0.0))) return err;
     if (s->implicit) {
         struct sf_field *fv, *fw;
         const double *u = s->uimp_saved ? s->uimp : e->v, *w = s->uimp_saved ? s->uimp + 3 * n : e->omega;

@@ -577,21 +577,23 @@ static void test_slabs(int w6)
 
 /* Implicit contact on a pair that only contact and drag act on, along x: the
  * linearised solve is exact for it (n stays fixed), so the overlap follows
- * the closed forms delta_n = delta_0 / (1 + z)^n (euler) and
- * delta_0 (1 - z/2 (1/(1+z) + 1/(1+z)^2))^n (heun), z = dt k (1/c_1 + 1/c_2),
- * c_i = 6 pi a_i, also at a dt 10x above the explicit stability limit; and a
+ * the closed forms delta_n = delta_0 g^n, g = 1 - z/t (euler) and
+ * 1 - z/t + z^2/(2 t^2) (heun), t = 1 + theta z, z = dt k (1/c_1 + 1/c_2),
+ * c_i = 6 pi a_i, also at dt 2-10x above the explicit stability limit; and a
  * frame's velocities are the explicit ones, k delta / c_i. */
-static void test_implicit_pair(const char *method)
+static void test_implicit_pair(const char *method, double theta)
 {
     char scene[512];
     snprintf(scene, sizeof scene,
-             "flow rest\nintegrator overdamped\n  method %s\n  contact_implicit on\n  tolerance 1e-13\n"
-             "effect contact\n  stiffness 1e4\neffect drag\n", method);
+             "flow rest\nintegrator overdamped\n  method %s\n  contact_implicit on\n  implicit_theta %g\n  tolerance 1e-13\n"
+             "effect contact\n  stiffness 1e4\neffect drag\n", method, theta);
     const double k = 1e4, d0 = 0.1, c1 = 6 * M_PI * 1.0, c2 = 6 * M_PI * 1.2;
     double r[2] = {1, 1.2}, x[6] = {8, 10, 10, 8 + 2.2 - d0, 10, 10};
     const double limit = 0.5 * c1 / k; /* the explicit bound (drag only) */
-    const double dt = 10 * limit, z = dt * k * (1 / c1 + 1 / c2);
-    const double g = !strcmp(method, "euler") ? 1 / (1 + z) : 1 - 0.5 * z * (1 / (1 + z) + 1 / ((1 + z) * (1 + z)));
+    /* 10x the limit; 2x for theta 1/2, whose g < 0 beyond z = 2 would part the pair */
+    const double dt = (theta < 1 ? 2 : 10) * limit, z = dt * k * (1 / c1 + 1 / c2);
+    const double tz = 1 + theta * z; /* U = -lambda x / (1 + theta z) */
+    const double g = !strcmp(method, "euler") ? 1 - z / tz : 1 - z / tz + 0.5 * z * z / (tz * tz);
     threads(1);
     struct sys s;
     CHECK(sys_open(&s, scene, 2, BOX, r, x, NULL, 0, dt) == 0);
@@ -601,14 +603,14 @@ static void test_implicit_pair(const char *method)
         CHECK(sf_engine_step(s.e) == SF_OK);
         expect *= g;
         const double delta = 2.2 - (s.e->x[3] - s.e->x[0]);
-        CHECK_CLOSE(delta, expect, 1e-9, 1e-15);
+        CHECK_CLOSE(delta, expect, 1e-9, 1e-12); /* positions ~10: rounding 1e-15 x 10 */
         CHECK_CLOSE(s.e->x[1], 10, 0, 1e-12);
         if (q == 3) { /* the explicit solve of the frame */
             CHECK_CLOSE(s.e->v[0], -k * delta / c1, 1e-9, 1e-15);
             CHECK_CLOSE(s.e->v[3], k * delta / c2, 1e-9, 1e-15);
         }
     }
-    CHECK(expect < 0.5 * d0);
+    CHECK(fabs(expect) < 0.5 * d0);
     sys_close(&s);
     /* explicit, the same dt is refused (above the stability limit) */
     char ex[512];
@@ -729,8 +731,10 @@ int main(int argc, char **argv)
     RUN("restart euler linear", test_restart("euler", "linear"));
     RUN("slabs", test_slabs(1));
     RUN("slabs squeeze", test_slabs(0));
-    RUN("implicit pair euler", test_implicit_pair("euler"));
-    RUN("implicit pair heun", test_implicit_pair("heun"));
+    RUN("implicit pair euler", test_implicit_pair("euler", 1));
+    RUN("implicit pair heun", test_implicit_pair("heun", 1));
+    RUN("implicit pair euler trapezoidal", test_implicit_pair("euler", 0.5));
+    RUN("implicit pair heun trapezoidal", test_implicit_pair("heun", 0.5));
     RUN("implicit restart", test_implicit_restart());
     RUN("errors", test_errors());
     CHECK_DONE();
