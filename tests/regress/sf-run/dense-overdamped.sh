@@ -1,7 +1,7 @@
 # Near jamming (phi = 0.64, full model, k = 1e4) the overdamped default step
 # (heun, dt_max = 0.85 of the stability limit) stays stable: from one
 # pre-sheared state it and a run with a 4x shorter step (dt_max_over_limit 0.2,
-# disp_max 0.02) both finish 0.5 strain with bounded overlap and no solver
+# disp_max 0.02) both finish 0.5 strain with bounded overlap (in every frame) and no solver
 # failure, and their mean mu and P/(eta gdot) agree to the statistical spread
 # of this short window (measured: 7% and 13%; an unstable step gives overlaps
 # near overlap_abort and P off by orders of magnitude).
@@ -21,8 +21,11 @@ sed 's/^integrator overdamped$/integrator overdamped\n  dt_max_over_limit 0.2\n 
 sf-run -q --strain 0.5 d.scene < init.sf > pre.sf
 for sc in d s; do
     sf-run -q --strain 0.5 --every-strain 0.01 "$sc.scene" < pre.sf > "$sc.sf"
-    ov=$(grep -a '^sf.run.max_overlap ' "$sc.sf" | tail -1 | cut -d' ' -f2)
-    awk -v o="$ov" 'BEGIN { exit !(o < 0.06) }' || { echo "$sc: max overlap $ov"; exit 1; }
+    # the largest overlap over every frame of the window (a stable step: 0.061-0.063
+    # here, in a6871f2 too; an unstable one: near overlap_abort 0.2). The last
+    # frame's alone is one random draw of that distribution (0.046-0.060).
+    ov=$(grep -a '^sf.run.max_overlap ' "$sc.sf" | cut -d' ' -f2 | sort -g | tail -1)
+    awk -v o="$ov" 'BEGIN { exit !(o < 0.08) }' || { echo "$sc: max overlap $ov"; exit 1; }
 done
 grep -aq '^sf.run.dt_by dt_max' d.sf || { echo "the default step is not dt_max-bound"; grep -a '^sf.run.dt_by' d.sf | tail -1; exit 1; }
 python3=$SF_PYTHON
