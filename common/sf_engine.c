@@ -295,6 +295,7 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
 }
 
 void sf_engine_want_stress(struct sf_engine *e, int on) { e->want_stress = on; }
+void sf_engine_set_threads(struct sf_engine *e, int threads) { e->threads = threads; }
 
 void sf_engine_info(const struct sf_engine *e, struct sf_engine_info *info)
 {

@@ -66,6 +66,9 @@ enum sf_err sf_engine_create(struct sf_engine **e, const struct sf_scene *scene,
 enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame);
 /* Compute the per-particle stress in the following steps (a frame is due). */
 void sf_engine_want_stress(struct sf_engine *e, int on);
+/* The OpenMP thread count now in use (omp_set_num_threads done by the caller),
+ * for the frames' metadata; results do not depend on it. */
+void sf_engine_set_threads(struct sf_engine *e, int threads);
 /* One step of the integrator, then the overlap check. */
 enum sf_err sf_engine_step(struct sf_engine *e);
 /* Check x, v, omega, force for NaN/Inf; message names step, particle, quantity. */

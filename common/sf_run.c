@@ -156,9 +156,10 @@ enum sf_err sf_run(const struct sf_run_options *o, struct sf_run_result *r)
     sf_engine_info(eng, &I);
     drop_stale(eng, &frame);
     if ((err = sf_frame_history_command(&frame, o->argc, o->argv))) goto fail_early;
-    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s), rotation %s",
+    sf_log_verbose("N = %zu, dt = %g (dt/tau_lub = %.3g, limit %g by %s), threads %d (wait policy %s%s%s), rotation %s",
                    I.n_particles, I.dt, I.dt / I.tau_lub, I.dt_limit, I.dt_limit_by, I.threads,
                    getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "libgomp's default",
+                   getenv("GOMP_SPINCOUNT") ? ", GOMP_SPINCOUNT " : "", getenv("GOMP_SPINCOUNT") ? getenv("GOMP_SPINCOUNT") : "",
                    I.rotation ? "on" : "off");
 
     long long total = o->steps;
@@ -231,6 +232,8 @@ enum sf_err sf_run(const struct sf_run_options *o, struct sf_run_result *r)
         if (err) break;
         if ((err = sf_engine_check_finite(eng))) { nonfinite = 1; break; }
         done = s;
+        /* follow the load when the thread count was chosen from it (results do not depend on it) */
+        sf_engine_set_threads(eng, sf_tool_threads_recheck(I.threads));
         if (every_t > 0 && floor(I.time / every_t) > floor(tb / every_t)) out = 1;
         if (!warned && I.max_overlap > I.overlap_warn * I.a_small) {
             sf_log_warn("step %lld: largest overlap %.4g a exceeds overlap_warn %g a", (long long)I.step,

@@ -18,9 +18,14 @@
  * max_iterations is an error naming the step and the residual.
  * The preconditioner is the diagonal (jacobi), the 3x3/6x6 per-particle
  * blocks of R (block, Cholesky-factored), or the block incomplete Cholesky
- * IC(0) of the assembled R on its own pattern (ic; sequential, so thread
- * independent; on breakdown retried with the diagonal scaled by 1 + shift,
- * then block). The warm start is the previous step's U', i.e. the frame's
+ * IC(0) of the assembled R on its own pattern (ic; on breakdown retried with
+ * the diagonal scaled by 1 + shift, then block). The assembled matrix is
+ * stored in the solver's own particle order (ordering cells: cell order in
+ * ic_domains slabs along the longest axis, the particles that couple two
+ * slabs last), so that IC(0) factors and applies the slabs' rows in parallel
+ * and the separator's after them, every row with the same operations in the
+ * same order whatever the thread count (ordering index: the particles' own
+ * order, one slab). The warm start is the previous step's U', i.e. the frame's
  * velocities minus U_inf at the new positions (previous), or that plus the
  * linear extrapolation dt_n/dt_{n-1} (U'_n - U'_{n-1}) (linear, whose
  * history is carried in checkpoint fields); the Heun corrector starts from
@@ -58,10 +63,15 @@
 enum { METHOD_EULER = 0, METHOD_HEUN = 1 };
 enum { PRECOND_JACOBI = 0, PRECOND_BLOCK = 1, PRECOND_IC = 2 };
 enum { WARM_PREVIOUS = 0, WARM_LINEAR = 1 };
+enum { ORDER_INDEX = 0, ORDER_CELLS = 1 };
 enum { GUESS_PREVIOUS = 0, GUESS_EXTRAPOLATE = 1, GUESS_STAR = 2 };
 /* checkpoint fields of the linear warm start: U' of the step before the last */
 #define FIELD_PREV_V "overdamped_previous_velocity"
 #define FIELD_PREV_W "overdamped_previous_angular_velocity"
+/* checkpoint fields of the implicit contact: the velocities the next step moves
+ * with (the frame's own velocities are the instantaneous, explicit solve) */
+#define FIELD_IMP_V "overdamped_implicit_velocity"
+#define FIELD_IMP_W "overdamped_implicit_angular_velocity"
 #define CHUNK 2048
 #define DT_FLOOR 1e-12 /* the adaptive dt's floor, in units of dt_max */
 
@@ -95,7 +105,27 @@ struct overdamped {
     double *fdinv;          /* m, particle-major: 1 / the diagonal of each factored diagonal block (w = 6) */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
     size_t cap_blocks, cap_pairs;
-    double *xa, *ya;        /* m, particle-major work vectors */
+    double *xa, *ya;        /* m, particle-major work vectors (solver order) */
+    /* the solver's order of the particles (the assembled matrix, its factor
+     * and the work vectors xa, ya use it): ordering index = the particles'
+     * own order in one domain; cells = cell order in n_domains slabs of equal
+     * particle count along the longest box axis, the particles of each slab
+     * that interact with no other slab first (slab after slab), then those
+     * that do (the separator). IC(0) on that order factors and applies the
+     * slabs' rows independently (in parallel) and the separator's after them;
+     * each row is computed with the same operations in the same order
+     * whatever the threads. */
+    int ordering;
+    long domains_param;     /* ic_domains: 0 = automatic (a function of n and the box only) */
+    int n_domains;
+    int32_t *perm, *iperm;  /* n: solver position -> particle, particle -> position */
+    size_t *dom_start;      /* n_domains + 2: rows of slab d are dom_start[d] ..< dom_start[d+1]; separator from dom_start[n_domains] */
+    int32_t *okey, *odom, *osorted; /* n: cell key, slab, particles sorted by key */
+    size_t *ocount;         /* cells + 1 */
+    size_t ocells;          /* cells allocated in ocount */
+    size_t *mpos;           /* per block: for an entry (k, i < k), the position of (i, k) in row i */
+    size_t *src;            /* per block: the first pair entry it sums (SIZE_MAX: the diagonal) */
+    int32_t *srccnt;        /* per block: how many consecutive pair entries it sums */
     int ic_ok;              /* the IC(0) factor of this solve exists */
     double ic_shift;        /* diagonal shift the last IC(0) factor needed */
     long long ic_failures;  /* factorisations that fell back to the block diagonal */
@@ -105,12 +135,25 @@ struct overdamped {
     double *cur, *prev;     /* m: U' = U - U_inf at the last two accepted steps */
     double last_dt;         /* [time] dt of the last step (prev -> cur) */
     double *ustar;          /* m: U' solved at the Heun predictor */
+    /* implicit contact (contact_implicit on): the solve of a step of length
+     * kdt is (R + kdt K) U' = b' - kdt K U_inf, K the linearised normal contact
+     * stiffness k n n^T of every pair in contact, so that the overlaps relax
+     * implicitly and no contact-stability bound limits dt */
+    int implicit;
+    double k_contact;       /* [eta*a/time] Hookean stiffness of the contact effects (their timescale hooks) */
+    double theta;           /* implicit_theta: K enters with theta dt (1: backward Euler in the overlaps, 1/2: trapezoidal) */
+    double kdt;             /* [time] theta times the dt of the solve in progress (0: explicit) */
+    double next_dt;         /* [time] the dt the stored U was solved for: the next step's */
+    double *uimp;           /* m: the implicit U while e->v holds the explicit one (frames) */
+    int uimp_saved;
     /* statistics */
     long last_iterations, step_iterations, max_seen;
     double last_residual;
     long long solves, total_iterations;
     const char *dt_by;
 };
+
+static void contact_offdiagonal(const struct sf_engine *e, const struct overdamped *s, double *pblk);
 
 /* ---- deterministic vector operations (chunked, fixed summation order) ---- */
 
@@ -152,6 +195,38 @@ static double update(struct overdamped *s, double alpha)
         s->partial[c] = t;
     }
     return sum_chunks(s, nc);
+}
+
+/* r = b - q; returns |r|^2 */
+static double residual(struct overdamped *s)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+#pragma omp parallel for schedule(static) if (nc > 1)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) {
+            s->r[k] = s->b[k] - s->q[k];
+            t += s->r[k] * s->r[k];
+        }
+        s->partial[c] = t;
+    }
+    return sum_chunks(s, nc);
+}
+
+/* p = z + beta p (beta = 0: p = z) */
+static void direction(struct overdamped *s, double beta)
+{
+    const size_t m = s->m;
+    double *p = s->p;
+    const double *z = s->z;
+    if (beta == 0) {
+#pragma omp parallel for schedule(static) if (m > CHUNK)
+        for (size_t k = 0; k < m; k++) p[k] = z[k];
+        return;
+    }
+#pragma omp parallel for schedule(static) if (m > CHUNK)
+    for (size_t k = 0; k < m; k++) p[k] = z[k] + beta * p[k];
 }
 
 /* index of unknown d (0..w-1) of particle i in the solver layout [u (3n) | omega (3n)] */
@@ -211,23 +286,31 @@ static inline void row6_axpy(struct sf_row6 *r, double c, const double *p)
 }
 
 /* out = R in with the assembled matrix (same layout as matvec_free), w = 3:
- * the unknowns are already particle-major */
+ * in gathered into the solver order, each row's product scattered back */
 static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n = e->n;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        double acc[3] = {0, 0, 0};
-        for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
-            const double *B = s->val + 9 * q;
-            const double *xj = in + 3 * (size_t)s->col[q];
-            for (int a = 0; a < 3; a++) {
-                double t = 0;
-                for (int b = 0; b < 3; b++) t += B[3 * a + b] * xj[b];
-                acc[a] += t;
+    double *xa = s->ya;
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < 3; d++) xa[3 * k + (size_t)d] = in[3 * (size_t)s->perm[k] + (size_t)d];
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++) {
+            double acc[3] = {0, 0, 0};
+            for (size_t q = s->row[k]; q < s->row[k + 1]; q++) {
+                const double *B = s->val + 9 * q;
+                const double *xj = xa + 3 * (size_t)s->col[q];
+                for (int a = 0; a < 3; a++) {
+                    double t = 0;
+                    for (int b = 0; b < 3; b++) t += B[3 * a + b] * xj[b];
+                    acc[a] += t;
+                }
             }
+            const size_t i = (size_t)s->perm[k];
+            for (int d = 0; d < 3; d++) out[3 * i + (size_t)d] = acc[d];
         }
-        for (int d = 0; d < 3; d++) out[3 * i + (size_t)d] = acc[d];
     }
 }
 
@@ -237,26 +320,31 @@ static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, c
 static void matvec_bsr6(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n = e->n, n3 = 3 * n;
-    double *xa = s->ya; /* in, particle-major */
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 6; d++) xa[6 * i + (size_t)d] = in[uidx(n3, i, d)];
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        sf_v2 a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0};
-        for (size_t q = s->row[i]; q < s->row[i + 1]; q++) {
-            const double *Bt = s->tval + 36 * q;
-            const double *xj = xa + 6 * (size_t)s->col[q];
-            for (int b = 0; b < 6; b++) {
-                const sf_v2 xb = {xj[b], xj[b]};
-                a0 += load2(Bt + 6 * b) * xb;
-                a1 += load2(Bt + 6 * b + 2) * xb;
-                a2 += load2(Bt + 6 * b + 4) * xb;
+    double *xa = s->ya; /* in, particle-major in the solver order */
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < 6; d++) xa[6 * k + (size_t)d] = in[uidx(n3, (size_t)s->perm[k], d)];
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++) {
+            sf_v2 a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0};
+            for (size_t q = s->row[k]; q < s->row[k + 1]; q++) {
+                const double *Bt = s->tval + 36 * q;
+                const double *xj = xa + 6 * (size_t)s->col[q];
+                for (int b = 0; b < 6; b++) {
+                    const sf_v2 xb = {xj[b], xj[b]};
+                    a0 += load2(Bt + 6 * b) * xb;
+                    a1 += load2(Bt + 6 * b + 2) * xb;
+                    a2 += load2(Bt + 6 * b + 4) * xb;
+                }
             }
+            const size_t i = (size_t)s->perm[k];
+            store2(out + 3 * i, a0);
+            out[3 * i + 2] = a1[0];
+            out[n3 + 3 * i] = a1[1];
+            store2(out + n3 + 3 * i + 1, a2);
         }
-        store2(out + 3 * i, a0);
-        out[3 * i + 2] = a1[0];
-        out[n3 + 3 * i] = a1[1];
-        store2(out + n3 + 3 * i + 1, a2);
     }
 }
 
@@ -307,9 +395,109 @@ static void assemble_blocks(const struct sf_engine *e, int w, double *blocks)
     }
 }
 
-/* R in block sparse rows: the diagonal blocks (in s->blocks, unfactored)
- * and the effects' pair blocks, the entries of a particle seen through two
- * images merged; columns ascending. */
+/* The solver order (see struct overdamped): perm, iperm, n_domains, dom_start,
+ * from the current positions and pairs only (so a restart recomputes it). */
+static enum sf_err order_particles(const struct sf_engine *e, struct overdamped *s)
+{
+    const size_t n = e->n;
+    if (s->ordering == ORDER_INDEX || n == 0) {
+        for (size_t i = 0; i < n; i++) s->perm[i] = s->iperm[i] = (int32_t)i;
+        s->n_domains = 1;
+        s->dom_start[0] = 0;
+        s->dom_start[1] = s->dom_start[2] = n;
+        return SF_OK;
+    }
+    /* the axis of the slabs: the longest (ties: y, x, z) */
+    static const int pref[3] = {1, 0, 2};
+    int ax = pref[0];
+    for (int k = 1; k < 3; k++)
+        if (e->box[pref[k]] > e->box[ax]) ax = pref[k];
+    const int o1 = ax == 0 ? 1 : 0, o2 = ax == 2 ? 1 : 2;
+    const double side = 3 * e->a_small; /* [a] cell side, about one interaction range */
+    size_t nc[3];
+    for (int a = 0; a < 3; a++) {
+        double c = floor(e->box[a] / side);
+        nc[a] = c < 1 ? 1 : c > 1024 ? 1024 : (size_t)c;
+    }
+    const size_t cells = nc[0] * nc[1] * nc[2], layers = nc[ax];
+    if (cells + 1 > s->ocells) {
+        size_t *t = realloc(s->ocount, (cells + 1) * sizeof *t);
+        if (!t) return sf_err_set(SF_ERR_NOMEM, "out of memory for the solver order");
+        s->ocount = t;
+        s->ocells = cells + 1;
+    }
+    /* slabs: a function of n and the box, never of the threads */
+    long K = s->domains_param;
+    if (K <= 0) {
+        double lim = fmin((double)n / 1000.0, e->box[ax] / (10 * e->a_small));
+        K = 1;
+        while (2 * K <= lim && 2 * K <= 16) K *= 2;
+    }
+    if ((size_t)K > layers) K = (long)layers;
+    if (K < 1) K = 1;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        size_t c[3];
+        for (int a = 0; a < 3; a++) {
+            double u = e->x[3 * i + (size_t)a] / e->box[a];
+            u -= floor(u);
+            double f = floor(u * (double)nc[a]);
+            c[a] = f < 0 ? 0 : f >= (double)nc[a] ? nc[a] - 1 : (size_t)f;
+        }
+        s->okey[i] = (int32_t)((c[ax] * nc[o1] + c[o1]) * nc[o2] + c[o2]);
+    }
+    /* counting sort by key, stable (particle index ascending within a cell) */
+    memset(s->ocount, 0, (cells + 1) * sizeof *s->ocount);
+    for (size_t i = 0; i < n; i++) s->ocount[(size_t)s->okey[i] + 1]++;
+    for (size_t c = 0; c < cells; c++) s->ocount[c + 1] += s->ocount[c];
+    /* slab of each layer: by the particle count before its middle */
+    const size_t per_layer = cells / layers;
+    for (size_t i = 0; i < n; i++) s->osorted[s->ocount[s->okey[i]]++] = (int32_t)i;
+    /* ocount[c] is now the end of cell c */
+    for (size_t i = 0; i < n; i++) {
+        const size_t layer = (size_t)s->okey[i] / per_layer;
+        const size_t before = layer ? s->ocount[layer * per_layer - 1] : 0, end = s->ocount[(layer + 1) * per_layer - 1];
+        long d = (long)floor((double)K * 0.5 * (double)(before + end) / (double)n);
+        s->odom[i] = (int32_t)(d < 0 ? 0 : d >= K ? K - 1 : d);
+    }
+    /* the separator: particles with a pair in another slab (marked by odom + K) */
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const int32_t di = s->odom[i];
+        int sep = 0;
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        for (int32_t q = 0; q < e->pair_count[i] && !sep; q++) {
+            int32_t dj = s->odom[p[q].j];
+            if (dj >= K) dj -= (int32_t)K;
+            sep = dj != di;
+        }
+        s->iperm[i] = sep; /* scratch */
+    }
+    size_t pos = 0;
+    for (long d = 0; d < K; d++) s->dom_start[d] = 0;
+    /* slabs are contiguous in key order (the slab grows with the layer) */
+    long cur = -1;
+    for (size_t k = 0; k < n; k++) {
+        const int32_t i = s->osorted[k];
+        if (s->iperm[i]) continue;
+        while (cur < s->odom[i]) s->dom_start[++cur] = pos;
+        s->perm[pos++] = i;
+    }
+    while (cur < K) s->dom_start[++cur] = pos;
+    for (size_t k = 0; k < n; k++) {
+        const int32_t i = s->osorted[k];
+        if (s->iperm[i]) s->perm[pos++] = i;
+    }
+    s->dom_start[K + 1] = n;
+    for (size_t k = 0; k < n; k++) s->iperm[s->perm[k]] = (int32_t)k;
+    s->n_domains = (int)K;
+    return SF_OK;
+}
+
+/* R in block sparse rows in the solver order: the diagonal blocks (in
+ * s->blocks, unfactored) and the effects' pair blocks, the entries of a
+ * particle seen through two images merged (summed in pair-list order);
+ * columns ascending. With ordering index this is the particles' order. */
 static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped *s)
 {
     const int w = s->w;
@@ -332,48 +520,108 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         if (tv) s->tval = tv;
         double *tf = realloc(s->tfac, ww * cap * sizeof *tf);
         if (tf) s->tfac = tf;
-        if (!c || !v || !f || !tv || !tf) return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
+        size_t *mp = realloc(s->mpos, cap * sizeof *mp);
+        if (mp) s->mpos = mp;
+        size_t *sr = realloc(s->src, cap * sizeof *sr);
+        if (sr) s->src = sr;
+        int32_t *sc = realloc(s->srccnt, cap * sizeof *sc);
+        if (sc) s->srccnt = sc;
+        if (!c || !v || !f || !tv || !tf || !mp || !sr || !sc)
+            return sf_err_set(SF_ERR_NOMEM, "out of memory for the assembled resistance matrix");
         s->cap_blocks = cap;
     }
-    if (np) memset(s->pblk, 0, ww * np * sizeof *s->pblk);
+    if (np) {
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+        for (size_t i = 0; i < n; i++)
+            memset(s->pblk + ww * e->pair_start[i], 0, ww * (size_t)e->pair_count[i] * sizeof *s->pblk);
+    }
     for (size_t k = 0; k < e->n_effects; k++) {
         const struct sf_effect_desc *d = e->effects[k].desc;
         if ((d->classes & SF_EFFECT_RESISTIVE) && d->offdiagonal) d->offdiagonal(e->effects[k].state, e, s->pblk);
     }
-    size_t pos = 0;
-    for (size_t i = 0; i < n; i++) {
-        s->row[i] = pos;
+    if (s->kdt > 0) contact_offdiagonal(e, s, s->pblk);
+    enum sf_err err = order_particles(e, s);
+    if (err) return err;
+    /* row sizes: the diagonal and one block per distinct j */
+    s->row[0] = 0;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t k = 0; k < n; k++) {
+        const size_t i = (size_t)s->perm[k];
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        size_t c = 1;
+        for (int32_t q = 0; q < e->pair_count[i]; q++) c += q == 0 || p[q].j != p[q - 1].j;
+        s->row[k + 1] = c;
+    }
+    for (size_t k = 0; k < n; k++) s->row[k + 1] += s->row[k];
+    int bad = 0;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN) reduction(| : bad)
+    for (size_t k = 0; k < n; k++) {
+        const size_t i = (size_t)s->perm[k], base = s->row[k];
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t cnt = e->pair_count[i];
-        int diag = 0;
-        for (int32_t q = 0; q <= cnt; q++) {
-            const int32_t j = q < cnt ? p[q].j : INT32_MAX;
-            if (!diag && (size_t)j >= i) { /* the diagonal block in its place */
-                s->dpos[i] = pos;
-                s->col[pos] = (int32_t)i;
-                memcpy(s->val + ww * pos, s->blocks + ww * i, ww * sizeof *s->val);
-                pos++;
-                diag = 1;
-            }
-            if (q == cnt) break;
-            const double *B = s->pblk + ww * (e->pair_start[i] + (size_t)q);
-            if (pos > s->row[i] && s->col[pos - 1] == j) { /* same particle through another image */
-                for (size_t a = 0; a < ww; a++) s->val[ww * (pos - 1) + a] += B[a];
-            } else if (pos > s->row[i] && s->col[pos - 1] > j) {
-                return sf_err_set(SF_ERR_NUMERIC, "pair list of particle %zu is not in increasing j", i);
+        /* (column, source) per block, inserted in column order */
+        size_t len = 0;
+        for (int32_t q = -1; q < cnt; q++) {
+            int32_t c;
+            size_t from;
+            if (q < 0) {
+                c = (int32_t)k;
+                from = SIZE_MAX;
+            } else if (q > 0 && p[q].j == p[q - 1].j) {
+                continue;
             } else {
-                s->col[pos] = j;
-                memcpy(s->val + ww * pos, B, ww * sizeof *s->val);
-                pos++;
+                if (q > 0 && p[q].j < p[q - 1].j) bad = 1;
+                c = s->iperm[p[q].j];
+                from = e->pair_start[i] + (size_t)q;
             }
+            int32_t run = 1;
+            if (q >= 0)
+                while (q + run < cnt && p[q + run].j == p[q].j) run++;
+            size_t at = len;
+            while (at > 0 && s->col[base + at - 1] > c) {
+                s->col[base + at] = s->col[base + at - 1];
+                s->src[base + at] = s->src[base + at - 1];
+                s->srccnt[base + at] = s->srccnt[base + at - 1];
+                at--;
+            }
+            s->col[base + at] = c;
+            s->src[base + at] = from;
+            s->srccnt[base + at] = run;
+            len++;
+        }
+        for (size_t q = base; q < base + len; q++) {
+            double *V = s->val + ww * q;
+            if (s->src[q] == SIZE_MAX) {
+                s->dpos[k] = q;
+                memcpy(V, s->blocks + ww * i, ww * sizeof *V);
+                continue;
+            }
+            const double *B = s->pblk + ww * s->src[q];
+            memcpy(V, B, ww * sizeof *V);
+            for (int32_t r = 1; r < s->srccnt[q]; r++)
+                for (size_t a = 0; a < ww; a++) V[a] += B[ww * (size_t)r + a];
         }
     }
-    s->row[n] = pos;
+    if (bad) return sf_err_set(SF_ERR_NUMERIC, "a pair list is not in increasing j");
+    const size_t pos = s->row[n];
     if (w == 6)
 #pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
         for (size_t q = 0; q < pos; q++)
             for (int a = 0; a < 6; a++)
                 for (int b = 0; b < 6; b++) s->tval[36 * q + (size_t)(6 * b + a)] = s->val[36 * q + (size_t)(6 * a + b)];
+    if (s->precond == PRECOND_IC)
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+        for (size_t k = 0; k < n; k++)
+            for (size_t q = s->row[k]; q < s->dpos[k]; q++) { /* (k, i < k): find (i, k) in row i */
+                const size_t i = (size_t)s->col[q];
+                size_t lo = s->dpos[i] + 1, hi = s->row[i + 1];
+                while (lo < hi) {
+                    size_t mid = lo + (hi - lo) / 2;
+                    if ((size_t)s->col[mid] < k) lo = mid + 1;
+                    else hi = mid;
+                }
+                s->mpos[q] = lo; /* the pattern is symmetric: col[lo] == k */
+            }
     return SF_OK;
 }
 
@@ -398,52 +646,69 @@ SF_INLINE void lower_solve_block(const double *L, double *B, const int w)
         }
 }
 
-/* Block incomplete Cholesky IC(0) on the pattern of R: R ~ U^T U with
- * U_ii = L_i^T (L_i lower, in the diagonal block) and U_ij (j > i) in the
- * upper blocks. shift scales the diagonal (1 + shift). 0 on success. */
-SF_INLINE int ic_factor_w(const struct sf_engine *e, struct overdamped *s, double shift, const int w)
+/* Block incomplete Cholesky IC(0) on the pattern of R (solver order):
+ * R ~ U^T U with U_kk = L_k^T (L_k lower, in the diagonal block) and U_kj
+ * (j > k) in the upper blocks. shift scales the diagonal (1 + shift).
+ * Row k is computed from the finished rows i < k it couples to ("up-looking"):
+ * T_kj = R_kj - sum_i U_ik^T U_ij, i ascending, then factored. These are the
+ * operations, in the order, of the right-looking sweep (each T_kj receives its
+ * updates in ascending i either way), so the factor is bitwise the same; rows
+ * of different slabs never couple, so the slabs run in parallel. 0 on success. */
+SF_INLINE int ic_row_w(struct overdamped *s, size_t k, double shift, const int w)
 {
-    const size_t ww = (size_t)w * w, n = e->n;
-    for (size_t i = 0; i < n; i++) {
-        memcpy(s->fac + ww * s->dpos[i], s->val + ww * s->dpos[i], ww * (s->row[i + 1] - s->dpos[i]) * sizeof *s->fac);
-        if (shift > 0)
-            for (int d = 0; d < w; d++) s->fac[ww * s->dpos[i] + (size_t)(w + 1) * d] *= 1 + shift;
-    }
-    for (size_t i = 0; i < n; i++) {
-        double *D = s->fac + ww * s->dpos[i];
-        if (cholesky_w(D, w)) return 1;
-        const size_t end = s->row[i + 1];
-        for (size_t q = s->dpos[i] + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
-        for (size_t q1 = s->dpos[i] + 1; q1 < end; q1++) {
-            const size_t j = (size_t)s->col[q1];
-            const double *Ua = s->fac + ww * q1;
-            size_t p = s->dpos[j];
-            for (size_t q2 = q1; q2 < end; q2++) {
-                const int32_t k = s->col[q2];
-                while (p < s->row[j + 1] && s->col[p] < k) p++;
-                if (p == s->row[j + 1]) break;
-                if (s->col[p] != k) continue;
-                const double *Ub = s->fac + ww * q2;
-                double *T = s->fac + ww * p;
-                if (w == 6) {
-                    for (int a = 0; a < 6; a++) {
-                        struct sf_row6 t = {{{0, 0}, {0, 0}, {0, 0}}};
-                        for (int c = 0; c < 6; c++) row6_axpy(&t, Ua[6 * c + a], Ub + 6 * c);
-                        struct sf_row6 r = row6_load(T + 6 * a);
-                        for (int h = 0; h < 3; h++) r.v[h] -= t.v[h];
-                        row6_store(T + 6 * a, r);
-                    }
-                    continue;
+    const size_t ww = (size_t)w * w, dk = s->dpos[k], end = s->row[k + 1];
+    memcpy(s->fac + ww * dk, s->val + ww * dk, ww * (end - dk) * sizeof *s->fac);
+    if (shift > 0)
+        for (int d = 0; d < w; d++) s->fac[ww * dk + (size_t)(w + 1) * d] *= 1 + shift;
+    for (size_t q = s->row[k]; q < dk; q++) {
+        const size_t i = (size_t)s->col[q], qa = s->mpos[q], iend = s->row[i + 1];
+        const double *Ua = s->fac + ww * qa;
+        size_t p = dk;
+        for (size_t q2 = qa; q2 < iend; q2++) {
+            const int32_t c = s->col[q2];
+            while (p < end && s->col[p] < c) p++;
+            if (p == end) break;
+            if (s->col[p] != c) continue;
+            const double *Ub = s->fac + ww * q2;
+            double *T = s->fac + ww * p;
+            if (w == 6) {
+                for (int a = 0; a < 6; a++) {
+                    struct sf_row6 t = {{{0, 0}, {0, 0}, {0, 0}}};
+                    for (int cc = 0; cc < 6; cc++) row6_axpy(&t, Ua[6 * cc + a], Ub + 6 * cc);
+                    struct sf_row6 r = row6_load(T + 6 * a);
+                    for (int h = 0; h < 3; h++) r.v[h] -= t.v[h];
+                    row6_store(T + 6 * a, r);
                 }
-                for (int a = 0; a < w; a++)
-                    for (int b = 0; b < w; b++) {
-                        double t = 0;
-                        for (int c = 0; c < w; c++) t += Ua[w * c + a] * Ub[w * c + b];
-                        T[w * a + b] -= t;
-                    }
+                continue;
             }
+            for (int a = 0; a < w; a++)
+                for (int b = 0; b < w; b++) {
+                    double t = 0;
+                    for (int cc = 0; cc < w; cc++) t += Ua[w * cc + a] * Ub[w * cc + b];
+                    T[w * a + b] -= t;
+                }
         }
     }
+    double *D = s->fac + ww * dk;
+    if (cholesky_w(D, w)) return 1;
+    for (size_t q = dk + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
+    return 0;
+}
+
+SF_INLINE int ic_factor_w(const struct sf_engine *e, struct overdamped *s, double shift, const int w)
+{
+    const size_t K = (size_t)s->n_domains, n = e->n;
+    int fail = 0;
+#pragma omp parallel for schedule(dynamic, 1) if (K > 1 && n >= SF_OMP_MIN) reduction(| : fail)
+    for (size_t d = 0; d < K; d++)
+        for (size_t k = s->dom_start[d]; k < s->dom_start[d + 1]; k++)
+            if (ic_row_w(s, k, shift, w)) {
+                fail = 1;
+                break;
+            }
+    if (fail) return 1;
+    for (size_t k = s->dom_start[K]; k < n; k++)
+        if (ic_row_w(s, k, shift, w)) return 1;
     return 0;
 }
 
@@ -452,86 +717,54 @@ static int ic_factor(const struct sf_engine *e, struct overdamped *s, double shi
     return s->w == 6 ? ic_factor_w(e, s, shift, 6) : ic_factor_w(e, s, shift, 3);
 }
 
-/* z = (U^T U)^-1 r through the particle-major work vectors; returns r . z */
-SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, const int w)
+/* U^T y = r, row k: y_k = L_k^-1 (t_k - sum_{i < k} U_ik^T y_i), i ascending
+ * (the order in which the column sweep subtracted them) */
+SF_INLINE void ic_forward_row(const struct overdamped *s, double *t, size_t k, const int w)
 {
-    const size_t ww = (size_t)w * w, n = e->n, n3 = 3 * n;
-    double *t = s->xa;
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < w; d++) t[(size_t)w * i + (size_t)d] = s->r[uidx(n3, i, d)];
-    /* U^T y = r: y_i = L_i^-1 t_i, then t_j -= U_ij^T y_i */
-    for (size_t i = 0; i < n; i++) {
-        const double *L = s->fac + ww * s->dpos[i];
-        double *y = t + (size_t)w * i;
-        for (int a = 0; a < w; a++) {
-            double v = y[a];
-            for (int k = 0; k < a; k++) v -= L[w * a + k] * y[k];
-            y[a] = v / L[w * a + a];
+    const size_t ww = (size_t)w * w, dk = s->dpos[k];
+    double *y = t + (size_t)w * k;
+    if (w == 6) {
+        struct sf_row6 acc = row6_load(y);
+        for (size_t q = s->row[k]; q < dk; q++) {
+            const double *U = s->fac + 36 * s->mpos[q];
+            const double *yi = t + 6 * (size_t)s->col[q];
+            struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
+            for (int a = 0; a < 6; a++) row6_axpy(&v, yi[a], U + 6 * a);
+            for (int h = 0; h < 3; h++) acc.v[h] -= v.v[h];
         }
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
-            const double *U = s->fac + ww * q;
-            double *tj = t + (size_t)w * (size_t)s->col[q];
-            for (int b = 0; b < w; b++) {
-                double v = 0;
-                for (int a = 0; a < w; a++) v += U[w * a + b] * y[a];
-                tj[b] -= v;
-            }
-        }
-    }
-    /* U z = y: z_i = L_i^-T (y_i - sum_j U_ij z_j), i descending */
-    for (size_t i = n; i-- > 0;) {
-        const double *L = s->fac + ww * s->dpos[i];
-        double *z = t + (size_t)w * i;
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
-            const double *U = s->fac + ww * q;
-            const double *zj = t + (size_t)w * (size_t)s->col[q];
-            for (int a = 0; a < w; a++) {
-                double v = 0;
-                for (int b = 0; b < w; b++) v += U[w * a + b] * zj[b];
-                z[a] -= v;
-            }
-        }
-        for (int a = w - 1; a >= 0; a--) {
-            double v = z[a];
-            for (int k = a + 1; k < w; k++) v -= L[w * k + a] * z[k];
-            z[a] = v / L[w * a + a];
-        }
-    }
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < w; d++) s->z[uidx(n3, i, d)] = t[(size_t)w * i + (size_t)d];
-    return dot(s, s->r, s->z);
-}
-
-/* ic_apply_w for w = 6, the block products on rows of six (same sums, same order) */
-static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
-{
-    const size_t n = e->n, n3 = 3 * n;
-    double *t = s->xa;
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 6; d++) t[6 * i + (size_t)d] = s->r[uidx(n3, i, d)];
-    for (size_t i = 0; i < n; i++) {
-        const double *L = s->fac + 36 * s->dpos[i];
-        double *y = t + 6 * i;
-        const double *dinv = s->fdinv + 6 * i;
+        row6_store(y, acc);
+        const double *L = s->fac + 36 * dk, *dinv = s->fdinv + 6 * k;
         for (int a = 0; a < 6; a++) {
             double v = y[a];
-            for (int k = 0; k < a; k++) v -= L[6 * a + k] * y[k];
+            for (int c = 0; c < a; c++) v -= L[6 * a + c] * y[c];
             y[a] = v * dinv[a];
         }
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
-            const double *U = s->fac + 36 * q;
-            double *tj = t + 6 * (size_t)s->col[q];
-            struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
-            for (int a = 0; a < 6; a++) row6_axpy(&v, y[a], U + 6 * a);
-            struct sf_row6 r = row6_load(tj);
-            for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
-            row6_store(tj, r);
+        return;
+    }
+    for (size_t q = s->row[k]; q < dk; q++) {
+        const double *U = s->fac + ww * s->mpos[q];
+        const double *yi = t + (size_t)w * (size_t)s->col[q];
+        for (int b = 0; b < w; b++) {
+            double v = 0;
+            for (int a = 0; a < w; a++) v += U[w * a + b] * yi[a];
+            y[b] -= v;
         }
     }
-    for (size_t i = n; i-- > 0;) {
-        const double *L = s->fac + 36 * s->dpos[i];
-        double *z = t + 6 * i;
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++) {
+    const double *L = s->fac + ww * dk;
+    for (int a = 0; a < w; a++) {
+        double v = y[a];
+        for (int c = 0; c < a; c++) v -= L[w * a + c] * y[c];
+        y[a] = v / L[w * a + a];
+    }
+}
+
+/* U z = y, row k: z_k = L_k^-T (y_k - sum_{j > k} U_kj z_j) */
+SF_INLINE void ic_backward_row(const struct overdamped *s, double *t, size_t k, const int w)
+{
+    const size_t ww = (size_t)w * w, dk = s->dpos[k];
+    double *z = t + (size_t)w * k;
+    if (w == 6) {
+        for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
             const double *Ut = s->tfac + 36 * q;
             const double *zj = t + 6 * (size_t)s->col[q];
             struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
@@ -540,21 +773,64 @@ static double ic_apply6(const struct sf_engine *e, struct overdamped *s)
             for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
             row6_store(z, r);
         }
-        const double *dinv = s->fdinv + 6 * i;
+        const double *L = s->fac + 36 * dk, *dinv = s->fdinv + 6 * k;
         for (int a = 5; a >= 0; a--) {
             double v = z[a];
-            for (int k = a + 1; k < 6; k++) v -= L[6 * k + a] * z[k];
+            for (int c = a + 1; c < 6; c++) v -= L[6 * c + a] * z[c];
             z[a] = v * dinv[a];
         }
+        return;
     }
-    for (size_t i = 0; i < n; i++)
-        for (int d = 0; d < 6; d++) s->z[uidx(n3, i, d)] = t[6 * i + (size_t)d];
+    for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
+        const double *U = s->fac + ww * q;
+        const double *zj = t + (size_t)w * (size_t)s->col[q];
+        for (int a = 0; a < w; a++) {
+            double v = 0;
+            for (int b = 0; b < w; b++) v += U[w * a + b] * zj[b];
+            z[a] -= v;
+        }
+    }
+    const double *L = s->fac + ww * dk;
+    for (int a = w - 1; a >= 0; a--) {
+        double v = z[a];
+        for (int c = a + 1; c < w; c++) v -= L[w * c + a] * z[c];
+        z[a] = v / L[w * a + a];
+    }
+}
+
+/* z = (U^T U)^-1 r through the work vector in the solver order; returns r . z.
+ * Forward: the slabs in parallel, then the separator; backward: the
+ * separator, then the slabs in parallel. */
+SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, const int w)
+{
+    const size_t n = e->n, n3 = 3 * n, K = (size_t)s->n_domains, sep = s->dom_start[K];
+    double *t = s->xa;
+#pragma omp parallel if (n >= SF_OMP_MIN)
+    {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < w; d++) t[(size_t)w * k + (size_t)d] = s->r[uidx(n3, (size_t)s->perm[k], d)];
+#pragma omp for schedule(dynamic, 1)
+        for (size_t d = 0; d < K; d++)
+            for (size_t k = s->dom_start[d]; k < s->dom_start[d + 1]; k++) ic_forward_row(s, t, k, w);
+#pragma omp single
+        {
+            for (size_t k = sep; k < n; k++) ic_forward_row(s, t, k, w);
+            for (size_t k = n; k-- > sep;) ic_backward_row(s, t, k, w);
+        }
+#pragma omp for schedule(dynamic, 1)
+        for (size_t d = 0; d < K; d++)
+            for (size_t k = s->dom_start[d + 1]; k-- > s->dom_start[d];) ic_backward_row(s, t, k, w);
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++)
+            for (int d = 0; d < w; d++) s->z[uidx(n3, (size_t)s->perm[k], d)] = t[(size_t)w * k + (size_t)d];
+    }
     return dot(s, s->r, s->z);
 }
 
 static double ic_apply(const struct sf_engine *e, struct overdamped *s)
 {
-    return s->w == 6 ? ic_apply6(e, s) : ic_apply_w(e, s, 3);
+    return s->w == 6 ? ic_apply_w(e, s, 6) : ic_apply_w(e, s, 3);
 }
 
 /* tfac: the upper off-diagonal blocks of the factor transposed, and fdinv
@@ -572,11 +848,67 @@ static void ic_transpose(const struct sf_engine *e, struct overdamped *s)
     }
 }
 
+/* kdt k n n^T of every pair in contact into the translational part of the
+ * diagonal blocks (w x w per particle) */
+static void contact_diagonal(const struct sf_engine *e, const struct overdamped *s, double *blocks)
+{
+    const size_t n = e->n, w = (size_t)s->w;
+    const double kk = s->kdt * s->k_contact;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        double *B = blocks + w * w * i;
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (!(p[q].gap < 0)) continue;
+            for (size_t a = 0; a < 3; a++)
+                for (size_t b = 0; b < 3; b++) B[w * a + b] += kk * p[q].n[a] * p[q].n[b];
+        }
+    }
+}
+
+/* -kdt k n n^T into the pair blocks of the pairs in contact */
+static void contact_offdiagonal(const struct sf_engine *e, const struct overdamped *s, double *pblk)
+{
+    const size_t n = e->n, w = (size_t)s->w;
+    const double kk = s->kdt * s->k_contact;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (!(p[q].gap < 0)) continue;
+            double *B = pblk + w * w * (e->pair_start[i] + (size_t)q);
+            for (size_t a = 0; a < 3; a++)
+                for (size_t b = 0; b < 3; b++) B[w * a + b] -= kk * p[q].n[a] * p[q].n[b];
+        }
+    }
+}
+
+/* b' -= kdt K U_inf: the overlap change of the imposed flow over the step
+ * (relative imposed velocity u_inf(y_i) - u_inf(y_j) - image le_velocity, along x) */
+static void contact_rhs(const struct sf_engine *e, const struct overdamped *s, double *b)
+{
+    const size_t n = e->n;
+    const double kk = s->kdt * s->k_contact;
+#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+    for (size_t i = 0; i < n; i++) {
+        const struct sf_pair *p = e->pairs + e->pair_start[i];
+        double acc[3] = {0, 0, 0};
+        for (int32_t q = 0; q < e->pair_count[i]; q++) {
+            if (!(p[q].gap < 0)) continue;
+            const double rel = s->uinf[3 * i] - s->uinf[3 * (size_t)p[q].j] - (double)p[q].image * e->le_velocity;
+            const double nv = p[q].n[0] * rel;
+            for (int a = 0; a < 3; a++) acc[a] += kk * p[q].n[a] * nv;
+        }
+        for (int a = 0; a < 3; a++) b[3 * i + (size_t)a] -= acc[a];
+    }
+}
+
 static enum sf_err build_preconditioner(const struct sf_engine *e, struct overdamped *s)
 {
     const int w = s->w;
     const size_t n = e->n, n3 = 3 * n;
     assemble_blocks(e, w, s->blocks);
+    if (s->kdt > 0) contact_diagonal(e, s, s->blocks);
     s->ic_ok = 0;
     if (s->assembled) {
         enum sf_err err = assemble_matrix(e, s);
@@ -672,6 +1004,7 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
                    e->rotation ? s->b + n3 : NULL, NULL);
     if (e->external_force)
         for (size_t k = 0; k < n3; k++) s->b[k] += e->external_force[k];
+    if (s->kdt > 0) contact_rhs(e, s, s->b);
     double bnorm = sqrt(dot(s, s->b, s->b));
     long it = 0;
     double res = 0;
@@ -695,12 +1028,11 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
             /* (re)start from the true residual (the assembled product when there is
              * one: tests/unit/test_overdamped.c checks it against the matrix-free one) */
             matvec(e, s, s->x, s->q);
-            for (size_t k = 0; k < m; k++) s->r[k] = s->b[k] - s->q[k];
-            double rr = dot(s, s->r, s->r);
+            double rr = residual(s);
             res = sqrt(rr);
             if (res <= goal || !isfinite(res) || it >= s->max_iterations) break;
             double rz = precondition(e, s);
-            memcpy(s->p, s->z, m * sizeof *s->p);
+            direction(s, 0.0);
             while (it < s->max_iterations) {
                 matvec(e, s, s->p, s->q);
                 double pq = dot(s, s->p, s->q);
@@ -712,7 +1044,7 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
                 double rz_new = precondition(e, s);
                 double beta = rz_new / rz;
                 rz = rz_new;
-                for (size_t k = 0; k < m; k++) s->p[k] = s->z[k] + beta * s->p[k];
+                direction(s, beta);
             }
             if (!isfinite(rr)) { res = NAN; break; }
         }
@@ -735,13 +1067,37 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
 }
 
 /* Forces (the residual of the balance), torques and stress with the solved velocities. */
-static void finish(struct sf_engine *e, struct overdamped *s)
+static enum sf_err finish(struct sf_engine *e, struct overdamped *s)
 {
     /* nothing in the next step uses them: only a step that writes a frame
      * (sf-run sets want_stress then) needs forces, torques and stress */
+    if (e->want_stress && s->implicit) {
+        /* the frame's velocities and stress: the instantaneous (explicit)
+         * solve at these positions; the implicit U waits in uimp for the next step */
+        const size_t n3 = 3 * e->n;
+        memcpy(s->uimp, e->v, n3 * sizeof *e->v);
+        if (e->rotation) memcpy(s->uimp + n3, e->omega, n3 * sizeof *e->omega);
+        s->uimp_saved = 1;
+        const double kdt = s->kdt;
+        s->kdt = 0;
+        enum sf_err err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0);
+        s->kdt = kdt;
+        if (err) return err;
+    }
     if (e->want_stress) sf_engine_forces(e);
     snprintf(e->integrator_status, sizeof e->integrator_status, "dt %.3g (%s) CG %ld it residual %.2g", e->dt,
              s->dt_by, s->step_iterations, s->last_residual);
+    return SF_OK;
+}
+
+/* the implicit U back into e->v, e->omega (after a frame's explicit solve) */
+static void restore_implicit(struct sf_engine *e, struct overdamped *s)
+{
+    if (!s->uimp_saved) return;
+    const size_t n3 = 3 * e->n;
+    memcpy(e->v, s->uimp, n3 * sizeof *e->v);
+    if (e->rotation) memcpy(e->omega, s->uimp + n3, n3 * sizeof *e->omega);
+    s->uimp_saved = 0;
 }
 
 /* ---- stepping ---- */
@@ -793,7 +1149,10 @@ static enum sf_err overdamped_step(struct sf_engine *e)
     const size_t n3 = 3 * e->n;
     enum sf_err err;
     s->step_iterations = 0;
-    double dt = choose_dt(e, s);
+    restore_implicit(e, s);
+    /* implicit contact: the stored U was solved for next_dt, so the step is that long */
+    double dt = s->implicit ? s->next_dt : choose_dt(e, s);
+    s->kdt = s->implicit ? s->theta * dt : 0;
     /* the adaptive step's floor: below it the run would crawl (or, once
      * time + dt == time, never end) */
     double floor_dt = e->dt_override > 0 ? 0 : DT_FLOOR * s->dt_max;
@@ -832,12 +1191,16 @@ static enum sf_err overdamped_step(struct sf_engine *e)
         sf_engine_advance(e, dt, e->v);
         if ((err = sf_engine_update_pairs(e))) return err;
     }
+    if (s->implicit) { /* the next step's dt, from the velocities of this one, then its U */
+        s->next_dt = choose_dt(e, s);
+        s->kdt = s->theta * s->next_dt;
+    }
     if ((err = solve(e, s, (long long)e->step + 1, last, ratio))) return err;
     e->step++;
     e->time += dt;
     remember(e, s, dt, 1);
-    finish(e, s);
-    return SF_OK;
+    if (s->implicit) e->dt = s->next_dt;
+    return finish(e, s);
 }
 
 /* ---- life cycle ---- */
@@ -873,6 +1236,17 @@ static void overdamped_free(struct sf_engine *e)
     free(s->cur);
     free(s->prev);
     free(s->ustar);
+    free(s->perm);
+    free(s->iperm);
+    free(s->dom_start);
+    free(s->okey);
+    free(s->odom);
+    free(s->osorted);
+    free(s->ocount);
+    free(s->mpos);
+    free(s->src);
+    free(s->srccnt);
+    free(s->uimp);
     free(s);
     e->integrator_state = NULL;
 }
@@ -899,6 +1273,13 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
                                                                                                 : PRECOND_IC;
     const char *warm = sf_scene_text(c, "warm_start");
     s->warm = warm && !strcmp(warm, "previous") ? WARM_PREVIOUS : WARM_LINEAR;
+    const char *ord = sf_scene_text(c, "ordering");
+    s->ordering = ord && !strcmp(ord, "index") ? ORDER_INDEX : ORDER_CELLS;
+    s->domains_param = sf_scene_is_set(c, "ic_domains") ? (long)sf_scene_number(c, "ic_domains") : 0;
+    const char *imp = sf_scene_text(c, "contact_implicit");
+    s->implicit = imp && !strcmp(imp, "on");
+    s->theta = sf_scene_number(c, "implicit_theta");
+    s->n_domains = 1;
     /* the assembled matrix needs every resistive pair effect's off-diagonal blocks */
     s->assembled = 1;
     for (size_t k = 0; k < e->n_effects; k++) {
@@ -925,7 +1306,18 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     bad |= !(s->vn = calloc(3 * n, sizeof(double)));
     bad |= !(s->row = calloc(n + 1, sizeof(size_t)));
     bad |= !(s->dpos = calloc(n ? n : 1, sizeof(size_t)));
+    bad |= !(s->perm = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->iperm = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->okey = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->odom = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->osorted = calloc(n ? n : 1, sizeof(int32_t)));
+    bad |= !(s->dom_start = calloc(64 + 2, sizeof(size_t)));
+    for (size_t i = 0; i < n && !bad; i++) s->perm[i] = s->iperm[i] = (int32_t)i;
+    if (s->implicit) bad |= !(s->uimp = calloc(m ? m : 1, sizeof(double)));
     if (bad) return sf_err_set(SF_ERR_NOMEM, "out of memory for the overdamped solver (%zu unknowns)", m);
+    if (s->implicit && !s->assembled)
+        return sf_err_set(SF_ERR_USAGE, "contact_implicit on needs the assembled matrix (every resistive pair effect "
+                                        "with an offdiagonal hook)");
     enum sf_err err = sf_engine_motion_alloc(e, &s->saved);
     if (err) return err;
 
@@ -942,8 +1334,17 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     }
     /* unset dt_max: a fraction of that limit (without contacts nothing sets a
      * time scale but the flow and disp_max: one time unit) */
+    s->k_contact = t.stiffness;
     if (!sf_scene_is_set(c, "dt_max"))
         s->dt_max = isfinite(e->dt_limit) ? sf_scene_number(c, "dt_max_over_limit") * e->dt_limit : 1.0;
+    /* implicit contact: no stability bound from the contacts; unset, dt_max is
+     * 100 times the explicit limit (a guard, not a limit: disp_max and
+     * strain_max set dt) */
+    if (s->implicit && !sf_scene_is_set(c, "dt_max") && isfinite(e->dt_limit)) s->dt_max = 100 * e->dt_limit;
+    if (s->implicit) {
+        e->dt_limit = HUGE_VAL;
+        snprintf(e->limit_name, sizeof e->limit_name, "none (contact implicit)");
+    }
     double top = e->dt_override > 0 ? e->dt_override : s->dt_max;
     if (top > e->dt_limit && !e->force_unstable)
         return sf_err_set(SF_ERR_USAGE,
@@ -957,7 +1358,8 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
 /* The keys to_frame writes, in order (typed: sf_meta.h); start reads the
  * solver counters, dt_by and previous_dt back on a restart. */
 enum {
-    M_METHOD, M_PRECONDITIONER, M_MATRIX, M_WARM_START, M_IC_SHIFT, M_IC_FAILURES, M_PREVIOUS_DT, M_DISP_MAX,
+    M_METHOD, M_PRECONDITIONER, M_MATRIX, M_ORDERING, M_IC_DOMAINS, M_IC_SEPARATOR, M_WARM_START, M_IC_SHIFT,
+    M_IC_FAILURES, M_PREVIOUS_DT, M_CONTACT_IMPLICIT, M_IMPLICIT_THETA, M_IMPLICIT_DT, M_DISP_MAX,
     M_DT_MAX, M_STRAIN_MAX, M_DT_BY, M_TOLERANCE, M_MAX_ITERATIONS, M_ITERATIONS, M_ITERATIONS_STEP,
     M_ITERATIONS_MAX, M_ITERATIONS_TOTAL, M_SOLVES, M_RESIDUAL, M_UNKNOWNS, M_COUNT
 };
@@ -965,10 +1367,16 @@ static const struct sf_meta_desc meta[M_COUNT] = {
     {"sf.run.method", SF_META_CHOICE, "", "euler|heun", "position update"},
     {"sf.run.preconditioner", SF_META_CHOICE, "", "jacobi|block|ic", "preconditioner of the resistance solve"},
     {"sf.run.matrix", SF_META_CHOICE, "", "assembled|matrix-free", "how the resistance matrix is applied"},
+    {"sf.run.ordering", SF_META_CHOICE, "", "cells|index", "the solver's order of the particles"},
+    {"sf.run.ic_domains", SF_META_INTEGER, "", NULL, "slabs of the cells ordering (IC(0) in parallel)"},
+    {"sf.run.ic_separator", SF_META_INTEGER, "", NULL, "particles on the slabs' interfaces, ordered last"},
     {"sf.run.warm_start", SF_META_CHOICE, "", "previous|linear", "first guess of each solve"},
     {"sf.run.ic_shift", SF_META_NUMBER, "", NULL, "diagonal shift the last IC(0) factor needed"},
     {"sf.run.ic_failures", SF_META_INTEGER, "", NULL, "IC(0) factorisations that fell back to the block diagonal"},
     {"sf.run.previous_dt", SF_META_NUMBER, "time", NULL, "dt of the last step (linear warm start; 0: no history)"},
+    {"sf.run.contact_implicit", SF_META_CHOICE, "", "off|on", "linearised contact stiffness inside the solve"},
+    {"sf.run.implicit_theta", SF_META_NUMBER, "", NULL, "weight of dt K in the implicit solve (0: off)"},
+    {"sf.run.implicit_dt", SF_META_NUMBER, "time", NULL, "dt of the next step (contact implicit)"},
     {"sf.run.disp_max", SF_META_NUMBER, "a", NULL, "largest displacement per step relative to the flow"},
     {"sf.run.dt_max", SF_META_NUMBER, "time", NULL, "upper bound on the adaptive dt"},
     {"sf.run.strain_max", SF_META_NUMBER, "", NULL, "largest imposed strain per step"},
@@ -983,7 +1391,7 @@ static const struct sf_meta_desc meta[M_COUNT] = {
     {"sf.run.solver_residual", SF_META_NUMBER, "", NULL, "relative residual of the last solve"},
     {"sf.run.solver_unknowns", SF_META_INTEGER, "", NULL, "unknowns of the solve (3n or 6n)"},
 };
-static const char *const fields[] = {FIELD_PREV_V, FIELD_PREV_W};
+static const char *const fields[] = {FIELD_PREV_V, FIELD_PREV_W, FIELD_IMP_V, FIELD_IMP_W};
 
 /* A restart counter from the frame's metadata (0 when absent). */
 static enum sf_err meta_ll(const struct sf_frame *f, int key, long long *out)
@@ -1034,6 +1442,25 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         /* the time origin of the run is bookkeeping only here (time is summed
          * step by step), but it travels in the metadata: keep it */
         if ((err = sf_engine_read_origin(e, frame)) && err != SF_EOF) return err;
+        /* implicit contact: the velocities the next step moves with, and its dt */
+        int have_imp = 0;
+        if (s->implicit) {
+            const double *iv = sf_frame_f64(frame, FIELD_IMP_V, 3);
+            const double *iw = e->rotation ? sf_frame_f64(frame, FIELD_IMP_W, 3) : NULL;
+            double ndt = 0;
+            if ((err = meta_num(frame, M_IMPLICIT_DT, &ndt))) return err;
+            if (iv && (iw || !e->rotation) && ndt > 0) {
+                memcpy(e->v, iv, 3 * e->n * sizeof *e->v);
+                if (iw) memcpy(e->omega, iw, 3 * e->n * sizeof *e->omega);
+                s->next_dt = ndt;
+                have_imp = 1;
+            } else { /* from a frame without them: as a fresh start does */
+                s->next_dt = choose_dt(e, s);
+                s->kdt = s->theta * s->next_dt;
+                if ((err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0))) return err;
+                have_imp = 1;
+            }
+        }
         /* the warm-start history: U' now from the velocities, the step
          * before from the checkpoint fields */
         imposed(e, s);
@@ -1048,19 +1475,26 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
             s->last_dt = pdt;
             s->have_prev = s->last_dt > 0;
         }
-        e->dt = choose_dt(e, s); /* the next step's dt: what sf-run sizes --strain/--time with */
+        /* the next step's dt: what sf-run sizes --strain/--time with */
+        e->dt = have_imp ? s->next_dt : choose_dt(e, s);
         return SF_OK;
     }
+    s->kdt = 0;
     enum sf_err err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0);
     if (err) return err;
+    if (s->implicit) { /* the first step's dt from the explicit solve, then U for it */
+        s->next_dt = choose_dt(e, s);
+        s->kdt = s->theta * s->next_dt;
+        if ((err = solve(e, s, (long long)e->step, GUESS_PREVIOUS, 0.0))) return err;
+    }
     remember(e, s, 0, 0);
     s->step_iterations = s->last_iterations;
     int want = e->want_stress;
     e->want_stress = 1;
-    e->dt = choose_dt(e, s);
-    finish(e, s);
+    e->dt = s->implicit ? s->next_dt : choose_dt(e, s);
+    err = finish(e, s);
     e->want_stress = want;
-    return SF_OK;
+    return err;
 }
 
 static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_frame *f)
@@ -1074,6 +1508,10 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
         (err = sf_meta_set_text(f, &meta[M_WARM_START], s->warm == WARM_LINEAR ? "linear" : "previous")) ||
         (err = sf_meta_set_number(f, &meta[M_IC_SHIFT], s->ic_shift)) ||
         (err = sf_meta_set_integer(f, &meta[M_IC_FAILURES], s->ic_failures)))
+        return err;
+    if ((err = sf_meta_set_text(f, &meta[M_ORDERING], s->ordering == ORDER_INDEX ? "index" : "cells")) ||
+        (err = sf_meta_set_integer(f, &meta[M_IC_DOMAINS], s->n_domains)) ||
+        (err = sf_meta_set_integer(f, &meta[M_IC_SEPARATOR], (long long)(e->n - s->dom_start[s->n_domains]))))
         return err;
     /* the warm-start history (linear): restart continues bit for bit */
     const size_t n = e->n;
@@ -1090,6 +1528,23 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
         sf_frame_remove_field(f, FIELD_PREV_V);
         sf_frame_remove_field(f, FIELD_PREV_W);
         if ((err = sf_meta_set_number(f, &meta[M_PREVIOUS_DT], 0))) return err;
+    }
+    if ((err = sf_meta_set_text(f, &meta[M_CONTACT_IMPLICIT], s->implicit ? "on" : "off")) ||
+        (err = sf_meta_set_number(f, &meta[M_IMPLICIT_THETA], s->implicit ? s->theta : 0.0)))
+        return err;
+    if (s->implicit) {
+        struct sf_field *fv, *fw;
+        const double *u = s->uimp_saved ? s->uimp : e->v, *w = s->uimp_saved ? s->uimp + 3 * n : e->omega;
+        if ((err = sf_frame_add_field(f, FIELD_IMP_V, SF_DTYPE_F64, 3, "a/time", &fv))) return err;
+        memcpy(fv->data, u, 3 * n * sizeof *u);
+        if (e->rotation) {
+            if ((err = sf_frame_add_field(f, FIELD_IMP_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
+            memcpy(fw->data, w, 3 * n * sizeof *w);
+        }
+        if ((err = sf_meta_set_number(f, &meta[M_IMPLICIT_DT], s->next_dt))) return err;
+    } else {
+        sf_frame_remove_field(f, FIELD_IMP_V);
+        sf_frame_remove_field(f, FIELD_IMP_W);
     }
     if ((err = sf_meta_set_number(f, &meta[M_DISP_MAX], s->disp_max)) ||
         (err = sf_meta_set_number(f, &meta[M_DT_MAX], s->dt_max)) ||
@@ -1117,6 +1572,10 @@ static const struct sf_param_desc params[] = {
     {"tolerance", SF_PARAM_NUMBER, "", "1e-3", 0, 1e-15, 1, NULL, "relative residual of the resistance solve"},
     {"max_iterations", SF_PARAM_INTEGER, "", "2000", 0, 1, 1e9, NULL, "conjugate-gradient iterations before the solve fails"},
     {"preconditioner", SF_PARAM_CHOICE, "", "ic", 0, 0, 0, "jacobi|block|ic", "diagonal, 3x3/6x6 block-diagonal, or block incomplete Cholesky IC(0) of the assembled matrix"},
+    {"contact_implicit", SF_PARAM_CHOICE, "", "off", 0, 0, 0, "off|on", "on: the linearised contact stiffness k n n^T inside the resistance solve ((R + dt K) U = F, linearly implicit in the overlaps), so that no contact-stability bound limits dt (dt_max unset: 100x that bound); frames then carry the explicit solve's velocities and stress, and the next step's U as a checkpoint field. Off by default: at phi 0.62 (N 800, St 0.01) it missed the converged reference by P +4.5% (heun, theta 0.5) where the explicit default stays within 0.3% at 1.25x the steps (tests/bench/RESULTS-overdamped.md)"},
+    {"implicit_theta", SF_PARAM_NUMBER, "", "0.5", 0, 1e-6, 1, NULL, "with contact_implicit on, the stiffness enters the solve as theta dt K: 1 is backward Euler in the overlaps (first order), 0.5 the trapezoidal rule"},
+    {"ordering", SF_PARAM_CHOICE, "", "cells", 0, 0, 0, "cells|index", "the solver's order of the particles (assembled matrix): cell order in ic_domains slabs along the longest axis, the slabs' interfaces last (IC(0) then factors and applies the slabs in parallel), or the particles' own order in one piece"},
+    {"ic_domains", SF_PARAM_INTEGER, "", NULL, 0, 1, 64, NULL, "slabs of the cells ordering; when unset, the largest power of 2 <= min(N/1000, 16, L/(10 a)) along the longest side L (a function of the system only: results never depend on the thread count)"},
     {"warm_start", SF_PARAM_CHOICE, "", "previous", 0, 0, 0, "previous|linear", "first guess of each solve: the last solution, or extrapolated linearly in time from the last two"},
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
 };
