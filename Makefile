@@ -2,7 +2,9 @@
 #   make            build bin/ (libsf + every tool)
 #   make check      install missing build/test packages (as root), build, run all tests
 #   make demo       install missing packages, build, run the default pipeline end to end
-#   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS.md)
+#   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS*.md)
+#   make bench-scaling  cost against N, 1e3 to 1e5 (tests/bench/RESULTS-scaling.md)
+#   make bench-preset   each preset's CPU, extrapolated from slices (tests/bench/RESULTS-preset-cost.md)
 #   make validate   slow physics checks (tests/validate/)
 #   make fuzz       coverage-guided fuzzing of the readers for FUZZ_SECONDS each (FUZZ_RUNS=N: N executions)
 #   make man        regenerate man/sf-effects.7's catalogue from `sf-run --list-effects`
@@ -24,7 +26,7 @@ ASAN_BIN  := $(UNIT_SRC:tests/unit/%.c=build/asan/tests/%)
 ASAN_OBJ  := $(LIB_SRC:%.c=build/asan/%.o)
 ASAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
-.PHONY: all deps test-deps check unit asan regress demo bench validate fuzz install clean figures accuracy man
+.PHONY: all deps test-deps check unit asan regress demo bench bench-scaling bench-preset validate fuzz install clean figures accuracy man
 all: $(TOOLS)
 
 deps:
@@ -92,6 +94,12 @@ accuracy: deps
 bench: deps
 	@$(MAKE) --no-print-directory all
 	@sh tests/bench/run
+bench-scaling: deps
+	@$(MAKE) --no-print-directory all
+	@sh tests/bench/scaling.sh
+bench-preset: deps
+	@$(MAKE) --no-print-directory all
+	@sh tests/bench/preset-cost.sh
 
 validate: test-deps
 	@$(MAKE) --no-print-directory all
