@@ -15,8 +15,8 @@
 #   SF_PRESET_LIST="paper paper:INTEGRATOR=overdamped production small"
 #                  presets, each SIZE[:VAR=VALUE,...] (make variables given to the preset)
 #   SF_PRESET_REPEAT=3            repeats of every slice (medians, [min, max])
-#   SF_PRESET_OD_STRAIN="0.25 0.75"   the two strains of an overdamped slice
-#   SF_PRESET_VERLET_STEPS="400 2000" the two step counts of a Verlet slice
+#   SF_PRESET_OD_STRAIN="0.2 0.5"     the two strains a, b of an overdamped slice (b widened below SF_PRESET_OD_WORK=1000 particle-strains)
+#   SF_PRESET_VERLET_STEPS="400 2000" the two step counts of a Verlet slice (b widened below SF_PRESET_VERLET_WORK=2e6 particle-steps)
 #   SF_PRESET_CASES=REGEX         only the cases whose name matches (a quick run; partial totals)
 #   SF_PRESET_NICE="nice -n 5"    SF_PRESET_OUT=FILE (default tests/bench/RESULTS-preset-cost.md)
 # A quick look: SF_PRESET_LIST=small SF_PRESET_REPEAT=1 SF_PRESET_OUT=/tmp/p.md sh tests/bench/preset-cost.sh

@@ -40,10 +40,10 @@ import time
 TOP = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 NICE = shlex.split(os.environ.get("SF_PRESET_NICE", "nice -n 5"))
 REPEAT = int(os.environ.get("SF_PRESET_REPEAT", "3"))
-OD_STRAIN = [float(x) for x in os.environ.get("SF_PRESET_OD_STRAIN", "0.25 0.75").split()]
+OD_STRAIN = [float(x) for x in os.environ.get("SF_PRESET_OD_STRAIN", "0.2 0.5").split()]
 VERLET_STEPS = [int(x) for x in os.environ.get("SF_PRESET_VERLET_STEPS", "400 2000").split()]
 # the window b - a is widened for small N, so that every window is worth about this much work
-OD_WORK = float(os.environ.get("SF_PRESET_OD_WORK", "1500"))          # particle x strain
+OD_WORK = float(os.environ.get("SF_PRESET_OD_WORK", "1000"))          # particle x strain
 VERLET_WORK = float(os.environ.get("SF_PRESET_VERLET_WORK", "2e6"))   # particle x step
 PRESETS = os.environ.get("SF_PRESET_LIST", "paper paper:INTEGRATOR=overdamped production small").split()
 ONLY = os.environ.get("SF_PRESET_CASES", "")  # a regular expression on case names (a quick run); "" = all
@@ -152,7 +152,7 @@ def read_preset(preset, work):
         else:
             c["init_key"] = ("copy", r["init_copy"])
             c["phi"], c["box"] = "(stored)", "(stored)"
-        c["slice_key"] = (c["scene_text"], c["init_key"], tuple(strip_opts(r["run"][1:], (), ())))
+        c["slice_key"] = (c["scene_text"], c["init_key"], tuple(t for t in r["run"][1:] if not t.endswith(".scene")))
     return cases
 
 
@@ -197,7 +197,8 @@ def main():
             s = slices.setdefault(c["slice_key"], {"cases": [], "first": c, "res": []})
             s["cases"].append((p, case))
     log("%d slices for %s" % (len(slices), ", ".join(PRESETS)))
-    # packings
+    # packings (one per distinct sf-init command)
+    inits, fails = {}, {}
     for i, (k, s) in enumerate(sorted(slices.items(), key=lambda kv: kv[1]["cases"][0][1])):
         c = s["first"]
         s["id"] = i
@@ -205,8 +206,21 @@ def main():
         os.makedirs(d)
         s["init"] = os.path.join(d, "init.sf")
         r = c["first"]
-        if "init" in r:
-            subprocess.run(NICE + r["init"] + ["-o", s["init"]], check=True)
+        if "init" in r and c["init_key"] in inits:  # the same packing as another slice's
+            s["init"] = inits[c["init_key"]]
+            if s["init"] is None:
+                s["failed"] = fails[c["init_key"]]
+                s["cmd"], s["dir"] = r["run"], d
+                continue
+        elif "init" in r:
+            p = subprocess.run(NICE + r["init"] + ["-o", s["init"]], stderr=subprocess.PIPE, text=True)
+            if p.returncode != 0:  # the preset's own sf-init fails: no slice (write() says so)
+                s["failed"] = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "sf-init failed"
+                inits[c["init_key"]], fails[c["init_key"]] = None, s["failed"]
+                log("no packing for %s: %s" % (s["cases"][0][1], s["failed"]))
+                s["cmd"], s["dir"] = r["run"], d
+                continue
+            inits[c["init_key"]] = s["init"]
         else:
             s["init"] = r["init_copy"]
         n = int(frame_last(s["init"], "n")) if "init" in r else 3000
@@ -222,6 +236,8 @@ def main():
     order = sorted(slices.values(), key=lambda s: s["id"])
     for rep in range(REPEAT):
         for s in order:
+            if "failed" in s:
+                continue
             c = s["first"]
             d = s["dir"]
             base = s["cmd"] + ["-i", s["init"]]
@@ -304,11 +320,24 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
     for p, cases in presets.items():
         rows, totals = [], [0.0] * REPEAT
         ok = True
+        notes = []
         for case, c in sorted(cases.items()):
             s = by_case.get((p, case))
             if s is None:
                 ok = False
                 continue
+            if "failed" in s:
+                # no packing for this case: the rates of the nearest phi of the same flow and box, N scaled with phi
+                near = [(abs(float(x["phi"]) - float(c["phi"])), k, x) for k, x in cases.items()
+                        if x["flow"] == c["flow"] and x["box"] == c["box"] and "failed" not in by_case.get((p, k), {"failed": 1})]
+                if not near:
+                    ok = False
+                    continue
+                _, k, x = min(near)
+                s = dict(by_case[(p, k)])
+                s["n"] = int(round(s["n"] * float(c["phi"]) / float(x["phi"])))
+                s["note"] = "no packing (%s): the rates of %s, N scaled with phi" % (by_case[(p, case)]["failed"], k)
+                notes.append("%s: %s." % (case, s["note"]))
             c["n"] = s["n"]
             per = [run_cpu(c, r) for r in s["res"]]
             for i, x in enumerate(per):
@@ -328,14 +357,17 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
             its = [r["it"] for r in s["res"] if r["it"] is not None]
             sps = med([r["steps_per_strain"] for r in s["res"]])
             ctot = c["realizations"] * med(per) / 3600
-            w("| %s | %s | %s | %s | %d | %d | %g + %g | %s | %.4g [%.4g, %.4g] | %.4g | %s | %.2f, %.2f | %.4g | %.3g | %.1f%% |"
-              % (case, c["flow"], c["phi"], c["box"], c["n"], c["realizations"], c["eq_strain"], c["strain"] - c["eq_strain"],
+            w("| %s%s | %s | %s | %s | %d | %d | %g + %g | %s | %.4g [%.4g, %.4g] | %.4g | %s | %.2f, %.2f | %.4g | %.3g | %.1f%% |"
+              % (case, " (*)" if "note" in s else "", c["flow"], c["phi"], c["box"], c["n"], c["realizations"], c["eq_strain"], c["strain"] - c["eq_strain"],
                  "%s, %s%s" % (s["lengths"][0][1], s["lengths"][1][1], " steps" if s["lengths"][0][0] == "-n" else ""),
                  1e3 * med(rhos), 1e3 * min(rhos), 1e3 * max(rhos), sps, ("%.1f" % med(its)) if its else "-",
                  med([r["ca"] for r in s["res"]]), med([r["c0"] for r in s["res"]]), med(per), ctot,
                  100 * c["realizations"] * med(per) / tot if tot > 0 else float("nan")))
         longest = max(med(per) for _, _, _, per in rows) if rows else float("nan")
         w("")
+        for note in notes:
+            w("(*) " + note)
+            w("")
         w("**Total: %.3g CPU h [%.3g, %.3g]** over the repeats; at best %.3g h of wall time on 2 cores (make -j2); the longest single"
           " run is %.3g CPU h." % (tot / 3600, min(totals) / 3600, max(totals) / 3600, tot / 7200, longest / 3600))
         w("")
