@@ -264,9 +264,10 @@ def main():
                              "steps_per_strain": (sb - sa) / (gb - ga)})
             log("repeat %d %s: N %d, C0 %.2f s, A %.2f s (strain %.4g), B %.2f s (strain %.4g), rho %.4g s/particle/strain"
                 % (rep + 1, s["cases"][0][1], n, c0, ca, ga, cb, gb, rho))
-    load1 = open("/proc/loadavg").read().split()[:3]
-    t_end = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-    write(out_md, presets, slices, work, load0, load1, t_start, t_end)
+        # the table after every repeat, so that a run stopped early leaves the repeats it finished
+        load1 = open("/proc/loadavg").read().split()[:3]
+        t_end = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        write(out_md, presets, slices, work, load0, load1, t_start, t_end, rep + 1)
     subprocess.run(["rm", "-rf", work])
 
 
@@ -280,7 +281,7 @@ def run_cpu(c, res):
     return res["ca"] + res["c0"] + res["rho"] * c["n"] * (c["strain"] - res["ga"])
 
 
-def write(path, presets, slices, work, load0, load1, t_start, t_end):
+def write(path, presets, slices, work, load0, load1, t_start, t_end, done):
     by_case = {}
     for s in slices.values():
         for p, case in s["cases"]:
@@ -295,8 +296,8 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
     model = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     w("build %s. Machine: %s, %d cores (%s), shared with other users: load average %s before, %s after (1, 5, 15 min)."
       % (desc or "unknown", os.uname().nodename, os.cpu_count(), model, " ".join(load0), " ".join(load1)))
-    w("Every slice under `%s`, one thread as the presets run (THREADS=1), CPU = user + sys (/usr/bin/time); %d repeats, all"
-      % (" ".join(NICE), REPEAT))
+    w("Every slice under `%s`, one thread as the presets run (THREADS=1), CPU = user + sys (/usr/bin/time); %d repeats%s, all"
+      % (" ".join(NICE), done, "" if done == REPEAT else " (of %d asked for: stopped early)" % REPEAT))
     w("slices in turn in each repeat; totals per repeat, median [min, max] over the repeats.")
     w("")
     w("How (tests/bench/preset_cost.py): the runs are what `make -n -f pipelines/paper.mk SIZE=... tables` prints (both stages")
@@ -317,8 +318,9 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
     w("never less than the longest single run.")
     w("")
     summary = []
+    rows_of = {}
     for p, cases in presets.items():
-        rows, totals = [], [0.0] * REPEAT
+        rows, totals = [], [0.0] * done
         ok = True
         notes = []
         for case, c in sorted(cases.items()):
@@ -372,7 +374,7 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
           " run is %.3g CPU h." % (tot / 3600, min(totals) / 3600, max(totals) / 3600, tot / 7200, longest / 3600))
         w("")
         summary.append((p, tot, min(totals), max(totals), ok, ints))
-        presets[p]["__rows"] = rows
+        rows_of[p] = rows
     # the target
     w("## Target (issue 15 item 4): SIZE=paper with the default integrator, <= %g CPU h (<= %g h wall on 2 cores)" % (TARGET_CPU_H, TARGET_CPU_H / 2))
     w("")
@@ -387,7 +389,7 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
     prod = [p for p in presets if p.split(":")[0] == "production"]
     if prod and os.path.exists(PRODUCTION_CPU):
         p = prod[0]
-        rows = {case: (c, per) for case, c, s, per in presets[p]["__rows"]}
+        rows = {case: (c, per) for case, c, s, per in rows_of[p]}
         w("## Cross-check: the real production study (pipelines/results/production/cpu.tsv)")
         w("")
         w("cpu.tsv holds the measured sf-run CPU (user + sys, both stages) of the 86 runs of the committed study (tools of commit")
@@ -396,7 +398,7 @@ def write(path, presets, slices, work, load0, load1, t_start, t_end):
         w("")
         w("| case | R | measured CPU s | extrapolated CPU s [min, max] | extrapolated / measured |")
         w("|---|---|---|---|---|")
-        tm, te = 0.0, [0.0] * REPEAT
+        tm, te = 0.0, [0.0] * done
         missing = []
         for line in open(PRODUCTION_CPU):
             f = line.rstrip("\n").split("\t")
