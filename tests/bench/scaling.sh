@@ -24,9 +24,10 @@
 #               back-to-back runs (one /usr/bin/time), divided by k, so the window's
 #               CPU stays well above the clock's 10 ms resolution.
 # Memory: peak RSS (/usr/bin/time %M) of the longer run over N.
-# Each repeat runs sf Verlet, LAMMPS and sf overdamped in turn (interleaved), so
-# slow load changes hit both codes alike; the tables give medians with
-# [min, max] over the repeats, and sf/LAMMPS as the median of the per-repeat ratios.
+# Each repeat runs every N, and for each N sf Verlet, LAMMPS and sf overdamped in
+# turn (interleaved), so slow load changes hit both codes and all sizes alike; the
+# tables give medians with [min, max] over the repeats, and sf/LAMMPS and the
+# growth from the smallest N as medians of per-repeat ratios.
 # Every run is under nice (SF_SCALE_NICE, default "nice -n 5").
 # Writes tests/bench/RESULTS-scaling.md and RESULTS-scaling.png (gnuplot), or
 # SF_SCALE_OUT (the .png beside it).
@@ -71,12 +72,13 @@ scene() { # integrator -> the presets' physics under that integrator
 scene verlet > "$work/verlet.scene"
 scene overdamped > "$work/overdamped.scene"
 # timed FILE K command...: K back-to-back runs in one timing; FILE gets "user+sys maxrss_kB" of one run (CPU / K)
+# (its own variable names: a shell function shares the caller's, and k, f are the caller's)
 timed() {
-    f=$1 k=$2; shift 2
-    if /usr/bin/time -f '%U %S %M' -o "$f.raw" sh -c 'k=$1; shift; i=0; while [ $i -lt $k ]; do "$@" >/dev/null 2>&1 || exit 1; i=$((i + 1)); done' sh "$k" $nice "$@"; then
-        awk -v k="$k" '{ printf "%.6g %d\n", ($1 + $2) / k, $3 }' "$f.raw" > "$f"
+    t_f=$1 t_k=$2; shift 2
+    if /usr/bin/time -f '%U %S %M' -o "$t_f.raw" sh -c 'k=$1; shift; i=0; while [ $i -lt $k ]; do "$@" >/dev/null 2>&1 || exit 1; i=$((i + 1)); done' sh "$t_k" $nice "$@"; then
+        awk -v k="$t_k" '{ printf "%.6g %d\n", ($1 + $2) / k, $3 }' "$t_f.raw" > "$t_f"
     else
-        echo "scaling: failed: $*" >&2; echo "NaN NaN" > "$f"
+        echo "scaling: failed: $*" >&2; echo "NaN NaN" > "$t_f"
     fi
 }
 stats() { # numbers on stdin -> "median min max"
@@ -85,62 +87,83 @@ stats() { # numbers on stdin -> "median min max"
 }
 hdr() { grep -a "^$2 " "$1" | tail -n 1 | cut -d' ' -f2; }
 load0=$(cut -d' ' -f1-3 /proc/loadavg)
+build=$(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown)
 start=$(date -u +%Y-%m-%dT%H:%M:%SZ)
 : > "$work/rows"
+# the packings, once per N
 for n in $sizes; do
-    $nice "$bin/sf-init" -q -n "$n" -p "$phi" -b 20,20,20 -s 1 -o "$work/init.h5"
-    N=$("$bin/sf-bin" -q -n 1 "$work/init.h5" | awk -F'\t' 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "N") c = i; next } !/^#/ { printf "%d", $c; exit }')
-    box=$(h5dump -d /particles/all/box/edges/value "$work/init.h5" 2>/dev/null | awk '/\(0,[0-9],0\):/ { d = substr($1, 4, 1) + 1; sub(/^[^:]*: */, ""); split($0, v, /, */); printf "%s%.4g", (d > 1 ? "x" : ""), v[d] }')
+    d="$work/$n"; mkdir -p "$d"
+    $nice "$bin/sf-init" -q -n "$n" -p "$phi" -b 20,20,20 -s 1 -o "$d/init.h5"
+    N=$("$bin/sf-bin" -q -n 1 "$d/init.h5" | awk -F'\t' 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "N") c = i; next } !/^#/ { printf "%d", $c; exit }')
+    box=$(h5dump -d /particles/all/box/edges/value "$d/init.h5" 2>/dev/null | awk '/\(0,[0-9],0\):/ { d = substr($1, 4, 1) + 1; sub(/^[^:]*: */, ""); split($0, v, /, */); printf "%s%.4g", (d > 1 ? "x" : ""), v[d] }')
     [ -n "$box" ] || box=$(awk -v n="$N" -v p="$phi" 'BEGIN { printf "%.4g^3", (n * 7.84 / p) ^ (1 / 3) }')
-    [ -n "$lmp" ] && "$py" "$top/tests/bench/lammps/sf2data.py" "$work/init.h5" "$work/init.data" shear
-    vsteps=$(awk -v w="$vwork" -v n="$N" -v m="$vmin" 'BEGIN { s = int(w / n + 0.5); print (s < m) ? m : s }')
-    k=$(awk -v w="$odwork" -v n="$N" 'BEGIN { k = int((w + n - 1) / n); print (k < 1) ? 1 : k }')
-    la0=$(cut -d' ' -f1 /proc/loadavg)
-    vr="" lr="" ratio="" vm="" lm="" vsh="" orr="" om="" oit="" osh=""
-    r=0
-    while [ $r -lt "$repeat" ]; do
-        r=$((r + 1))
+    [ -n "$lmp" ] && "$py" "$top/tests/bench/lammps/sf2data.py" "$d/init.h5" "$d/init.data" shear
+    echo "$N" > "$d/N"; echo "$box" > "$d/box"
+    awk -v w="$vwork" -v n="$N" -v m="$vmin" 'BEGIN { s = int(w / n + 0.5); print (s < m) ? m : s }' > "$d/vsteps"
+    awk -v w="$odwork" -v n="$N" 'BEGIN { k = int((w + n - 1) / n); print (k < 1) ? 1 : k }' > "$d/k"
+    for f in vr lr ratio vm lm vsh orr om osh load vgrow ogrow; do : > "$d/$f"; done
+done
+# the measurements: every N in every repeat (sizes interleaved too, so that the growth
+# from the smallest N is also a per-repeat ratio, not one of two different hours' loads)
+r=0
+while [ $r -lt "$repeat" ]; do
+    r=$((r + 1))
+    for n in $sizes; do
+        d="$work/$n"; N=$(cat "$d/N"); vsteps=$(cat "$d/vsteps"); k=$(cat "$d/k")
+        printf '%s ' "$(cut -d' ' -f1 /proc/loadavg)" >> "$d/load"
+        v="" l="" o=""
         if [ "$do_v" = 1 ]; then
-            timed "$work/v0" 1 "$bin/sf-run" -q -j 1 --dt "$dt" -n 0 "$work/verlet.scene" -i "$work/init.h5"
-            timed "$work/v1" 1 "$bin/sf-run" -q -j 1 --dt "$dt" -n "$vsteps" "$work/verlet.scene" -i "$work/init.h5"
+            timed "$work/v0" 1 "$bin/sf-run" -q -j 1 --dt "$dt" -n 0 "$work/verlet.scene" -i "$d/init.h5"
+            timed "$work/v1" 1 "$bin/sf-run" -q -j 1 --dt "$dt" -n "$vsteps" "$work/verlet.scene" -i "$d/init.h5"
             v=$(awk -v n="$N" -v s="$vsteps" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0) ? d / (n * s) : "NaN" }' "$work/v0" "$work/v1")
-            vr="$vr $v"; vm="$vm $(cut -d' ' -f2 "$work/v1")"
-            vsh="$vsh $(awk '{ t[NR] = $1 } END { printf "%.3g", t[1] / t[2] }' "$work/v0" "$work/v1")"
+            printf '%s ' "$v" >> "$d/vr"; printf '%s ' "$(cut -d' ' -f2 "$work/v1")" >> "$d/vm"
+            printf '%s ' "$(awk '{ t[NR] = $1 } END { printf "%.3g", t[1] / t[2] }' "$work/v0" "$work/v1")" >> "$d/vsh"
             if [ -n "$lmp" ]; then
                 for s in 0 "$vsteps"; do
                     timed "$work/l$s" 1 "$lmp" -log none -screen none -in "$top/tests/bench/lammps/bench.in" \
-                        -var data "$work/init.data" -var flaglog 1 -var steps "$s" -var rate "$rate" -var dt "$dt"
+                        -var data "$d/init.data" -var flaglog 1 -var steps "$s" -var rate "$rate" -var dt "$dt"
                 done
                 l=$(awk -v n="$N" -v s="$vsteps" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0) ? d / (n * s) : "NaN" }' "$work/l0" "$work/l$vsteps")
-                lr="$lr $l"; lm="$lm $(cut -d' ' -f2 "$work/l$vsteps")"
-                ratio="$ratio $(awk -v a="$v" -v b="$l" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", b / a; else print "NaN" }')"
+                printf '%s ' "$l" >> "$d/lr"; printf '%s ' "$(cut -d' ' -f2 "$work/l$vsteps")" >> "$d/lm"
+                printf '%s ' "$(awk -v a="$v" -v b="$l" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", b / a; else print "NaN" }')" >> "$d/ratio"
             fi
         fi
         if [ "$do_o" = 1 ]; then
-            timed "$work/o1" "$k" "$bin/sf-run" -q -j 1 --strain "$s1" "$work/overdamped.scene" -i "$work/init.h5" -o "$work/o1.sf"
-            timed "$work/o2" "$k" "$bin/sf-run" -q -j 1 --strain "$s2" "$work/overdamped.scene" -i "$work/init.h5" -o "$work/o2.sf"
+            timed "$work/o1" "$k" "$bin/sf-run" -q -j 1 --strain "$s1" "$work/overdamped.scene" -i "$d/init.h5" -o "$work/o1.sf"
+            timed "$work/o2" "$k" "$bin/sf-run" -q -j 1 --strain "$s2" "$work/overdamped.scene" -i "$d/init.h5" -o "$work/o2.sf"
             # the strain each run reached (a whole number of steps)
             e1=$(awk -v t="$(hdr "$work/o1.sf" time)" -v g="$rate" 'BEGIN { printf "%.8g", t * g }')
             e2=$(awk -v t="$(hdr "$work/o2.sf" time)" -v g="$rate" 'BEGIN { printf "%.8g", t * g }')
             o=$(awk -v n="$N" -v a="$e1" -v b="$e2" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0 && b > a) ? d / (n * (b - a)) : "NaN" }' "$work/o1" "$work/o2")
-            orr="$orr $o"; om="$om $(cut -d' ' -f2 "$work/o2")"
-            osh="$osh $(awk '{ t[NR] = $1 } END { printf "%.3g", t[1] / t[2] }' "$work/o1" "$work/o2")"
-            oit=$(awk -v a="$(hdr "$work/o1.sf" sf.run.solver_iterations_total)" -v b="$(hdr "$work/o2.sf" sf.run.solver_iterations_total)" \
+            printf '%s ' "$o" >> "$d/orr"; printf '%s ' "$(cut -d' ' -f2 "$work/o2")" >> "$d/om"
+            printf '%s ' "$(awk '{ t[NR] = $1 } END { printf "%.3g", t[1] / t[2] }' "$work/o1" "$work/o2")" >> "$d/osh"
+            awk -v a="$(hdr "$work/o1.sf" sf.run.solver_iterations_total)" -v b="$(hdr "$work/o2.sf" sf.run.solver_iterations_total)" \
                 -v c="$(hdr "$work/o1.sf" sf.run.solver_solves)" -v d="$(hdr "$work/o2.sf" sf.run.solver_solves)" \
                 -v s1="$(hdr "$work/o1.sf" step)" -v s2="$(hdr "$work/o2.sf" step)" \
-                'BEGIN { printf "%d %d %.3g", s2 - s1, d - c, (d > c) ? (b - a) / (d - c) : "NaN" }')
+                'BEGIN { printf "%d %d %.3g\n", s2 - s1, d - c, (d > c) ? (b - a) / (d - c) : "NaN" }' > "$d/oit"
         fi
-        echo "scaling: N=$N repeat $r: verlet $v s/particle-step, lammps ${l:-} , overdamped ${o:-} s/particle/strain (steps, solves, it/solve: ${oit:-})" >&2
+        # growth from the smallest N, within this repeat
+        n0=${sizes%% *}
+        [ "$n" = "$n0" ] && { echo "$v" > "$work/v.$n0"; echo "$o" > "$work/o.$n0"; }
+        printf '%s ' "$(awk -v a="$v" -v b="$(cat "$work/v.$n0" 2>/dev/null)" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", a / b; else print "NaN" }')" >> "$d/vgrow"
+        printf '%s ' "$(awk -v a="$o" -v b="$(cat "$work/o.$n0" 2>/dev/null)" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", a / b; else print "NaN" }')" >> "$d/ogrow"
+        echo "scaling: repeat $r N=$N: verlet ${v:-} s/particle-step, lammps ${l:-}, overdamped ${o:-} s/particle/strain (steps, solves, it/solve: $(cat "$d/oit" 2>/dev/null))" >&2
     done
-    la1=$(cut -d' ' -f1 /proc/loadavg)
-    # one row: N box vsteps | verlet med min max | lammps med min max | ratio med min max | od med min max |
-    #          od-window (steps solves it/solve) | rss verlet, lammps, od [kB] | startup shares v, od | k | load
+done
+# one row per N: N box vsteps | verlet med min max | lammps med min max | ratio med min max | od med min max |
+#   od-window (steps solves it/solve) | rss verlet, lammps, od [kB] | start-up shares v, od | k | load min-max |
+#   growth from the smallest N: verlet med min max | od med min max
+: > "$work/rows"
+for n in $sizes; do
+    d="$work/$n"
     {
-        printf '%s %s %s ' "$N" "$box" "$vsteps"
-        for list in "$vr" "$lr" "$ratio" "$orr"; do printf '%s ' "$(echo "$list" | stats)"; done
-        printf '%s ' "${oit:-NaN NaN NaN}"
-        for list in "$vm" "$lm" "$om"; do printf '%s ' "$(echo "$list" | stats | cut -d' ' -f1)"; done
-        printf '%s %s %s %s-%s\n' "$(echo "$vsh" | stats | cut -d' ' -f1)" "$(echo "$osh" | stats | cut -d' ' -f1)" "$k" "$la0" "$la1"
+        printf '%s %s %s ' "$(cat "$d/N")" "$(cat "$d/box")" "$(cat "$d/vsteps")"
+        for f in vr lr ratio orr; do printf '%s ' "$(stats < "$d/$f")"; done
+        printf '%s ' "$(cat "$d/oit" 2>/dev/null || echo NaN NaN NaN)"
+        for f in vm lm om; do printf '%s ' "$(stats < "$d/$f" | cut -d' ' -f1)"; done
+        printf '%s %s %s ' "$(stats < "$d/vsh" | cut -d' ' -f1)" "$(stats < "$d/osh" | cut -d' ' -f1)" "$(cat "$d/k")"
+        printf '%s ' "$(tr ' ' '\n' < "$d/load" | grep -v '^$' | sort -g | awk 'NR == 1 { a = $1 } { b = $1 } END { printf "%s-%s", a, b }')"
+        printf '%s %s\n' "$(stats < "$d/vgrow")" "$(stats < "$d/ogrow")"
     } >> "$work/rows"
 done
 load1=$(cut -d' ' -f1-3 /proc/loadavg)
@@ -152,7 +175,7 @@ vsps=$(awk -v g="$rate" -v d="$dt" 'BEGIN { printf "%.6g", 1 / (g * d) }')
 echo "# How sf-run's cost grows with N"
 echo
 echo "Command: \`$(env | grep '^SF_SCALE_' | sort | tr '\n' ' ')sh tests/bench/scaling.sh\` (\`make bench-scaling\`), $start to $end;"
-echo "build $(git -C "$top" describe --always --dirty 2>/dev/null || echo unknown). Machine: $(uname -n), $(nproc --all) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')),"
+echo "build $build (at the start; the binaries: bin/ as it was then). Machine: $(uname -n), $(nproc --all) cores ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')),"
 echo "$(awk '/MemTotal/ { printf "%.0f GB", $2 / 1048576 }' /proc/meminfo), shared with other users: load average $load0 before, $load1 after (1, 5, 15 min)."
 echo "LAMMPS: ${lmp:-not run}$( [ -n "$lmp" ] && echo " $(dpkg-query -W -f '${Version}' lammps 2>/dev/null)")."
 echo
@@ -160,7 +183,8 @@ echo "Packing: sf-init -n N -p $phi -b 20,20,20 -s 1 (a cube scaled with N, phi 
 echo "shear rate $rate (St $rate), contact k 1e4, lubrication h_c 0.001 a, h_max 0.05 a, tangential terms with the pump, drag: the"
 echo "presets' physics. One thread (-j 1, OMP_NUM_THREADS=1), every run under \`${nice:-no nice}\`. CPU = user + sys seconds"
 echo "(/usr/bin/time); start-up removed by the difference of two run lengths; medians with [min, max] over $repeat interleaved"
-echo "repeats (sf Verlet, LAMMPS, sf overdamped in turn within each repeat)."
+echo "repeats (every N in every repeat; sf Verlet, LAMMPS, sf overdamped in turn for each N). Growth from the smallest N"
+echo "and sf/LAMMPS are medians of per-repeat ratios, so slow changes of the machine's load cancel as far as they can."
 echo
 if [ "$do_v" = 1 ]; then
 echo "## Verlet, against LAMMPS"
@@ -171,11 +195,11 @@ echo "nve/sphere, fix deform) on the same packing (sf2data.py), same dt and S. s
 echo "median of the per-repeat ratios. Start-up share = CPU(0 steps) / CPU(S steps) of sf (the difference is the rest)."
 echo "Peak RSS per particle: /usr/bin/time %M of the S-step run over N."
 echo
-echo "| N | box [a] | S | sf µs/particle-step | sf CPU s/particle/strain | LAMMPS µs/particle-step | **sf/LAMMPS** | start-up share | RSS/particle sf, LAMMPS [kB] | load |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
+echo "| N | box [a] | S | sf µs/particle-step | sf CPU s/particle/strain | sf relative to the smallest N | LAMMPS µs/particle-step | **sf/LAMMPS** | start-up share | RSS/particle sf, LAMMPS [kB] | load |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|"
 awk -v v="$vsps" '{
-    printf "| %s | %s | %s | %.3g [%.3g, %.3g] | %.3g [%.3g, %.3g] | %.3g [%.3g, %.3g] | **%.2f** [%.2f, %.2f] | %.2f | %.2f, %.2f | %s |\n",
-        $1, $2, $3, $4 * 1e6, $5 * 1e6, $6 * 1e6, $4 * v, $5 * v, $6 * v, $7 * 1e6, $8 * 1e6, $9 * 1e6, $10, $11, $12,
+    printf "| %s | %s | %s | %.3g [%.3g, %.3g] | %.3g [%.3g, %.3g] | %.2f [%.2f, %.2f] | %.3g [%.3g, %.3g] | **%.2f** [%.2f, %.2f] | %.2f | %.2f, %.2f | %s |\n",
+        $1, $2, $3, $4 * 1e6, $5 * 1e6, $6 * 1e6, $4 * v, $5 * v, $6 * v, $26, $27, $28, $7 * 1e6, $8 * 1e6, $9 * 1e6, $10, $11, $12,
         $22, $19 / $1, $20 / $1, $25 }' "$work/rows"
 echo
 fi
@@ -188,17 +212,17 @@ echo "their last frames), i.e. every N over the same window of its start-up from
 echo "those of the first strain units after sf-init: see the iterations column). Below $odwork particles each timing is k"
 echo "back-to-back runs divided by k. Start-up share = CPU($s1) / CPU($s2). Peak RSS of the $s2 run over N."
 echo
-echo "| N | k | window steps, solves | CG it/solve | **CPU ms/particle/strain** | relative to the smallest N | start-up share | RSS/particle [kB] | load |"
+echo "| N | k | window steps, solves | CG it/solve | **CPU ms/particle/strain** | **relative to the smallest N** (per-repeat ratios) | start-up share | RSS/particle [kB] | load |"
 echo "|---|---|---|---|---|---|---|---|---|"
-awk 'NR == 1 { b = $13 } {
-    printf "| %s | %s | %s, %s | %s | **%.3g** [%.3g, %.3g] | %.2f | %.2f | %.2f | %s |\n",
-        $1, $24, $16, $17, $18, $13 * 1e3, $14 * 1e3, $15 * 1e3, $13 / b, $23, $21 / $1, $25 }' "$work/rows"
+awk '{
+    printf "| %s | %s | %s, %s | %s | **%.3g** [%.3g, %.3g] | **%.2f** [%.2f, %.2f] | %.2f | %.2f | %s |\n",
+        $1, $24, $16, $17, $18, $13 * 1e3, $14 * 1e3, $15 * 1e3, $29, $30, $31, $23, $21 / $1, $25 }' "$work/rows"
 echo
 fi
 echo "## Targets (issue 15 item 3)"
 echo
 awk -v do_v="$do_v" -v do_o="$do_o" -v lmp="$lmp" '
-    NR == 1 { b = $13; n0 = $1 } { if ($10 < rmin || NR == 1) { rmin = $10; rn = $1 } g = $13 / b; if (g > gmax) { gmax = g; gn = $1 } nl = $1 }
+    NR == 1 { n0 = $1 } { if ($10 < rmin || NR == 1) { rmin = $10; rn = $1 } g = $29; if (g > gmax) { gmax = g; gn = $1 } nl = $1 }
     END {
         if (do_o == 1) printf "- Overdamped cost per particle grows by no more than 2x from N = %s to %s: %s (largest growth %.2fx, at N = %s).\n",
             n0, nl, (gmax <= 2 ? "**met**" : "**not met**"), gmax, gn
