@@ -123,7 +123,9 @@ FIG1_LY         ?= 50
 FIG1_PHI        ?= 0.60
 else ifeq ($(SIZE),paper)      # the paper's boxes and sample counts (weeks of CPU)
 ST              ?= 0.01
-HOM_PHI_LIST    ?= 0.48 0.50 0.52 0.55 0.58 0.60 0.61 0.62 0.63 0.64 0.65
+# up to 0.64: sf-init cannot pack phi 0.65 in a 20^3 a box ("packing is jammed",
+# seeds 1 and 2; tests/bench/RESULTS-preset-cost.md), so a 0.65 case never starts
+HOM_PHI_LIST    ?= 0.48 0.50 0.52 0.55 0.58 0.60 0.61 0.62 0.63 0.64
 HOM_BOX         ?= 20,20,20
 HOM_STRAIN      ?= 20
 HOM_SKIP_STRAIN ?= 5

@@ -40,7 +40,7 @@
 # A quick look: SF_SCALE_N="1000 3000" SF_SCALE_REPEAT=1 SF_SCALE_VERLET_WORK=2e6 sh tests/bench/scaling.sh
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
-bin="$top/bin"
+bin="${SF_SCALE_BIN:-$top/bin}"
 sizes=${SF_SCALE_N:-1000 3000 10000 30000 100000}
 phi=${SF_SCALE_PHI:-0.55}
 repeat=${SF_SCALE_REPEAT:-3}
