@@ -12,9 +12,10 @@ grep -q 'sf-run .*--strain 1 --every-strain 0.02 --initial -i o/hom/phi0.58/r1.i
 grep -q 'sf-run .*--strain 3 --every-strain 0.02 -i o/hom/phi0.58/r1.eq.sf' hom.txt
 grep -q 'integrator overdamped' hom.txt
 grep -q 'sf-bin .*-n 1 ' hom.txt
-# paper size: 6 realizations, phi to 0.65
+# paper size: 6 realizations, phi to 0.64 (sf-init cannot pack 0.65 in 20^3 a)
 $M -f pipelines/homogeneous.mk OUT=o SIZE=paper > homp.txt
-grep -q 'o/hom/phi0.65/r6.sf' homp.txt
+grep -q 'o/hom/phi0.64/r6.sf' homp.txt
+! grep -q 'o/hom/phi0.65/' homp.txt
 grep -q 'box 20,20,20' homp.txt
 # kolmogorov: every Ly x phi, trajectories and tables
 $M -f pipelines/kolmogorov.mk OUT=o SIZE=paper > kol.txt
