@@ -58,6 +58,33 @@ static int sys_open(struct sys *s, const char *scene_text, size_t n, const doubl
     return 0;
 }
 
+/* The engine's state written into a checkpoint frame fr (a copy of s->frame
+ * with the engine's fields): 0 on success. */
+static inline int sys_checkpoint(struct sys *s, struct sf_frame *fr)
+{
+    sf_frame_init(fr);
+    if (sf_frame_copy(fr, &s->frame) || sf_engine_to_frame(s->e, fr)) {
+        fprintf(stderr, "checkpoint: %s\n", sf_err_message());
+        return 1;
+    }
+    return 0;
+}
+
+/* Restart s from the checkpoint fr (which s then owns as its frame): a new
+ * engine created and started from it, as sf-run does. 0 on success. */
+static inline int sys_restart(struct sys *s, struct sf_frame *fr)
+{
+    sf_engine_destroy(s->e);
+    s->e = NULL;
+    sf_frame_free(&s->frame);
+    s->frame = *fr;
+    if (sf_engine_create(&s->e, &s->scene, &s->frame, 0, 0) || sf_engine_start(s->e, &s->frame)) {
+        fprintf(stderr, "restart: %s\n", sf_err_message());
+        return 1;
+    }
+    return 0;
+}
+
 static void sys_close(struct sys *s)
 {
     sf_engine_destroy(s->e);

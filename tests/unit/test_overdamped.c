@@ -456,18 +456,11 @@ static void run_dense(const char *method, const char *warm, int steps, int nthre
     for (int k = 0; k < steps; k++) {
         if (k == restart_at) {
             struct sf_frame fr;
-            sf_frame_init(&fr);
-            sf_frame_copy(&fr, &out->frame);
             out->e->want_stress = 1;
-            CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
+            CHECK(sys_checkpoint(out, &fr) == 0);
             /* the linear warm start's history travels in the checkpoint */
             CHECK((sf_frame_f64(&fr, "overdamped_previous_velocity", 3) != NULL) == !strcmp(warm, "linear"));
-            sf_engine_destroy(out->e);
-            out->e = NULL;
-            CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
-            CHECK(sf_engine_start(out->e, &fr) == SF_OK);
-            sf_frame_free(&out->frame);
-            out->frame = fr;
+            CHECK(sys_restart(out, &fr) == 0);
         }
         CHECK(sf_engine_step(out->e) == SF_OK);
     }
@@ -516,16 +509,9 @@ static void run_slabs(const char *ordering, int w6, int steps, int nthreads, int
     for (int k = 0; k < steps; k++) {
         if (k == restart_at) {
             struct sf_frame fr;
-            sf_frame_init(&fr);
-            sf_frame_copy(&fr, &out->frame);
             out->e->want_stress = 1;
-            CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
-            sf_engine_destroy(out->e);
-            out->e = NULL;
-            CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
-            CHECK(sf_engine_start(out->e, &fr) == SF_OK);
-            sf_frame_free(&out->frame);
-            out->frame = fr;
+            CHECK(sys_checkpoint(out, &fr) == 0);
+            CHECK(sys_restart(out, &fr) == 0);
         }
         CHECK(sf_engine_step(out->e) == SF_OK);
     }
@@ -641,17 +627,10 @@ static void run_implicit(int nthreads, int restart_at, int frames_every, struct 
     for (int k = 0; k < 12; k++) {
         if (k == restart_at) {
             struct sf_frame fr;
-            sf_frame_init(&fr);
-            sf_frame_copy(&fr, &out->frame);
-            CHECK(sf_engine_to_frame(out->e, &fr) == SF_OK);
+            CHECK(sys_checkpoint(out, &fr) == 0);
             CHECK(sf_frame_f64(&fr, "overdamped_implicit_velocity", 3) != NULL);
             CHECK(!strcmp(sf_frame_meta_get(&fr, "sf.run.contact_implicit"), "on"));
-            sf_engine_destroy(out->e);
-            out->e = NULL;
-            CHECK(sf_engine_create(&out->e, &out->scene, &fr, 0, 0) == SF_OK);
-            CHECK(sf_engine_start(out->e, &fr) == SF_OK);
-            sf_frame_free(&out->frame);
-            out->frame = fr;
+            CHECK(sys_restart(out, &fr) == 0);
         }
         out->e->want_stress = k + 1 == restart_at || (frames_every && k % frames_every == 0 && k < 11);
         CHECK(sf_engine_step(out->e) == SF_OK);
