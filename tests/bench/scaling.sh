@@ -37,6 +37,7 @@
 #   SF_SCALE_VERLET_WORK=2e7 (particle-steps per Verlet run)   SF_SCALE_VERLET_MIN_STEPS=200
 #   SF_SCALE_OD_STRAIN="0.02 0.06" (the two overdamped run lengths)   SF_SCALE_OD_WORK=30000
 #   SF_SCALE_LAMMPS=lmp ("" = skip LAMMPS)   SF_SCALE_VERLET=1 / SF_SCALE_OD=1 (0 = skip)
+#   SF_SCALE_BIN=DIR (the binaries to measure; default bin/: give a frozen copy when bin/ may be rebuilt during the run)
 # A quick look: SF_SCALE_N="1000 3000" SF_SCALE_REPEAT=1 SF_SCALE_VERLET_WORK=2e6 sh tests/bench/scaling.sh
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
