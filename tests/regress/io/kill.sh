@@ -4,6 +4,10 @@
 # tools up to its last complete frame (a torn last frame is skipped with a
 # warning), and sf-run -i run.X.part continues from that frame to the same
 # frames, byte for byte but the history, as the run that was never killed.
+# The kill moment is drawn over the measured run time, and that estimate
+# adapts: a kill that came after the run finished shrinks it, one that came
+# before the output existed grows it, so a machine faster or slower than the
+# timing run still gives kills mid-run (CI once saw 2 resumes in 10).
 set -e
 export OMP_NUM_THREADS=1
 cmp="/usr/bin/python3 $SF_TOP/tests/regress/io/framecmp.py"
@@ -26,22 +30,25 @@ for ext in sf h5; do
     t0=$(date +%s%N)
     sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o timing.$ext
     span=$(( ($(date +%s%N) - t0) / 1000000 ))
-    for i in 1 2 3 4 5; do
-        k=$((k + 1))
+    got=0 tries=0
+    while [ $got -lt 3 ] && [ $tries -lt 12 ]; do
+        tries=$((tries + 1)) k=$((k + 1))
         rm -f run.$ext run.$ext.part
         sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o run.$ext &
         pid=$!
-        ms=$(awk -v s="$seed" -v k="$k" -v span="$span" 'BEGIN { srand(s + k); for (i = 0; i < k; i++) x = rand(); print int(x * span) }')
+        ms=$(awk -v s="$seed" -v k="$k" -v span="$span" 'BEGIN { srand(s + k); for (i = 0; i < k; i++) x = rand(); print int((0.1 + 0.8 * x) * span) }')
         sleep "$(awk -v ms="$ms" 'BEGIN { printf "%.3f", ms / 1000 }')"
         kill -9 $pid 2>/dev/null || true
         wait $pid 2>/dev/null || true
         kills=$((kills + 1))
         out=run.$ext.part
         [ -f run.$ext ] && out=run.$ext
-        [ -f $out ] || continue # killed before the output was opened
+        # killed before the output was opened: kill later next time
+        [ -f $out ] || { span=$((span * 3 / 2 + 1)); continue; }
         # readable by every tool: sf-fluct passes on its complete frames
         if sf-fluct -e 1 $out > read.sf 2> err; then :; else
             grep -q "no frames" err || { echo "$out (killed after $ms ms) is unreadable:" >&2; cat err >&2; exit 1; }
+            span=$((span * 3 / 2 + 1))
             continue
         fi
         grep -q "incomplete" err && torn=$((torn + 1))
@@ -49,12 +56,13 @@ for ext in sf h5; do
         last=$($cmp laststep read.sf)
         [ -n "$last" ] || continue
         left=$((steps - last))
-        [ "$left" -gt 0 ] || continue
+        # the run had finished: kill sooner next time
+        [ "$left" -gt 0 ] || { span=$((ms * 3 / 4 + 1)); continue; }
         sf-run -q -j 1 -n $left -e $every -i $out -o resumed.sf
         $cmp same ref.sf resumed.sf || { echo "resuming $out (killed after $ms ms) at step $last differs" >&2; exit 1; }
-        resumed=$((resumed + 1))
+        resumed=$((resumed + 1)) got=$((got + 1))
     done
 done
 echo "$kills kills, $resumed exact resumes, $torn torn last frames skipped"
-[ "$resumed" -ge 3 ] || { echo "too few resumes to mean anything ($resumed)" >&2; exit 1; }
+[ "$resumed" -ge 4 ] || { echo "too few resumes to mean anything ($resumed in $kills kills)" >&2; exit 1; }
 echo ok
