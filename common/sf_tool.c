@@ -91,17 +91,81 @@ void sf_tool_init(const char *program, int argc, char **argv)
     saved_argv = argv;
 }
 
-/* cores the 1-minute load average leaves idle, `own` of that load being this
- * process's running threads (at least 1, at most all cores) */
-static int idle_cores(int n, double own)
+/* How busy the other cores are, without the 1-minute load average: that
+ * average carries the last minute, so a tool started right after another
+ * sf run saw its predecessor's load and took one thread on an idle machine.
+ * At start: the fewest runnable tasks besides this one (procs_running in
+ * /proc/stat, which counts the reader) over a few samples 5 ms apart, so a
+ * task that only woke up for a moment is not counted while a CPU-bound one,
+ * always runnable, is. */
+static int procs_running(void)
 {
-    double load[1];
-    if (n > 1 && getloadavg(load, 1) == 1) {
-        double others = load[0] - own;
-        int idle = n - (int)floor((others > 0 ? others : 0) + 0.5);
-        n = idle < 1 ? 1 : idle < n ? idle : n;
-    }
+    FILE *f = fopen("/proc/stat", "r");
+    if (!f) return -1;
+    char line[256];
+    int n = -1;
+    while (fgets(line, sizeof line, f))
+        if (sscanf(line, "procs_running %d", &n) == 1) break;
+    fclose(f);
     return n;
+}
+
+/* cores that are idle besides this process's (at least 1, at most n), with
+ * `others` the number of cores other processes keep busy */
+static int idle_of(int n, double others)
+{
+    int idle = n - (int)floor((others > 0 ? others : 0) + 0.5);
+    return idle < 1 ? 1 : idle < n ? idle : n;
+}
+
+static int idle_cores_now(int n)
+{
+    if (n < 2) return n;
+    int fewest = -1;
+    for (int i = 0; i < 4; i++) {
+        int r = procs_running();
+        if (r < 0) break;
+        if (fewest < 0 || r < fewest) fewest = r;
+        if (fewest <= 1) break;
+        nanosleep(&(struct timespec){0, 5000000}, NULL);
+    }
+    if (fewest >= 1) return idle_of(n, fewest - 1);
+    double load[1]; /* no /proc: the load average */
+    return getloadavg(load, 1) == 1 ? idle_of(n, load[0]) : n;
+}
+
+/* During a run: over the window since the last call, the CPU time all
+ * processes used (/proc/stat's cpu line) minus this process's own
+ * (/proc/self/stat, all its threads), per wall-clock tick: the cores the
+ * others keep busy, measured, whatever this process's threads did. */
+struct cpu_window {
+    double busy, own, wall; /* clock ticks */
+    int ok;
+};
+
+static int cpu_sample(struct cpu_window *w)
+{
+    FILE *f = fopen("/proc/stat", "r");
+    if (!f) return 0;
+    unsigned long long v[8] = {0};
+    int k = fscanf(f, "cpu %llu %llu %llu %llu %llu %llu %llu %llu", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7]);
+    fclose(f);
+    if (k < 4) return 0;
+    f = fopen("/proc/self/stat", "r");
+    if (!f) return 0;
+    char buf[1024];
+    size_t len = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[len] = '\0';
+    const char *p = strrchr(buf, ')'); /* the command name may hold spaces */
+    unsigned long long ut = 0, st = 0;
+    if (!p || sscanf(p + 1, " %*c %*d %*d %*d %*d %*d %*u %*u %*u %*u %*u %llu %llu", &ut, &st) != 2) return 0;
+    /* user nice system idle iowait irq softirq steal: busy leaves out idle and iowait */
+    w->busy = (double)(v[0] + v[1] + v[2] + v[5] + v[6] + v[7]);
+    w->own = (double)(ut + st);
+    w->wall = sf_tool_now() * (double)sysconf(_SC_CLK_TCK);
+    w->ok = 1;
+    return 1;
 }
 
 void sf_tool_openmp_passive(char **argv)
@@ -114,7 +178,7 @@ void sf_tool_openmp_passive(char **argv)
      * regions of a step do not each wait for a futex wake-up; with busy cores
      * none (a spinning thread then takes the core its partner needs) */
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    if (!getenv("GOMP_SPINCOUNT") && cores > 1 && idle_cores((int)cores, 0) > 1)
+    if (!getenv("GOMP_SPINCOUNT") && cores > 1 && idle_cores_now((int)cores) > 1)
         setenv("GOMP_SPINCOUNT", SF_TOOL_SPINCOUNT, 1);
     execv("/proc/self/exe", argv);
     /* exec failed: go on with the policy libgomp already read */
@@ -132,7 +196,7 @@ int sf_tool_threads(long requested)
     if (requested > 0) return requested > 4096 ? 4096 : (int)requested;
     if (getenv("OMP_NUM_THREADS")) return omp_get_max_threads();
     threads_follow_load = 1;
-    return idle_cores(omp_get_num_procs(), 0);
+    return idle_cores_now(omp_get_num_procs());
 #else
     (void)requested;
     return 1;
@@ -143,12 +207,24 @@ int sf_tool_threads_recheck(int current)
 {
 #ifdef _OPENMP
     static double last = -1;
+    static struct cpu_window prev;
     if (!threads_follow_load) return current;
     double now = sf_tool_now();
-    if (last < 0) last = now;
+    if (last < 0) {
+        last = now;
+        cpu_sample(&prev);
+    }
     if (now - last < SF_TOOL_RECHECK) return current;
     last = now;
-    int n = idle_cores(omp_get_num_procs(), current);
+    struct cpu_window w = {0};
+    int n;
+    if (prev.ok && cpu_sample(&w) && w.wall > prev.wall) {
+        double others = ((w.busy - prev.busy) - (w.own - prev.own)) / (w.wall - prev.wall);
+        n = idle_of(omp_get_num_procs(), others);
+    } else {
+        n = idle_cores_now(omp_get_num_procs());
+    }
+    prev = w;
     if (n != current) omp_set_num_threads(n);
     return n;
 #else
@@ -315,9 +391,18 @@ enum sf_err sf_tool_check_choice_file(const char *option, const char *value, con
     return sf_err_set(SF_ERR_USAGE, "%s: expected %s, got '%s' (no such name or file)", option, expected, value);
 }
 
+/* The first SIGINT/SIGTERM asks the tool to stop at the next frame and
+ * close its outputs cleanly; a second one kills it at once (the default
+ * action), for a tool stuck where it cannot look at the flag, such as inside
+ * a library call on a damaged file. Its output is then the .part file a kill
+ * leaves, which the tools read and sf-run resumes. */
 static void on_signal(int sig)
 {
-    (void)sig;
+    if (interrupted) {
+        signal(sig, SIG_DFL);
+        raise(sig);
+        return;
+    }
     interrupted = 1;
 }
 

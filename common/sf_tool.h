@@ -59,18 +59,21 @@ void sf_tool_init(const char *program, int argc, char **argv);
  * policy the tool runs itself again (Linux: /proc/self/exe) with
  * OMP_WAIT_POLICY=passive. Spinning threads on a machine whose cores are
  * busy made sf-run -j 2 13x slower than -j 1 (load 4 on 2 cores); passive,
- * 1-2.6x. When the load average leaves at least two cores idle it also sets
+ * 1-2.6x. When at least two cores are idle (as sf_tool_threads counts) it also sets
  * GOMP_SPINCOUNT=SF_TOOL_SPINCOUNT (unless set): a bounded spin before each
  * sleep, so that the short parallel regions of a step need no futex wake-up. */
 void sf_tool_openmp_passive(char **argv);
 /* The OpenMP threads to use: `requested` when > 0, else OMP_NUM_THREADS
- * when set, else the cores not busy by the 1-minute load average (at least 1,
- * at most all cores). */
+ * when set, else the cores other processes leave idle (at least 1, at most
+ * all): the fewest runnable tasks besides this one in a few samples of
+ * /proc/stat over 15 ms (the load average, which carries the last minute,
+ * where there is no /proc). */
 int sf_tool_threads(long requested);
 /* With the count from the load (no -j, no OMP_NUM_THREADS): at most every
- * SF_TOOL_RECHECK seconds, the cores the load average leaves idle besides
- * this process's `current` threads; sets and returns that count (the
- * results do not depend on it). Otherwise returns `current`. */
+ * SF_TOOL_RECHECK seconds, the cores other processes left idle over that
+ * window (all CPU time in /proc/stat less this process's own); sets and
+ * returns that count (the results do not depend on it). Otherwise returns
+ * `current`. */
 int sf_tool_threads_recheck(int current);
 #define SF_TOOL_RECHECK 10.0
 /* GOMP_SPINCOUNT set by sf_tool_openmp_passive when cores are idle (unless set) */

@@ -2,8 +2,10 @@
 # sf-run runs itself again with it passive (libgomp reads it before main); a
 # policy the user sets is kept; with idle cores it adds a bounded spin
 # (GOMP_SPINCOUNT), and a spin count the user sets is kept. The thread count is -j, else OMP_NUM_THREADS,
-# else the cores the load average leaves idle; it is recorded in the frames,
-# and the results do not depend on it.
+# else the cores other processes leave idle (runnable tasks in /proc/stat,
+# not the load average: two CPU-bound loops started just now count, a run
+# that just ended does not); it is recorded in the frames, and the results
+# do not depend on it.
 set -e
 sf-init -q -n 200 -p 0.5 --flow kolmogorov --amplitude 0.02 -s 3 -o init.sf
 scene="$SF_TOP/pipelines/scenes/kolmogorov-overdamped.scene"
@@ -17,6 +19,18 @@ env -u OMP_NUM_THREADS sf-run -v -n 3 -i init.sf "$scene" -o c.sf 2> log3
 n=$(sed -n 's/.*threads \([0-9]*\) (wait.*/\1/p' log3)
 cores=$(nproc)
 [ "$n" -ge 1 ] && [ "$n" -le "$cores" ] || { echo "default threads $n on $cores cores"; exit 1; }
+# two CPU-bound loops, started a moment ago (the load average has barely
+# seen them): the default leaves their cores to them
+if [ -r /proc/stat ]; then
+    sh -c 'while :; do :; done' & b1=$!
+    sh -c 'while :; do :; done' & b2=$!
+    sleep 0.3
+    env -u OMP_NUM_THREADS sf-run -v -n 3 -i init.sf "$scene" -o f.sf 2> log6 || true
+    kill $b1 $b2; wait $b1 $b2 2>/dev/null || true
+    n=$(sed -n 's/.*threads \([0-9]*\) (wait.*/\1/p' log6)
+    most=$((cores - 2)); [ "$most" -ge 1 ] || most=1
+    [ -n "$n" ] && [ "$n" -le "$most" ] || { echo "with two busy loops on $cores cores the default took $n threads (at most $most)"; cat log6; exit 1; }
+fi
 OMP_NUM_THREADS=1 sf-run -q -n 3 -i init.sf "$scene" -o d.sf
 # the same trajectory whatever the threads and the policy
 for f in b c d e; do
