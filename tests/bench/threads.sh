@@ -42,7 +42,8 @@ run() { # CFG [BIN]: wall seconds of one run, appended to $work/CFG (CFG-base wi
         || echo NaN > "$work/t"
     printf '%s ' "$(cat "$work/t")" >> "$work/$c"
 }
-stats() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{a[NR] = $1} END {printf "%s %s %s", a[int((NR + 1) / 2)], a[1], a[NR]}'; }
+# median (the mean of the middle two for an even count), min, max
+stats() { tr ' ' '\n' | grep -v '^$' | sort -g | awk '{a[NR] = $1} END {m = NR % 2 ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2; printf "%s %s %s", m, a[1], a[NR]}'; }
 {
     echo "# sf-run threads under load"
     echo
