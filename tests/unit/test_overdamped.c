@@ -6,6 +6,8 @@
  * Lees–Edwards invariance of a pair, restart and thread-count equality, the
  * adaptive timestep (dt_max from the stability limit, strain_max), and
  * the errors (no convergence, no drag, dt above the stability limit). */
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_linalg.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -188,33 +190,18 @@ static double *probe(struct sf_engine *e, size_t m)
     return R;
 }
 
-static int dense_cholesky(double *A, size_t m)
+/* the dense reference solve of R x = b (R symmetric positive definite, m x m
+ * row-major): GSL's Cholesky, not the solver's own code; 1 if R is not
+ * positive definite */
+static int dense_solve(double *R, size_t m, double *b)
 {
-    for (size_t j = 0; j < m; j++) {
-        double d = A[j * m + j];
-        for (size_t k = 0; k < j; k++) d -= A[j * m + k] * A[j * m + k];
-        if (!(d > 0)) return 1;
-        d = sqrt(d);
-        A[j * m + j] = d;
-        for (size_t i = j + 1; i < m; i++) {
-            double t = A[i * m + j];
-            for (size_t k = 0; k < j; k++) t -= A[i * m + k] * A[j * m + k];
-            A[i * m + j] = t / d;
-        }
-    }
-    return 0;
-}
-
-static void dense_solve(const double *L, size_t m, double *b)
-{
-    for (size_t i = 0; i < m; i++) {
-        for (size_t k = 0; k < i; k++) b[i] -= L[i * m + k] * b[k];
-        b[i] /= L[i * m + i];
-    }
-    for (size_t i = m; i-- > 0;) {
-        for (size_t k = i + 1; k < m; k++) b[i] -= L[k * m + i] * b[k];
-        b[i] /= L[i * m + i];
-    }
+    gsl_matrix_view A = gsl_matrix_view_array(R, m, m);
+    gsl_vector_view x = gsl_vector_view_array(b, m);
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
+    int bad = gsl_linalg_cholesky_decomp1(&A.matrix) != GSL_SUCCESS;
+    if (!bad) bad = gsl_linalg_cholesky_svx(&A.matrix, &x.vector) != GSL_SUCCESS;
+    gsl_set_error_handler(old);
+    return bad;
 }
 
 static const char *DENSE = "flow shear\n  shear_rate 0.05\nintegrator overdamped\n  tolerance 1e-10\n"
@@ -339,8 +326,7 @@ static void test_matrix(int pump)
     double bn = 0;
     for (size_t k = 0; k < M; k++) bn += rhs[k] * rhs[k];
     CHECK(bn > 0);
-    CHECK(dense_cholesky(R, M) == 0);
-    dense_solve(R, M, rhs);
+    CHECK(dense_solve(R, M, rhs) == 0);
     double err = 0, un = 0;
     for (size_t i = 0; i < 3 * N; i++) {
         double d1 = e->v[i] - (uinf[i] + rhs[i]), d2 = e->omega[i] - (uinf[3 * N + i] + rhs[3 * N + i]);

@@ -30,18 +30,15 @@ body = re.sub(rb"\n" + re.escape(key) + rb" [^\n]*\n", b"\n" + key + b" " + valu
 sys.stdout.buffer.write(body + b"SFCK" + struct.pack("<IQ", zlib.crc32(body), len(body)))
 ' "$1" "$2"
 }
-setmeta sf.run.solver_solves many < od.sf > bad.sf
-set +e
-sf-run -q -n 5 < bad.sf > /dev/null 2> err.txt
-st=$?
-set -e
-[ "$st" -eq 1 ] || { echo "exit status $st"; cat err.txt; exit 1; }
-grep -q "metadata sf.run.solver_solves: expected an integer.*got 'many'" err.txt || { cat err.txt; exit 1; }
-setmeta sf.run.dt_by sometimes < od.sf > bad.sf
-set +e
-sf-run -q -n 5 < bad.sf > /dev/null 2> err.txt
-st=$?
-set -e
-[ "$st" -eq 1 ] || { echo "exit status $st"; cat err.txt; exit 1; }
-grep -q "metadata sf.run.dt_by: expected one of disp_max|dt_max|strain_max|fixed|none, got 'sometimes'" err.txt || { cat err.txt; exit 1; }
+refused() { # KEY VALUE MESSAGE: the frame with KEY set to VALUE is refused, exit 1, MESSAGE
+    setmeta "$1" "$2" < od.sf > bad.sf
+    set +e
+    sf-run -q -n 5 < bad.sf > /dev/null 2> err.txt
+    st=$?
+    set -e
+    [ "$st" -eq 1 ] || { echo "$1 $2: exit status $st"; cat err.txt; exit 1; }
+    grep -q "$3" err.txt || { cat err.txt; exit 1; }
+}
+refused sf.run.solver_solves many "metadata sf.run.solver_solves: expected an integer.*got 'many'"
+refused sf.run.dt_by sometimes "metadata sf.run.dt_by: expected one of disp_max|dt_max|strain_max|fixed|none, got 'sometimes'"
 echo ok
