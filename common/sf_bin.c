@@ -322,6 +322,7 @@ struct sf_bin {
     int scene_ok;
     struct sf_flow flow;
     int has_flow;
+    int drag_off; /* the scene has no drag effect: no drag acted, the drag columns are NaN */
     double viscosity;
     int drag_small;
     char flow_name[32];
@@ -485,6 +486,8 @@ static enum sf_err bin_start(struct sf_bin *b, const struct sf_frame *f, const c
         const struct sf_scene_component *drag = sf_scene_effect(&b->scene, "drag");
         const char *r = drag ? sf_scene_text(drag, "radius") : NULL;
         if (b->cfg.drag_small < 0 && r && !strcmp(r, "small")) b->drag_small = 1;
+        b->drag_off = !drag;
+        if (b->drag_off) sf_log_info("%s: the scene has no drag effect: drag and sigma_xy_drag are NaN", what);
         enum sf_err e = sf_flow_from_scene(&b->flow, &b->scene, Ly);
         if (e) return sf_err_wrap(e, "%s", what);
         b->has_flow = 1;
@@ -698,7 +701,7 @@ enum sf_err sf_bin_add(struct sf_bin *b, const struct sf_frame *f, size_t realiz
                 qk[Q_DU] += fv * dui;
                 qk[Q_DUN] += fv;
             }
-            if (b->has_flow) qk[Q_DRAG] += f1 * drag;
+            if (b->has_flow && !b->drag_off) qk[Q_DRAG] += f1 * drag;
         }
     }
     acc_add(&b->total, q, nb, 1, jump);
@@ -765,7 +768,7 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v, doubl
             }
         }
         if (b->has_du && q[Q_DUN] > 0) v[C_DU * nb + k] = q[Q_DU] / q[Q_DUN];
-        if (b->has_flow) v[C_DRAG * nb + k] = q[Q_DRAG] / (nf * Vb);
+        if (b->has_flow && !b->drag_off) v[C_DRAG * nb + k] = q[Q_DRAG] / (nf * Vb);
     }
     long nbl = (long)nb;
     for (long k = 0; k < nbl; k++) {
@@ -785,7 +788,7 @@ static void derive(const struct sf_bin *b, const struct acc *a, double *v, doubl
     /* sigma_xy from the drag integrated from the centreline y0 (sigma = 0 there):
      * d sigma/dy = -drag, drag piecewise constant per block (empty blocks: 0) */
     double y0 = b->centreline;
-    if (b->has_flow && isfinite(y0)) {
+    if (b->has_flow && !b->drag_off && isfinite(y0)) {
         cum[0] = 0;
         for (size_t k = 0; k < nb; k++) {
             double d = a->q[k * NQ + Q_DRAG] / (nf * Vb);
@@ -1136,7 +1139,7 @@ enum sf_err sf_bin_finish(struct sf_bin *b, struct sf_table *t)
         if (!e) e = sf_table_add_meta(t, "velocity_weight",
                                       b->cfg.velocity_weight == SF_BIN_WEIGHT_VOLUME ? "volume" : "number");
         if (!e) e = sf_table_add_number(t, "viscosity", b->viscosity);
-        if (!e) e = sf_table_add_meta(t, "drag_radius", b->drag_small ? "small" : "own");
+        if (!e) e = sf_table_add_meta(t, "drag_radius", b->drag_off ? "none" : b->drag_small ? "small" : "own");
         if (!e) e = sf_table_add_meta(t, "fluct_epsilon", b->fluct_eps);
         if (!e) e = sf_table_add_meta(t, "fluct_self", b->fluct_self);
         if (!e) e = sf_table_add_number(t, "centreline", b->summary.centreline);

@@ -106,11 +106,18 @@ enum sf_err sf_profile_read(const char *path, struct sf_profile *p)
             sf_flow_init(&p->flow, &sf_flow_harmonics, 1.0, p->Ly);
             if (sf_flow_set_harmonics(&p->flow, fname, "forcing") == SF_OK) p->have_flow = 1;
         }
+        /* drag_factor, a checked number; tables before it have only the text
+         * "NAME (FACTOR x 9/2 phi)" */
         const char *drag = sf_table_meta(&p->t, "drag");
-        if (drag) {
+        double f;
+        if (sf_table_meta(&p->t, "drag_factor")) {
+            if ((e = sf_table_meta_number(&p->t, path, "drag_factor", &f))) goto fail;
+            p->drag_factor = f, p->drag_name = drag ? drag : "drag_factor";
+        } else if (drag) {
             const char *x = strchr(drag, '(');
-            double f;
-            if (x && sscanf(x + 1, "%lf", &f) == 1) p->drag_factor = f, p->drag_name = drag;
+            char *end;
+            f = x ? strtod(x + 1, &end) : NAN;
+            if (x && end != x + 1 && isfinite(f)) p->drag_factor = f, p->drag_name = drag;
         }
     } else {
         if ((e = flow_from_scene_lines(p))) goto fail;

@@ -416,6 +416,7 @@ static enum sf_err write_table(const struct sf_predict_request *o, const struct 
     sf_table_add_number(&head, "block_width", r->dy);
     sf_table_add_number(&head, "n_blocks", r->n);
     sf_table_add_metaf(&head, "drag", "%s (%.17g x 9/2 phi)", o->drag_name, o->drag);
+    sf_table_add_number(&head, "drag_factor", o->drag);
     sf_table_add_metaf(&head, "u_unit", "u eta/(a P); u_inf = Lambda f(y)");
     sf_table_write_header(fp, &head);
     sf_table_free(&head);
