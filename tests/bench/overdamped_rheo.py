@@ -87,4 +87,5 @@ def main():
         P / gdot, blocks(lambda q: q[:, 2].mean() / gdot), J, blocks(lambda q: gdot / q[:, 2].mean())))
 
 
-main()
+if __name__ == "__main__":
+    main()
