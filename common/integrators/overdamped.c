@@ -88,7 +88,7 @@ struct overdamped {
     double *x, *r, *z, *p, *q, *b, *uinf;
     double *blocks;         /* w*w*n: factored blocks (block) */
     double *inv_diag;       /* m (jacobi) */
-    double *partial;        /* chunk sums */
+    double *partial;        /* chunk sums; 2 x chunks, the second half for cg_assembled's alternation */
     /* Heun backup */
     struct sf_engine_motion saved; /* x_n and the skin bookkeeping */
     double *u0, *vn;
@@ -229,6 +229,77 @@ static void direction(struct overdamped *s, double beta)
     for (size_t k = 0; k < m; k++) p[k] = z[k] + beta * p[k];
 }
 
+/* The same operations as orphaned worksharing loops, for cg_assembled: every
+ * thread of the enclosing team calls them (outside a parallel region they run
+ * serially); chunk c's sum goes to buf[c], and the implicit barrier at the
+ * end of each loop is what makes buf complete before anyone reads it. The
+ * arithmetic, and so every bit of the result, is that of the functions above. */
+static double sum_buf(const double *buf, size_t nc)
+{
+    double t = 0;
+    for (size_t c = 0; c < nc; c++) t += buf[c];
+    return t;
+}
+
+static void dot_ws(const struct overdamped *s, const double *a, const double *b, double *buf)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+#pragma omp for schedule(static)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) t += a[k] * b[k];
+        buf[c] = t;
+    }
+}
+
+static void update_ws(struct overdamped *s, double alpha, double *buf)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    double *x = s->x, *r = s->r;
+    const double *p = s->p, *q = s->q;
+#pragma omp for schedule(static)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) {
+            x[k] += alpha * p[k];
+            r[k] -= alpha * q[k];
+            t += r[k] * r[k];
+        }
+        buf[c] = t;
+    }
+}
+
+static void residual_ws(struct overdamped *s, double *buf)
+{
+    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+#pragma omp for schedule(static)
+    for (size_t c = 0; c < nc; c++) {
+        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
+        double t = 0;
+        for (size_t k = lo; k < hi; k++) {
+            s->r[k] = s->b[k] - s->q[k];
+            t += s->r[k] * s->r[k];
+        }
+        buf[c] = t;
+    }
+}
+
+static void direction_ws(struct overdamped *s, double beta)
+{
+    const size_t m = s->m;
+    double *p = s->p;
+    const double *z = s->z;
+    if (beta == 0) {
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < m; k++) p[k] = z[k];
+        return;
+    }
+#pragma omp for schedule(static)
+    for (size_t k = 0; k < m; k++) p[k] = z[k] + beta * p[k];
+}
+
 /* index of unknown d (0..w-1) of particle i in the solver layout [u (3n) | omega (3n)] */
 static inline size_t uidx(size_t n3, size_t i, int d)
 {
@@ -287,11 +358,10 @@ static inline void row6_axpy(struct sf_row6 *r, double c, const double *p)
 
 /* out = R in with the assembled matrix (same layout as matvec_free), w = 3:
  * in gathered into the solver order, each row's product scattered back */
-static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+static void matvec_bsr3_ws(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n = e->n;
     double *xa = s->ya;
-#pragma omp parallel if (n >= SF_OMP_MIN)
     {
 #pragma omp for schedule(static)
         for (size_t k = 0; k < n; k++)
@@ -317,11 +387,10 @@ static void matvec_bsr3(const struct sf_engine *e, const struct overdamped *s, c
 /* w = 6: out_i = sum_j B_ij x_j column by column of the transposed blocks
  * (acc_a += B_ij[a][b] x_j[b], b ascending within a block, blocks in column
  * order), three lanes of two. */
-static void matvec_bsr6(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+static void matvec_bsr6_ws(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
     const size_t n = e->n, n3 = 3 * n;
     double *xa = s->ya; /* in, particle-major in the solver order */
-#pragma omp parallel if (n >= SF_OMP_MIN)
     {
 #pragma omp for schedule(static)
         for (size_t k = 0; k < n; k++)
@@ -348,10 +417,17 @@ static void matvec_bsr6(const struct sf_engine *e, const struct overdamped *s, c
     }
 }
 
+/* orphaned (see dot_ws): the gather and the product as two worksharing loops */
+static void matvec_bsr_ws(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
+{
+    if (s->w == 6) matvec_bsr6_ws(e, s, in, out);
+    else matvec_bsr3_ws(e, s, in, out);
+}
+
 static void matvec_bsr(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
-    if (s->w == 6) matvec_bsr6(e, s, in, out);
-    else matvec_bsr3(e, s, in, out);
+#pragma omp parallel if (e->n >= SF_OMP_MIN)
+    matvec_bsr_ws(e, s, in, out);
 }
 
 static void matvec(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
@@ -801,36 +877,44 @@ SF_INLINE void ic_backward_row(const struct overdamped *s, double *t, size_t k, 
 /* z = (U^T U)^-1 r through the work vector in the solver order; returns r . z.
  * Forward: the slabs in parallel, then the separator; backward: the
  * separator, then the slabs in parallel. */
-SF_INLINE double ic_apply_w(const struct sf_engine *e, struct overdamped *s, const int w)
+SF_INLINE void ic_apply_ws_w(const struct sf_engine *e, struct overdamped *s, const int w)
 {
     const size_t n = e->n, n3 = 3 * n, K = (size_t)s->n_domains, sep = s->dom_start[K];
     double *t = s->xa;
-#pragma omp parallel if (n >= SF_OMP_MIN)
-    {
 #pragma omp for schedule(static)
-        for (size_t k = 0; k < n; k++)
-            for (int d = 0; d < w; d++) t[(size_t)w * k + (size_t)d] = s->r[uidx(n3, (size_t)s->perm[k], d)];
+    for (size_t k = 0; k < n; k++)
+        for (int d = 0; d < w; d++) t[(size_t)w * k + (size_t)d] = s->r[uidx(n3, (size_t)s->perm[k], d)];
 #pragma omp for schedule(dynamic, 1)
-        for (size_t d = 0; d < K; d++)
-            for (size_t k = s->dom_start[d]; k < s->dom_start[d + 1]; k++) ic_forward_row(s, t, k, w);
+    for (size_t d = 0; d < K; d++)
+        for (size_t k = s->dom_start[d]; k < s->dom_start[d + 1]; k++) ic_forward_row(s, t, k, w);
 #pragma omp single
-        {
-            for (size_t k = sep; k < n; k++) ic_forward_row(s, t, k, w);
-            for (size_t k = n; k-- > sep;) ic_backward_row(s, t, k, w);
-        }
-#pragma omp for schedule(dynamic, 1)
-        for (size_t d = 0; d < K; d++)
-            for (size_t k = s->dom_start[d + 1]; k-- > s->dom_start[d];) ic_backward_row(s, t, k, w);
-#pragma omp for schedule(static)
-        for (size_t k = 0; k < n; k++)
-            for (int d = 0; d < w; d++) s->z[uidx(n3, (size_t)s->perm[k], d)] = t[(size_t)w * k + (size_t)d];
+    {
+        for (size_t k = sep; k < n; k++) ic_forward_row(s, t, k, w);
+        for (size_t k = n; k-- > sep;) ic_backward_row(s, t, k, w);
     }
-    return dot(s, s->r, s->z);
+#pragma omp for schedule(dynamic, 1)
+    for (size_t d = 0; d < K; d++)
+        for (size_t k = s->dom_start[d + 1]; k-- > s->dom_start[d];) ic_backward_row(s, t, k, w);
+#pragma omp for schedule(static)
+    for (size_t k = 0; k < n; k++)
+        for (int d = 0; d < w; d++) s->z[uidx(n3, (size_t)s->perm[k], d)] = t[(size_t)w * k + (size_t)d];
 }
 
+/* z = (U^T U)^-1 r through the work vector in the solver order, orphaned
+ * (see dot_ws). Forward: the slabs in parallel, then the separator;
+ * backward: the separator, then the slabs in parallel. */
+static void ic_apply_ws(const struct sf_engine *e, struct overdamped *s)
+{
+    if (s->w == 6) ic_apply_ws_w(e, s, 6);
+    else ic_apply_ws_w(e, s, 3);
+}
+
+/* the same in its own parallel region; returns r . z */
 static double ic_apply(const struct sf_engine *e, struct overdamped *s)
 {
-    return s->w == 6 ? ic_apply_w(e, s, 6) : ic_apply_w(e, s, 3);
+#pragma omp parallel if (e->n >= SF_OMP_MIN)
+    ic_apply_ws(e, s);
+    return dot(s, s->r, s->z);
 }
 
 /* tfac: the upper off-diagonal blocks of the factor transposed, and fdinv
@@ -937,16 +1021,16 @@ static enum sf_err build_preconditioner(const struct sf_engine *e, struct overda
     return SF_OK;
 }
 
-/* z = M^-1 r; returns r . z */
-static double precondition(const struct sf_engine *e, struct overdamped *s)
+/* z = M^-1 r for the block-diagonal or Jacobi preconditioner, orphaned (see
+ * dot_ws): chunk c of the particles' r . z into buf[c] */
+static void block_precondition_ws(const struct sf_engine *e, struct overdamped *s, double *buf)
 {
     const int w = s->w;
     const size_t n = e->n, n3 = 3 * n;
     const size_t nc = (n + CHUNK - 1) / CHUNK;
     const double *r = s->r;
     double *z = s->z;
-    if (s->ic_ok) return ic_apply(e, s);
-#pragma omp parallel for schedule(static) if (nc > 1)
+#pragma omp for schedule(static)
     for (size_t c = 0; c < nc; c++) {
         size_t lo = c * CHUNK, hi = lo + CHUNK < n ? lo + CHUNK : n;
         double t = 0;
@@ -972,9 +1056,90 @@ static double precondition(const struct sf_engine *e, struct overdamped *s)
             }
             for (int a = 0; a < w; a++) t += r[idx[a]] * z[idx[a]];
         }
-        s->partial[c] = t;
+        buf[c] = t;
     }
-    return sum_chunks(s, nc);
+}
+
+/* z = M^-1 r, orphaned (see dot_ws); returns r . z, the same in every thread */
+static double precondition_ws(const struct sf_engine *e, struct overdamped *s, double *buf)
+{
+    if (s->ic_ok) {
+        ic_apply_ws(e, s);
+        dot_ws(s, s->r, s->z, buf);
+        return sum_buf(buf, (s->m + CHUNK - 1) / CHUNK);
+    }
+    block_precondition_ws(e, s, buf);
+    return sum_buf(buf, (e->n + CHUNK - 1) / CHUNK);
+}
+
+/* z = M^-1 r; returns r . z */
+static double precondition(const struct sf_engine *e, struct overdamped *s)
+{
+    if (s->ic_ok) return ic_apply(e, s);
+#pragma omp parallel if (e->n > CHUNK)
+    block_precondition_ws(e, s, s->partial);
+    return sum_chunks(s, (e->n + CHUNK - 1) / CHUNK);
+}
+
+/* Preconditioned CG on the assembled matrix from s->x, to |r| <= goal:
+ * the iterations of the loop in solve(), in one parallel region for all of
+ * them instead of five per iteration (each a fork and a join, with passive
+ * waiting a futex sleep and wake-up). Every thread runs the loop; the vector
+ * operations are worksharing loops, and every thread sums the same chunk
+ * sums in the same order, so all agree on alpha, beta and when to stop.
+ * The chunk sums alternate between two buffers: a buffer is written again
+ * only after the barrier of the reduction between, which each thread
+ * reaches after it has read it. The operations and their order are those
+ * of the loop in solve(), so the result is bitwise the same. */
+static void cg_assembled(const struct sf_engine *e, struct overdamped *s, double goal, long *it_out, double *res_out)
+{
+    const size_t nc = (s->m + CHUNK - 1) / CHUNK;
+    double *const bufs[2] = {s->partial, s->partial + (nc ? nc : 1)};
+    long it_all = 0;
+    double res_all = 0;
+#pragma omp parallel if (e->n >= SF_OMP_MIN)
+    {
+        int k = 0;
+        long it = 0;
+        double res = 0;
+        for (;;) {
+            matvec_bsr_ws(e, s, s->x, s->q);
+            residual_ws(s, bufs[k]);
+            double rr = sum_buf(bufs[k], nc);
+            k ^= 1;
+            res = sqrt(rr);
+            if (res <= goal || !isfinite(res) || it >= s->max_iterations) break;
+            double rz = precondition_ws(e, s, bufs[k]);
+            k ^= 1;
+            direction_ws(s, 0.0);
+            while (it < s->max_iterations) {
+                matvec_bsr_ws(e, s, s->p, s->q);
+                dot_ws(s, s->p, s->q, bufs[k]);
+                double pq = sum_buf(bufs[k], nc);
+                k ^= 1;
+                if (!(pq > 0)) { rr = NAN; break; }
+                double alpha = rz / pq;
+                update_ws(s, alpha, bufs[k]);
+                rr = sum_buf(bufs[k], nc);
+                k ^= 1;
+                it++;
+                if (!(sqrt(rr) > goal)) break;
+                double rz_new = precondition_ws(e, s, bufs[k]);
+                k ^= 1;
+                double beta = rz_new / rz;
+                rz = rz_new;
+                direction_ws(s, beta);
+            }
+            if (!isfinite(rr)) { res = NAN; break; }
+        }
+#pragma omp master
+        {
+            it_all = it;
+            res_all = res;
+        }
+    }
+    *it_out = it_all;
+    *res_out = res_all;
 }
 
 /* ---- the solve ---- */
@@ -1024,7 +1189,8 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
         enum sf_err err = build_preconditioner(e, s);
         if (err) return err;
         const double goal = s->tolerance * bnorm;
-        for (;;) {
+        if (s->assembled) cg_assembled(e, s, goal, &it, &res);
+        else for (;;) {
             /* (re)start from the true residual (the assembled product when there is
              * one: tests/unit/test_overdamped.c checks it against the matrix-free one) */
             matvec(e, s, s->x, s->q);
@@ -1301,7 +1467,7 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
                        &s->xa, &s->ya, &s->cur, &s->prev, &s->ustar};
     for (size_t k = 0; k < sizeof vecs / sizeof *vecs; k++) bad |= !(*vecs[k] = calloc(m, sizeof(double)));
     bad |= !(s->blocks = calloc((size_t)s->w * s->w * n, sizeof(double)));
-    bad |= !(s->partial = calloc(nc ? nc : 1, sizeof(double)));
+    bad |= !(s->partial = calloc(2 * (nc ? nc : 1), sizeof(double))); /* two buffers: cg_assembled */
     bad |= !(s->u0 = calloc(3 * n, sizeof(double)));
     bad |= !(s->vn = calloc(3 * n, sizeof(double)));
     bad |= !(s->row = calloc(n + 1, sizeof(size_t)));
