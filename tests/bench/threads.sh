@@ -1,6 +1,6 @@
 #!/bin/sh
 # Threads under load (make bench): sf-run's wall time with -j 1, with -j 2,
-# with its default (threads from the load average; OMP_WAIT_POLICY passive
+# with its default (threads from the runnable tasks in /proc/stat; OMP_WAIT_POLICY passive
 # unless set) and with -j 2 and spinning threads (OMP_WAIT_POLICY=active, the
 # old default), on the machine as it is ("idle") and under a synthetic
 # background load of one busy process per core ("busy"), in one run,
@@ -60,7 +60,7 @@ for load in idle busy; do
     if [ $load = busy ]; then
         i=0
         while [ $i -lt "$cores" ]; do sh -c 'while :; do :; done' & bg="$bg $!"; i=$((i + 1)); done
-        sleep 30 # the load average follows the background in about a minute
+        sleep 5 # sf counts runnable tasks, not the load average: a moment is enough
     fi
     la0=$(cut -d' ' -f1 /proc/loadavg)
     for c in j1 j2 default spin; do : > "$work/$c"; : > "$work/$c-base"; done
