@@ -5,12 +5,16 @@
  *   /particles/all/box/edges   step [F] i64, time [F] f64, value [F,3,3] f64 (diagonal) sf_unit "a"
  *   /particles/all/FIELD       step, time, value [F,N] (1 component) or [F,N,C], sf_unit attr;
  *                              one chunk per frame; created in field order (tracked)
- *   /observables/sf_boundary   value [F] string "periodic" | "lees-edwards"
+ *   /observables/sf_boundary   value [F,W] text "periodic" | "lees-edwards"
  *   /observables/sf_le_offset  value [F] f64 [a]
  *   /observables/sf_shear_rate value [F] f64 [1/time]
- *   /observables/sf_meta       value [F] string: "key value\n" lines (values escaped as in the stream)
- *   /parameters/sf/scene       value [F] string (a null string when the frame has no scene)
- *   /parameters/sf/history     value [F] string (likewise)
+ *   /observables/sf_meta       value [F,W] text: "key value\n" lines (values escaped as in the stream)
+ *   /parameters/sf/scene       value [F,W] text (a null string when the frame has no scene)
+ *   /parameters/sf/history     value [F,W] text (likewise)
+ * Text is a row of W bytes (u8) per frame, the UTF-8 string and NUL padding
+ * (text_create says why not variable-length strings); a null string is the
+ * row 00 01 00 ... . Files from older sf hold [F] variable-length strings
+ * instead, which the reader still takes.
  * Every time-dependent element has its own step and time datasets. A file
  * holds a fixed particle count and a fixed set of fields. Field names that
  * are not valid link names ('/', '%', a leading '.', "box") are
@@ -40,6 +44,9 @@
 #define MAX_COMPRESSION 1032.0
 #define DECLARED_SLACK 1048576.0
 #define MAX_SCALAR_AXIS_ROWS (1u << 24) /* rows of an element whose step is a scalar interval */
+#define TEXT_CHUNK_BYTES 1024    /* a text element's chunk: rows x columns */
+#define TEXT_CHUNK_COLUMNS 256   /* at most */
+#define TEXT_NULL_MARK 1         /* byte 1 of a null string's row (byte 0 is NUL) */
 
 static void quiet_hdf5(void)
 {
@@ -176,6 +183,7 @@ struct elem {
     hid_t mem_type;
     int rank;          /* of value, including the frame axis */
     hsize_t dims[3];   /* current extent of value */
+    int text;          /* value is [F,W] bytes (text_create) */
     /* what a frame must match (fields only) */
     char name[SF_NAME_MAX];
     enum sf_dtype dtype;
@@ -192,7 +200,6 @@ struct sf_h5md_writer {
     int in_memory;           /* not yet on disk: the file is in memory until its first flush */
     size_t n_frames;
     size_t n_particles;
-    hid_t string;            /* variable-length UTF-8 string type */
     struct elem box;
     struct elem extra[N_EXTRA];
     struct elem *fields;
@@ -208,20 +215,24 @@ static void elem_close(struct elem *e)
     e->value = e->time = e->step = e->group = 0;
 }
 
-static hid_t extendible(hid_t loc, const char *name, hid_t type, int rank, const hsize_t *inner, hsize_t chunk0)
+/* A dataset of `rank` dims, the first (frames) empty and unlimited; inner =
+ * the other dims; chunked by chunk0 frames and all of the inner dims, or by
+ * `chunk` when given. */
+static hid_t extendible(hid_t loc, const char *name, hid_t type, int rank, const hsize_t *inner, hsize_t chunk0,
+                        const hsize_t *chunk_given)
 {
     hsize_t dims[3] = {0, 0, 0}, maxdims[3] = {H5S_UNLIMITED, H5S_UNLIMITED, H5S_UNLIMITED}, chunk[3] = {chunk0, 1, 1};
     for (int i = 1; i < rank; i++) {
         dims[i] = inner[i - 1];
-        chunk[i] = inner[i - 1] ? inner[i - 1] : 1;
+        chunk[i] = chunk_given ? chunk_given[i] : inner[i - 1] ? inner[i - 1] : 1;
         if (i == 2) maxdims[i] = inner[i - 1];
     }
+    if (chunk_given) chunk[0] = chunk_given[0];
     hid_t space = H5Screate_simple(rank, dims, maxdims);
     hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
     H5Pset_chunk(dcpl, rank, chunk);
-    /* a checksum per chunk, so that silent corruption is detected on reading
-     * (HDF5 filters cannot apply to variable-length strings) */
-    if (H5Tis_variable_str(type) <= 0) H5Pset_fletcher32(dcpl);
+    /* a checksum per chunk, so that silent corruption is detected on reading */
+    H5Pset_fletcher32(dcpl);
     H5Pset_obj_track_times(dcpl, 0);
     hid_t d = H5Dcreate2(loc, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
     H5Pclose(dcpl);
@@ -230,16 +241,16 @@ static hid_t extendible(hid_t loc, const char *name, hid_t type, int rank, const
 }
 
 /* Create element `name` under loc: value has `rank` dims (frame axis first);
- * inner = the other dims. */
-static int elem_create(struct elem *e, hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int rank,
-                       const hsize_t *inner, const char *unit)
+ * inner = the other dims; chunk as for extendible. */
+static int elem_create_chunked(struct elem *e, hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int rank,
+                               const hsize_t *inner, const char *unit, const hsize_t *chunk)
 {
     memset(e, 0, sizeof *e);
     e->group = H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     if (e->group < 0) return 0;
-    e->step = extendible(e->group, "step", H5T_STD_I64LE, 1, NULL, SCALAR_CHUNK);
-    e->time = extendible(e->group, "time", H5T_IEEE_F64LE, 1, NULL, SCALAR_CHUNK);
-    e->value = extendible(e->group, "value", file_type, rank, inner, rank == 1 ? SCALAR_CHUNK : 1);
+    e->step = extendible(e->group, "step", H5T_STD_I64LE, 1, NULL, SCALAR_CHUNK, NULL);
+    e->time = extendible(e->group, "time", H5T_IEEE_F64LE, 1, NULL, SCALAR_CHUNK, NULL);
+    e->value = extendible(e->group, "value", file_type, rank, inner, rank == 1 ? SCALAR_CHUNK : 1, chunk);
     if (e->step < 0 || e->time < 0 || e->value < 0) return 0;
     /* sf's units are reduced (a, time = rho a^2/eta): they are not H5MD unit
      * strings (where "a" would mean a year), so they go in "sf_unit" and the
@@ -251,6 +262,46 @@ static int elem_create(struct elem *e, hid_t loc, const char *name, hid_t file_t
     for (int i = 1; i < rank; i++) e->dims[i] = inner[i - 1];
     return 1;
 }
+
+static int elem_create(struct elem *e, hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int rank,
+                       const hsize_t *inner, const char *unit)
+{
+    return elem_create_chunked(e, loc, name, file_type, mem_type, rank, inner, unit, NULL);
+}
+
+/* Bytes a row needs for s: the string and its NUL, and room for the null mark. */
+static hsize_t text_width(const char *s)
+{
+    size_t n = s ? strlen(s) + 1 : 0;
+    return n > TEXT_NULL_MARK + 1 ? (hsize_t)n : TEXT_NULL_MARK + 1;
+}
+
+/* A time-dependent text element (boundary, metadata, scene, history), value
+ * [F, W] bytes: per frame the UTF-8 string, NUL-padded to W, the longest
+ * string so far and its NUL (a longer one widens dim 1 with H5Dset_extent;
+ * the rows before read as padded with NULs). Not a variable-length string,
+ * as sf wrote before: those live in the file's global heap, whose
+ * collections HDF5 writes as metadata at a flush, after the chunks of heap
+ * IDs that point into them, so a writer killed inside a flush can leave IDs
+ * into a collection that is not on disk as they say, and HDF5 1.10 reading
+ * such an ID never returns (H5HG_read spinning on a collection whose free
+ * space reads as 0 bytes). Bytes in a chunk point nowhere: a row killed in
+ * its flush has no chunk (missing_row) or is the row the writer wrote, and
+ * the chunks carry Fletcher32 like the numbers. Chunks are [R, C]: C the
+ * first row's width rounded up to a power of two, 16 to 256 bytes, and R*C
+ * = TEXT_CHUNK_BYTES, so that a file of a few frames stays small and a 1.4 kB
+ * metadata row takes 6 chunks of 4 rows. No compression: a chunk must keep
+ * its size (disk_access). The attribute sf_text names the layout. */
+static int text_create(struct elem *e, hid_t loc, const char *name, const char *first)
+{
+    hsize_t width = text_width(first), chunk[2] = {0, 16};
+    while (chunk[1] < width && chunk[1] < TEXT_CHUNK_COLUMNS) chunk[1] *= 2;
+    chunk[0] = TEXT_CHUNK_BYTES / chunk[1];
+    if (!elem_create_chunked(e, loc, name, H5T_STD_U8LE, H5T_NATIVE_UCHAR, 2, &width, NULL, chunk)) return 0;
+    e->text = 1;
+    return set_string_attr(e->value, "sf_text", "utf-8, NUL-padded; 00 01 00...: null");
+}
+
 
 /* A transfer property list whose conversion buffer is the size of the data,
  * not HDF5's default 1 MB, which it allocates and clears on every read or
@@ -291,6 +342,20 @@ static int elem_append(struct elem *e, int64_t step, double time, const void *da
     d1[0] = e->dims[0];
     if (!append_row(e->time, H5T_NATIVE_DOUBLE, 1, d1, &time)) return 0;
     return append_row(e->value, e->mem_type, e->rank, e->dims, data);
+}
+
+/* Row `s` (NULL: the null string) at the end of text element e. */
+static int text_append(struct elem *e, int64_t step, double time, const char *s)
+{
+    hsize_t width = text_width(s);
+    if (width > e->dims[1]) e->dims[1] = width;
+    unsigned char *row = calloc((size_t)e->dims[1], 1);
+    if (!row) return 0;
+    if (s) memcpy(row, s, strlen(s));
+    else row[TEXT_NULL_MARK] = 1;
+    int ok = elem_append(e, step, time, row);
+    free(row);
+    return ok;
 }
 
 static enum sf_err werr(const struct sf_h5md_writer *w, const char *what)
@@ -466,7 +531,6 @@ enum sf_err sf_h5md_create_named(struct sf_h5md_writer **out, const char *path, 
         free(w);
         return e;
     }
-    w->string = string_type();
     int ok = 1;
     hid_t h5md = H5Gcreate2(w->file, "/h5md", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
     hsize_t two = 2;
@@ -506,8 +570,9 @@ static int write_boundary_attr(hid_t box)
     return ok;
 }
 
-/* Lay out the file from the first frame. */
-static enum sf_err layout(struct sf_h5md_writer *w, const struct sf_frame *f)
+/* Lay out the file from the first frame; texts: its text elements' values
+ * (for their chunk size). */
+static enum sf_err layout(struct sf_h5md_writer *w, const struct sf_frame *f, const char *const *texts)
 {
     hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE);
     H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
@@ -528,10 +593,12 @@ static enum sf_err layout(struct sf_h5md_writer *w, const struct sf_frame *f)
     if (!ok) { e = werr(w, "the box"); goto done; }
     static const char *const names[N_EXTRA] = {"sf_boundary", "sf_le_offset", "sf_shear_rate", "sf_meta", "scene", "history"};
     for (int i = 0; i < N_EXTRA; i++) {
-        int is_string = i == OBS_BOUNDARY || i == OBS_META || i == PAR_SCENE || i == PAR_HISTORY;
-        const char *unit = i == OBS_OFFSET ? "a" : i == OBS_RATE ? "1/time" : NULL;
-        if (!elem_create(&w->extra[i], i >= PAR_SCENE ? par : obs, names[i], is_string ? w->string : H5T_IEEE_F64LE,
-                         is_string ? w->string : H5T_NATIVE_DOUBLE, 1, none, unit)) {
+        hid_t loc = i >= PAR_SCENE ? par : obs;
+        int ok_i = i == OBS_OFFSET || i == OBS_RATE
+                       ? elem_create(&w->extra[i], loc, names[i], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, 1, none,
+                                     i == OBS_OFFSET ? "a" : "1/time")
+                       : text_create(&w->extra[i], loc, names[i], texts[i]);
+        if (!ok_i) {
             e = werr(w, names[i]);
             goto done;
         }
@@ -587,6 +654,45 @@ static char *meta_text(const struct sf_frame *f)
     return s;
 }
 
+/* Whether frame f fits the file laid out from the first frame. */
+static enum sf_err check_same(const struct sf_h5md_writer *w, const struct sf_frame *f)
+{
+    if (f->n_particles != w->n_particles)
+        return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu has %zu particles, but the file holds %zu "
+                          "(an H5MD file holds a fixed particle count)", w->path, w->n_frames, f->n_particles, w->n_particles);
+    int same = f->n_fields == w->n_fields;
+    for (size_t k = 0; same && k < f->n_fields; k++) {
+        const struct sf_field *fl = &f->fields[k];
+        const struct elem *el = &w->fields[k];
+        same = !strcmp(fl->name, el->name) && fl->dtype == el->dtype && fl->n_components == el->n_components &&
+               !strcmp(fl->unit, el->unit);
+    }
+    if (!same)
+        return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: its fields differ from the first frame's "
+                          "(an H5MD file holds a fixed set of fields)", w->path, w->n_frames);
+    return SF_OK;
+}
+
+/* Frame f's row of every element; texts: its text elements' values. */
+static enum sf_err write_rows(struct sf_h5md_writer *w, const struct sf_frame *f, const char *const *texts)
+{
+    double m[9] = {f->box[0], 0, 0, 0, f->box[1], 0, 0, 0, f->box[2]};
+    if (!elem_append(&w->box, f->step, f->time, m)) return werr(w, "the box");
+    for (int i = 0; i < N_EXTRA; i++) {
+        struct elem *x = &w->extra[i];
+        int ok = x->text ? text_append(x, f->step, f->time, texts[i])
+                         : elem_append(x, f->step, f->time, i == OBS_OFFSET ? &f->le_offset : &f->shear_rate);
+        if (!ok) return werr(w, "the frame metadata");
+    }
+    for (size_t k = 0; k < f->n_fields; k++)
+        if (!elem_append(&w->fields[k], f->step, f->time, f->fields[k].data)) {
+            char msg[SF_NAME_MAX + 16];
+            snprintf(msg, sizeof msg, "field '%s'", f->fields[k].name);
+            return werr(w, msg);
+        }
+    return SF_OK;
+}
+
 enum sf_err sf_h5md_write(struct sf_h5md_writer *w, const struct sf_frame *f)
 {
     enum sf_err e;
@@ -595,40 +701,15 @@ enum sf_err sf_h5md_write(struct sf_h5md_writer *w, const struct sf_frame *f)
         return sf_err_set(SF_ERR_NUMERIC, "%s: frame %zu: time, box, offset or shear rate is not finite: not written", w->path,
                           w->n_frames);
     errno = 0; /* a write error's errno is then the message's */
-    if (w->n_frames == 0) {
-        if ((e = layout(w, f))) return e;
-    } else {
-        if (f->n_particles != w->n_particles)
-            return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu has %zu particles, but the file holds %zu "
-                              "(an H5MD file holds a fixed particle count)", w->path, w->n_frames, f->n_particles, w->n_particles);
-        int same = f->n_fields == w->n_fields;
-        for (size_t k = 0; same && k < f->n_fields; k++) {
-            const struct sf_field *fl = &f->fields[k];
-            const struct elem *el = &w->fields[k];
-            same = !strcmp(fl->name, el->name) && fl->dtype == el->dtype && fl->n_components == el->n_components &&
-                   !strcmp(fl->unit, el->unit);
-        }
-        if (!same)
-            return sf_err_set(SF_ERR_FORMAT, "%s: frame %zu: its fields differ from the first frame's "
-                              "(an H5MD file holds a fixed set of fields)", w->path, w->n_frames);
-    }
-    double m[9] = {f->box[0], 0, 0, 0, f->box[1], 0, 0, 0, f->box[2]};
-    if (!elem_append(&w->box, f->step, f->time, m)) return werr(w, "the box");
     const char *boundary = f->boundary == SF_BOUNDARY_LEES_EDWARDS ? "lees-edwards" : "periodic";
     char *meta = meta_text(f);
     if (!meta) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    const void *values[N_EXTRA] = {&boundary, &f->le_offset, &f->shear_rate, &meta, &f->scene, &f->history};
-    for (int i = 0; i < N_EXTRA; i++)
-        if (!elem_append(&w->extra[i], f->step, f->time, values[i])) { free(meta); return werr(w, "the frame metadata"); }
+    const char *texts[N_EXTRA] = {boundary, NULL, NULL, meta, f->scene, f->history};
+    e = w->n_frames == 0 ? layout(w, f, texts) : check_same(w, f);
+    if (!e) e = write_rows(w, f, texts);
     free(meta);
-    for (size_t k = 0; k < f->n_fields; k++)
-        if (!elem_append(&w->fields[k], f->step, f->time, f->fields[k].data)) {
-            char msg[SF_NAME_MAX + 16];
-            snprintf(msg, sizeof msg, "field '%s'", f->fields[k].name);
-            return werr(w, msg);
-        }
-    w->n_frames++;
-    return SF_OK;
+    if (!e) w->n_frames++;
+    return e;
 }
 
 enum sf_err sf_h5md_flush(struct sf_h5md_writer *w)
@@ -666,7 +747,6 @@ enum sf_err sf_h5md_close(struct sf_h5md_writer *w)
     for (int i = 0; i < N_EXTRA; i++) elem_close(&w->extra[i]);
     for (size_t k = 0; k < w->n_fields; k++) elem_close(&w->fields[k]);
     free(w->fields);
-    if (w->string > 0) H5Tclose(w->string);
     if (w->file >= 0 && H5Fclose(w->file) < 0) e = sf_err_set(SF_ERR_IO, "%s: cannot close HDF5 file (write failed)", w->path);
     if (!e) trim(w->disk);
     free(w->disk);
@@ -688,7 +768,8 @@ struct relem {
     size_t n_rows;
     size_t cursor;       /* last row matched, to search from */
     double declared, stored; /* [bytes] the dataset's extent and what the file holds of it */
-    hsize_t chunk0;          /* rows per chunk (0: not chunked) */
+    hsize_t chunk0, chunk1;  /* rows per chunk (0: not chunked); columns per chunk */
+    int text;                /* 1-byte integers with one dim besides the frames': text rows (text_create) */
     /* fields */
     char name[SF_NAME_MAX];
     enum sf_dtype dtype;
@@ -845,8 +926,16 @@ static int relem_open(struct relem *e, hid_t loc, const char *name)
     if (ok && e->rank >= 1) {
         hid_t dcpl = H5Dget_create_plist(e->value);
         hsize_t cd[3] = {0, 0, 0};
-        if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 3, cd) == e->rank) e->chunk0 = cd[0];
+        if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 3, cd) == e->rank) {
+            e->chunk0 = cd[0];
+            e->chunk1 = cd[1];
+        }
         if (dcpl >= 0) H5Pclose(dcpl);
+    }
+    if (ok) {
+        hid_t t = H5Dget_type(e->value);
+        e->text = H5Tget_class(t) == H5T_INTEGER && H5Tget_size(t) == 1 && e->rank == (e->fixed ? 1 : 2);
+        H5Tclose(t);
     }
     if (ok && !e->fixed) {
         ok = e->rank >= 1;
@@ -899,10 +988,50 @@ static int relem_read(const struct relem *e, long row, hid_t mem_type, void *buf
     return ok;
 }
 
-/* A string at `row` (variable or fixed length); *out NULL for a null string. */
+/* A text element's row `row` (all of it when fixed), NUL-terminated in *out
+ * (freed by the caller); *width its bytes. */
+static int text_row(const struct relem *e, long row, unsigned char **out, size_t *width)
+{
+    size_t n = (size_t)e->dims[e->rank - 1];
+    *width = n;
+    *out = calloc(n + 1, 1);
+    if (!*out) return 0;
+    if (relem_read(e, row, H5T_NATIVE_UCHAR, *out)) return 1;
+    free(*out);
+    *out = NULL;
+    return 0;
+}
+
+/* sf's own text row `row`: whether the file holds all of it. Its writer
+ * writes every row at the full width, one NUL at least, so the chunk
+ * holding the first NUL is there unless the row was torn; a chunk that is
+ * not there reads as NULs, so the first NUL is where the row's data stops. */
+static int text_row_stored(const struct relem *e, long row)
+{
+    if (e->fixed || !e->chunk0 || !e->chunk1 || row < 0 || (size_t)row >= e->n_rows) return 1;
+    unsigned char *v;
+    size_t n;
+    if (!text_row(e, row, &v, &n)) return 1; /* the read fails again when the frame is read */
+    size_t end = strlen((char *)v);
+    free(v);
+    if (end >= n) return 1; /* no NUL: not sf's; nothing to go by */
+    hsize_t off[2] = {(hsize_t)row - (hsize_t)row % e->chunk0, (hsize_t)end - (hsize_t)end % e->chunk1}, size = 0;
+    return H5Dget_chunk_storage_size(e->value, off, &size) >= 0 && size > 0;
+}
+
+/* A string at `row` (variable or fixed length, or a text row); *out NULL
+ * for a null string. */
 static int relem_read_string(const struct relem *e, long row, char **out)
 {
     *out = NULL;
+    if (e->text) {
+        unsigned char *v;
+        size_t n;
+        if (!text_row(e, row, &v, &n)) return 0;
+        if (n > TEXT_NULL_MARK && v[0] == 0 && v[TEXT_NULL_MARK] == 1) free(v);
+        else *out = (char *)v;
+        return 1;
+    }
     hid_t t = H5Dget_type(e->value);
     int ok = 0;
     if (H5Tget_class(t) == H5T_STRING && e->rank <= 1) {
@@ -1049,6 +1178,10 @@ static const struct relem *missing_row(const struct sf_h5md_reader *r, size_t k)
     if (!row_stored(&r->edges, (long)k)) return &r->edges;
     for (size_t j = 0; j < r->n_fields; j++)
         if (!row_stored(&r->fields[j], (long)k)) return &r->fields[j];
+    for (int i = 0; i < N_EXTRA; i++) {
+        const struct relem *x = &r->extra[i];
+        if (x->value >= 0 && (x->text ? !text_row_stored(x, (long)k) : !row_stored(x, (long)k))) return x;
+    }
     return NULL;
 }
 
@@ -1138,6 +1271,7 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
         hid_t g = H5Gopen2(r->file, parent, H5P_DEFAULT);
         if (g < 0) continue;
         int ke = relem_open(&r->extra[i], g, slash + 1);
+        if (ke > 0) snprintf(r->extra[i].name, sizeof r->extra[i].name, "%s", names[i]);
         if (ke == -2) {
             e = too_big(r, names[i], &r->extra[i]);
             H5Gclose(g);

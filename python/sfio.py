@@ -153,6 +153,17 @@ def _h5_text(v):
     return v if isinstance(v, str) else str(v)
 
 
+def _h5_row_text(d, k):
+    """Row k of an sf text element: [F, W] bytes, UTF-8 and NUL padding
+    (a row 00 01 ...: no string, None), or, from older sf, [F] strings."""
+    if d.ndim == 2 and d.dtype == np.uint8:
+        b = d[k].tobytes()
+        if len(b) > 1 and b[0] == 0 and b[1] == 1:
+            return None
+        return b.split(b"\0", 1)[0].decode()
+    return _h5_text(d[k])
+
+
 def _h5md_frames(path, raw):
     import h5py
     with h5py.File(path, "r") as f:
@@ -175,16 +186,15 @@ def _h5md_frames(path, raw):
             head["box"] = " ".join(repr(float(v)) for v in (np.diag(edges) if np.ndim(edges) == 2 else edges))
             for key in ("boundary", "le_offset", "shear_rate"):
                 if key in extra:
-                    v = extra[key][k]
-                    head[key] = _h5_text(v) if key == "boundary" else repr(float(v))
+                    head[key] = _h5_row_text(extra[key], k) if key == "boundary" else repr(float(extra[key][k]))
             if "_meta" in extra:
-                for line in _h5_text(extra["_meta"][k]).splitlines():
+                for line in (_h5_row_text(extra["_meta"], k) or "").splitlines():
                     key, _, val = line.partition(" ")
                     if key:
                         head[key] = _unescape(val)
             for key in ("scene", "history"):
                 if key in extra:
-                    v = _h5_text(extra[key][k])
+                    v = _h5_row_text(extra[key], k)
                     if v:
                         head[key] = v
             for link in names:  # creation order = the field order

@@ -18,7 +18,7 @@ for name in ('position', 'velocity', 'radius', 'species', 'id'):
 edges = np.diag(p['box/edges/value'][0]) if p['box/edges/value'].ndim == 3 else p['box/edges/value'][0]
 if not np.array_equal(edges, [float(x) for x in h['box'].split()]):
     sys.exit('box differs')
-meta = f['observables/sf_meta/value'][0].decode()
+meta = f['observables/sf_meta/value'][0].tobytes().split(b'\\0', 1)[0].decode()  # a NUL-padded row of bytes
 if 'sf.init.phi ' + h['sf.init.phi'] not in meta or 'seed 4' not in meta:
     sys.exit('metadata missing from the h5md file')
 "
