@@ -787,6 +787,9 @@ struct sf_h5md_reader {
     struct relem *fields;
     size_t n_fields;
     int own;                      /* written by sf: every element has a row per frame */
+    haddr_t eoa;                  /* the file's end of allocation (0: unknown) */
+    int fd;                       /* the file, to check older sf's heap IDs with (heap_row_readable), or -1 */
+    size_t sizeof_addr, sizeof_size; /* [bytes] the file's addresses and lengths */
 };
 
 static void relem_close(struct relem *e)
@@ -1002,23 +1005,6 @@ static int text_row(const struct relem *e, long row, unsigned char **out, size_t
     return 0;
 }
 
-/* sf's own text row `row`: whether the file holds all of it. Its writer
- * writes every row at the full width, one NUL at least, so the chunk
- * holding the first NUL is there unless the row was torn; a chunk that is
- * not there reads as NULs, so the first NUL is where the row's data stops. */
-static int text_row_stored(const struct relem *e, long row)
-{
-    if (e->fixed || !e->chunk0 || !e->chunk1 || row < 0 || (size_t)row >= e->n_rows) return 1;
-    unsigned char *v;
-    size_t n;
-    if (!text_row(e, row, &v, &n)) return 1; /* the read fails again when the frame is read */
-    size_t end = strlen((char *)v);
-    free(v);
-    if (end >= n) return 1; /* no NUL: not sf's; nothing to go by */
-    hsize_t off[2] = {(hsize_t)row - (hsize_t)row % e->chunk0, (hsize_t)end - (hsize_t)end % e->chunk1}, size = 0;
-    return H5Dget_chunk_storage_size(e->value, off, &size) >= 0 && size > 0;
-}
-
 /* A string at `row` (variable or fixed length, or a text row); *out NULL
  * for a null string. */
 static int relem_read_string(const struct relem *e, long row, char **out)
@@ -1147,6 +1133,7 @@ void sf_h5md_close_read(struct sf_h5md_reader *r)
     relem_close(&r->edges);
     for (int i = 0; i < N_EXTRA; i++) relem_close(&r->extra[i]);
     if (r->file >= 0) H5Fclose(r->file);
+    if (r->fd >= 0) close(r->fd);
     free(r->path);
     free(r);
 }
@@ -1160,27 +1147,138 @@ static void torn_tail(const struct sf_h5md_reader *r, size_t first, const char *
                 which, why, first, first == 1 ? "" : "s");
 }
 
+/* Whether the file holds the chunk at `off` of d: allocated, and within the
+ * file's end of allocation `eoa` (a writer killed inside a flush can leave
+ * the chunk index on disk but not the superblock's new end, and HDF5 then
+ * refuses to read the chunk: "addr overflow"). */
+static int chunk_stored(hid_t d, const hsize_t *off, haddr_t eoa)
+{
+#if H5_VERSION_GE(1, 10, 5)
+    unsigned mask = 0;
+    haddr_t addr = HADDR_UNDEF;
+    hsize_t size = 0;
+    if (H5Dget_chunk_info_by_coord(d, off, &mask, &addr, &size) < 0 || size == 0 || addr == HADDR_UNDEF) return 0;
+    return !eoa || (addr <= eoa && size <= eoa - addr);
+#else
+    (void)eoa;
+    hsize_t size = 0;
+    return H5Dget_chunk_storage_size(d, off, &size) >= 0 && size > 0;
+#endif
+}
+
 /* Whether the file holds the chunk with row `row` of e (chunked, time-dependent, non-empty elements only). */
-static int row_stored(const struct relem *e, long row)
+static int row_stored(const struct relem *e, long row, haddr_t eoa)
 {
     if (e->fixed || !e->chunk0 || row < 0) return 1;
     hsize_t inner = 1;
     for (int i = 1; i < e->rank; i++) inner *= e->dims[i];
     if (inner == 0) return 1;
-    hsize_t off[3] = {(hsize_t)row - (hsize_t)row % e->chunk0, 0, 0}, size = 0;
-    return H5Dget_chunk_storage_size(e->value, off, &size) >= 0 && size > 0;
+    hsize_t off[3] = {(hsize_t)row - (hsize_t)row % e->chunk0, 0, 0};
+    return chunk_stored(e->value, off, eoa);
+}
+
+/* sf's own text row `row`: whether the file holds all of it. Its writer
+ * writes every row at the full width, one NUL at least, so the chunk
+ * holding the first NUL is there unless the row was torn; a chunk that is
+ * not there reads as NULs, so the first NUL is where the row's data stops. */
+static int text_row_stored(const struct relem *e, long row, haddr_t eoa)
+{
+    if (e->fixed || !e->chunk0 || !e->chunk1 || row < 0 || (size_t)row >= e->n_rows) return 1;
+    if (!row_stored(e, row, eoa)) return 0; /* else the read below fails */
+    unsigned char *v;
+    size_t n;
+    if (!text_row(e, row, &v, &n)) return 1; /* the read fails again when the frame is read */
+    size_t end = strlen((char *)v);
+    free(v);
+    if (end >= n) return 1; /* no NUL: not sf's; nothing to go by */
+    hsize_t off[2] = {(hsize_t)row - (hsize_t)row % e->chunk0, (hsize_t)end - (hsize_t)end % e->chunk1};
+    return chunk_stored(e->value, off, eoa);
+}
+
+static uint64_t get_le(const unsigned char *p, int n)
+{
+    uint64_t v = 0;
+    for (int i = n - 1; i >= 0; i--) v = v << 8 | p[i];
+    return v;
+}
+
+/* Whether the global-heap collection at `addr` holds object `index` of at
+ * least `len` bytes, walked as HDF5's parser walks it (H5HG__cache_heap_
+ * deserialize): 16 bytes of header ("GCOL", version 1, size), then objects
+ * of a 16-byte header (index, references, size) and the data padded to 8
+ * bytes, the free space (index 0) counting its header, to the end. */
+static int heap_object_ok(const struct sf_h5md_reader *r, uint64_t addr, uint64_t index, uint64_t len)
+{
+    unsigned char head[16];
+    if (!r->eoa || addr > r->eoa || r->eoa - addr < sizeof head) return 0;
+    if (pread(r->fd, head, sizeof head, (off_t)addr) != (ssize_t)sizeof head || memcmp(head, "GCOL", 4) || head[4] != 1) return 0;
+    uint64_t size = get_le(head + 8, 8);
+    if (size < sizeof head || size > r->eoa - addr || size > ((uint64_t)1 << 31)) return 0;
+    unsigned char *c = malloc((size_t)size);
+    if (!c) return 1; /* nothing to go by */
+    int ok = pread(r->fd, c, (size_t)size, (off_t)addr) == (ssize_t)size, found = 0;
+    for (uint64_t p = 16; ok && p + 16 <= size;) { /* a tail shorter than an object header is free space */
+        uint64_t idx = get_le(c + p, 2), osize = get_le(c + p + 8, 8);
+        uint64_t need = idx ? (osize > size ? size : 16 + (osize + 7) / 8 * 8) : osize;
+        if (need == 0 || need > size - p) ok = 0; /* 0: HDF5 1.10's parser never gets past it */
+        if (ok && idx && idx == index) found = osize >= len;
+        p += need;
+    }
+    free(c);
+    return ok && found;
+}
+
+/* Older sf's text, variable-length strings: whether row `row` of e points
+ * into the global heap at an object HDF5 can read. A writer killed inside a
+ * flush can leave the chunk of heap IDs on disk but not the collection one
+ * points into as it says, and HDF5 1.10 reading such an ID never returns
+ * (its collection parser loops on a free-space object of 0 bytes); this
+ * reads the ID from the raw chunk and the collection from the file first.
+ * Only for the layout older sf wrote (chunked, unfiltered, 8-byte addresses
+ * and lengths: 16-byte IDs of length, address, index); anything else is
+ * passed as it is. */
+static int heap_row_readable(const struct sf_h5md_reader *r, const struct relem *e, long row)
+{
+#if H5_VERSION_GE(1, 10, 2)
+    if (e->fixed || e->text || e->rank != 1 || !e->chunk0 || r->fd < 0 || r->sizeof_addr != 8 || r->sizeof_size != 8 || row < 0)
+        return 1;
+    hid_t t = H5Dget_type(e->value);
+    int vlen = t >= 0 && H5Tis_variable_str(t) > 0;
+    if (t >= 0) H5Tclose(t);
+    hid_t dcpl = vlen ? H5Dget_create_plist(e->value) : -1;
+    int nf = dcpl >= 0 ? H5Pget_nfilters(dcpl) : -1;
+    if (dcpl >= 0) H5Pclose(dcpl);
+    hsize_t off[1] = {(hsize_t)row - (hsize_t)row % e->chunk0}, size = 0;
+    if (nf != 0 || H5Dget_chunk_storage_size(e->value, off, &size) < 0 || size != 16 * e->chunk0) return 1;
+    unsigned char *chunk = malloc((size_t)size);
+    uint32_t filters = 0;
+    if (!chunk || H5Dread_chunk(e->value, H5P_DEFAULT, off, &filters, chunk) < 0) {
+        free(chunk);
+        return 1;
+    }
+    const unsigned char *id = chunk + 16 * ((hsize_t)row % e->chunk0);
+    uint64_t len = get_le(id, 4), addr = get_le(id + 4, 8), index = get_le(id + 12, 4);
+    free(chunk);
+    if (addr == 0) return 1; /* a null string: no heap object (HDF5 reads none) */
+    return heap_object_ok(r, addr, index, len);
+#else
+    (void)r, (void)e, (void)row;
+    return 1;
+#endif
 }
 
 /* sf's own files: whether every element has its data for frame k. */
 static const struct relem *missing_row(const struct sf_h5md_reader *r, size_t k)
 {
     if (!r->own) return NULL;
-    if (!row_stored(&r->edges, (long)k)) return &r->edges;
+    if (!row_stored(&r->edges, (long)k, r->eoa)) return &r->edges;
     for (size_t j = 0; j < r->n_fields; j++)
-        if (!row_stored(&r->fields[j], (long)k)) return &r->fields[j];
+        if (!row_stored(&r->fields[j], (long)k, r->eoa)) return &r->fields[j];
     for (int i = 0; i < N_EXTRA; i++) {
         const struct relem *x = &r->extra[i];
-        if (x->value >= 0 && (x->text ? !text_row_stored(x, (long)k) : !row_stored(x, (long)k))) return x;
+        if (x->value < 0) continue;
+        if (x->text ? !text_row_stored(x, (long)k, r->eoa) : !row_stored(x, (long)k, r->eoa) || !heap_row_readable(r, x, (long)k))
+            return x;
     }
     return NULL;
 }
@@ -1191,11 +1289,17 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
     struct sf_h5md_reader *r = calloc(1, sizeof *r);
     if (!r || !(r->path = strdup(path))) { free(r); return sf_err_set(SF_ERR_NOMEM, "out of memory"); }
     r->edges.value = -1;
+    r->fd = -1;
     for (int i = 0; i < N_EXTRA; i++) r->extra[i].value = -1;
     enum sf_err e = SF_OK;
     hid_t all = -1, box = -1;
     r->file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (r->file < 0) { e = sf_err_set(SF_ERR_FORMAT, "%s: cannot open as an HDF5 file", path); goto fail; }
+    if (H5Fget_eoa(r->file, &r->eoa) < 0) r->eoa = 0;
+    hid_t fcpl = H5Fget_create_plist(r->file);
+    if (fcpl < 0 || H5Pget_sizes(fcpl, &r->sizeof_addr, &r->sizeof_size) < 0) r->sizeof_addr = r->sizeof_size = 0;
+    if (fcpl >= 0) H5Pclose(fcpl);
+    r->fd = open(path, O_RDONLY | O_CLOEXEC);
     char creator[64];
     r->own = H5Lexists(r->file, "/h5md", H5P_DEFAULT) > 0 && H5Lexists(r->file, "/h5md/creator", H5P_DEFAULT) > 0;
     if (r->own) {
