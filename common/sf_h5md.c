@@ -789,6 +789,7 @@ struct sf_h5md_reader {
     int own;                      /* written by sf: every element has a row per frame */
     haddr_t eoa;                  /* the file's end of allocation (0: unknown) */
     int fd;                       /* the file, to check older sf's heap IDs with (heap_row_readable), or -1 */
+    uint64_t fd_size;             /* [bytes] its size */
     size_t sizeof_addr, sizeof_size; /* [bytes] the file's addresses and lengths */
 };
 
@@ -1213,7 +1214,7 @@ static int heap_object_ok(const struct sf_h5md_reader *r, uint64_t addr, uint64_
     if (!r->eoa || addr > r->eoa || r->eoa - addr < sizeof head) return 0;
     if (pread(r->fd, head, sizeof head, (off_t)addr) != (ssize_t)sizeof head || memcmp(head, "GCOL", 4) || head[4] != 1) return 0;
     uint64_t size = get_le(head + 8, 8);
-    if (size < sizeof head || size > r->eoa - addr || size > ((uint64_t)1 << 31)) return 0;
+    if (size < sizeof head || size > r->eoa - addr || addr > r->fd_size || size > r->fd_size - addr) return 0;
     unsigned char *c = malloc((size_t)size);
     if (!c) return 1; /* nothing to go by */
     int ok = pread(r->fd, c, (size_t)size, (off_t)addr) == (ssize_t)size, found = 0;
@@ -1240,7 +1241,7 @@ static int heap_object_ok(const struct sf_h5md_reader *r, uint64_t addr, uint64_
 static int heap_row_readable(const struct sf_h5md_reader *r, const struct relem *e, long row)
 {
 #if H5_VERSION_GE(1, 10, 2)
-    if (e->fixed || e->text || e->rank != 1 || !e->chunk0 || r->fd < 0 || r->sizeof_addr != 8 || r->sizeof_size != 8 || row < 0)
+    if (e->fixed || e->text || e->rank != 1 || !e->chunk0 || r->fd < 0 || !r->fd_size || r->sizeof_addr != 8 || r->sizeof_size != 8 || row < 0)
         return 1;
     hid_t t = H5Dget_type(e->value);
     int vlen = t >= 0 && H5Tis_variable_str(t) > 0;
@@ -1300,6 +1301,8 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
     if (fcpl < 0 || H5Pget_sizes(fcpl, &r->sizeof_addr, &r->sizeof_size) < 0) r->sizeof_addr = r->sizeof_size = 0;
     if (fcpl >= 0) H5Pclose(fcpl);
     r->fd = open(path, O_RDONLY | O_CLOEXEC);
+    struct stat st;
+    if (r->fd >= 0 && fstat(r->fd, &st) == 0 && st.st_size > 0) r->fd_size = (uint64_t)st.st_size;
     char creator[64];
     r->own = H5Lexists(r->file, "/h5md", H5P_DEFAULT) > 0 && H5Lexists(r->file, "/h5md/creator", H5P_DEFAULT) > 0;
     if (r->own) {

@@ -148,6 +148,62 @@ static void test_empty_and_bad(void)
     sf_frame_free(&g);
 }
 
+/* Text rows: a string longer than any before widens the rows (the earlier
+ * ones read back as they were, over several column chunks), and a null
+ * string stays null beside empty ones; the dataset is [F][W] bytes. */
+static void test_text_rows(void)
+{
+    enum { NF = 5 };
+    struct sf_frame frames[NF], g;
+    size_t long_n = 700;
+    char *long_scene = malloc(long_n + 1);
+    CHECK(long_scene != NULL);
+    for (size_t i = 0; i < long_n; i++) long_scene[i] = (char)('a' + i % 26);
+    long_scene[long_n] = '\0';
+    const char *scenes[NF] = {NULL, "x", long_scene, "", NULL};
+    for (int k = 0; k < NF; k++) {
+        testio_frame(&frames[k], 3, 0);
+        frames[k].step = k;
+        CHECK(sf_frame_set_scene(&frames[k], scenes[k]) == SF_OK);
+        if (k == 3) CHECK(sf_frame_meta_set(&frames[k], "sf.long", long_scene) == SF_OK);
+    }
+    const char *path = testio_path("text.h5");
+    write_frames(path, frames, NF);
+    struct sf_h5md_reader *r;
+    CHECK(sf_h5md_open_read(&r, path) == SF_OK);
+    sf_frame_init(&g);
+    for (int k = 0; k < NF; k++) {
+        CHECK(sf_h5md_read_next(r, &g) == SF_OK);
+        CHECK(testio_same_bytes(&frames[k], &g));
+        CHECK(scenes[k] ? g.scene && !strcmp(g.scene, scenes[k]) : !g.scene);
+    }
+    CHECK(sf_h5md_read_next(r, &g) == SF_EOF);
+    sf_h5md_close_read(r);
+    hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    hid_t d = H5Dopen2(file, "/parameters/sf/scene/value", H5P_DEFAULT);
+    hid_t t = H5Dget_type(d), sp = H5Dget_space(d);
+    hsize_t dims[2] = {0, 0};
+    CHECK(H5Tget_class(t) == H5T_INTEGER && H5Tget_size(t) == 1 && H5Tget_sign(t) == H5T_SGN_NONE);
+    CHECK(H5Sget_simple_extent_ndims(sp) == 2);
+    H5Sget_simple_extent_dims(sp, dims, NULL);
+    CHECK(dims[0] == NF && dims[1] == long_n + 1);
+    unsigned char row[2] = {9, 9};
+    hsize_t start[2] = {0, 0}, count[2] = {1, 2};
+    hid_t ms = H5Screate_simple(2, count, NULL);
+    H5Sselect_hyperslab(sp, H5S_SELECT_SET, start, NULL, count, NULL);
+    CHECK(H5Dread(d, H5T_NATIVE_UCHAR, ms, sp, H5P_DEFAULT, row) >= 0);
+    CHECK(row[0] == 0 && row[1] == 1); /* the null mark */
+    CHECK(H5Aexists(d, "sf_text") > 0);
+    H5Sclose(ms);
+    H5Sclose(sp);
+    H5Tclose(t);
+    H5Dclose(d);
+    H5Fclose(file);
+    sf_frame_free(&g);
+    for (int k = 0; k < NF; k++) sf_frame_free(&frames[k]);
+    free(long_scene);
+}
+
 int main(void)
 {
     sf_log_init("test_h5md");
@@ -155,6 +211,7 @@ int main(void)
     test_layout();
     test_fixed_shape();
     test_empty_and_bad();
+    test_text_rows();
     testio_cleanup();
     CHECK_DONE();
 }
