@@ -289,8 +289,9 @@ static hsize_t text_width(const char *s)
  * its flush has no chunk (missing_row) or is the row the writer wrote, and
  * the chunks carry Fletcher32 like the numbers. Chunks are [R, C]: C the
  * first row's width rounded up to a power of two, 16 to 256 bytes, and R*C
- * = TEXT_CHUNK_BYTES, so that a file of a few frames stays small and a 1.4 kB
- * metadata row takes 6 chunks of 4 rows. No compression: a chunk must keep
+ * = TEXT_CHUNK_BYTES, so that a file of a few frames stays small (a
+ * 943-byte metadata row spans 4 chunks of 4 rows x 256 bytes: 1 kB a frame
+ * on disk, as much as the string and its heap ID took). No compression: a chunk must keep
  * its size (disk_access). The attribute sf_text names the layout. */
 static int text_create(struct elem *e, hid_t loc, const char *name, const char *first)
 {
@@ -301,7 +302,6 @@ static int text_create(struct elem *e, hid_t loc, const char *name, const char *
     e->text = 1;
     return set_string_attr(e->value, "sf_text", "utf-8, NUL-padded; 00 01 00...: null");
 }
-
 
 /* A transfer property list whose conversion buffer is the size of the data,
  * not HDF5's default 1 MB, which it allocates and clears on every read or
