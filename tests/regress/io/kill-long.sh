@@ -11,7 +11,9 @@
 # reader: a count of its hangs, and whether it reads to the same last frame);
 # SF_KEEP=DIR copies each file that hung or was unreadable there;
 # SF_KILL_EVERY=K writes a frame every K steps (30; fewer: more of the run
-# is spent writing, so more kills land inside a flush).
+# is spent writing, so more kills land inside a flush); SF_KILL_SPAN=MS
+# spreads the kills over MS ms instead of the length of a timed run (which
+# depends on the load: give two builds the same span to compare them).
 # Prints one line per kill that was not clean and the counts; exits 1 on any
 # hang, unreadable file or resume that differs.
 [ "${SF_LONG:-0}" = 1 ] || { echo "SKIP long check: set SF_LONG=1"; exit 77; }
@@ -20,7 +22,7 @@ export OMP_NUM_THREADS=1
 [ -n "${SF_BIN:-}" ] && export PATH="$SF_BIN:$PATH"
 cmp="/usr/bin/python3 $SF_TOP/tests/regress/io/framecmp.py"
 seed=${SF_KILL_SEED:-$(date +%s)} n_kills=${SF_KILLS:-200}
-echo "seed $seed, $n_kills kills, sf-run from $(command -v sf-run)"
+echo "seed $seed, $n_kills kills, a frame every ${SF_KILL_EVERY:-30} steps, sf-run from $(command -v sf-run)"
 t="timeout -s KILL 10"
 sf-init -q -n 150 -p 0.45 -s 4 --shear-rate 0.05 -o init.sf
 cat > s.scene <<'S'
@@ -35,12 +37,13 @@ steps=1500 every=${SF_KILL_EVERY:-30}
 sf-run -q -j 1 -n $steps -e $every s.scene -i init.sf -o ref.sf
 t0=$(date +%s%N)
 sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o timing.h5
-span=$(( ($(date +%s%N) - t0) / 1000000 ))
-kills=0 read=0 empty=0 torn=0 resumed=0 hangs=0 bad=0 also_hangs=0 also_bad=0
+span=${SF_KILL_SPAN:-$(( ($(date +%s%N) - t0) / 1000000 ))}
+kills=0 finished=0 read=0 empty=0 torn=0 resumed=0 hangs=0 bad=0 also_hangs=0 also_bad=0
 note() { # what happened to kill k
     echo "kill $k (after $ms ms): $1"
     if [ -n "${SF_KEEP:-}" ] && [ -f "$out" ]; then mkdir -p "$SF_KEEP"; cp "$out" "$SF_KEEP/seed$seed-kill$k.h5.part"; fi
 }
+echo "kills spread over $span ms"
 k=0
 while [ $k -lt "$n_kills" ]; do
     k=$((k + 1))
@@ -53,7 +56,7 @@ while [ $k -lt "$n_kills" ]; do
     wait $pid 2>/dev/null || true
     kills=$((kills + 1))
     out=run.h5.part
-    [ -f run.h5 ] && out=run.h5
+    [ -f run.h5 ] && out=run.h5 && finished=$((finished + 1))
     [ -f $out ] || continue # killed before the output was opened
     if [ -n "${SF_ALSO_READ:-}" ]; then
         rc=0
@@ -84,6 +87,6 @@ while [ $k -lt "$n_kills" ]; do
     if [ $rc -ne 0 ]; then bad=$((bad + 1)); note "resume fails: $(head -n 1 err)"; continue; fi
     if $cmp same ref.sf resumed.sf; then resumed=$((resumed + 1)); else bad=$((bad + 1)); note "resuming at step $last differs"; fi
 done
-echo "$kills kills: $read files read ($torn with a torn last frame skipped), $empty with no frame yet, $resumed exact resumes, $hangs hangs, $bad unreadable or different"
+echo "$kills kills ($finished after the run had finished): $read files read ($torn with a torn last frame skipped), $empty with no frame yet, $resumed exact resumes, $hangs hangs, $bad unreadable or different"
 [ -z "${SF_ALSO_READ:-}" ] || echo "read by $SF_ALSO_READ/sf-fluct too: $also_hangs hangs, $also_bad unreadable or to another frame"
 [ "$hangs" -eq 0 ] && [ "$bad" -eq 0 ]
