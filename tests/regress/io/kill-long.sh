@@ -55,6 +55,7 @@ while [ $k -lt "$n_kills" ]; do
     kill -9 $pid 2>/dev/null || true
     wait $pid 2>/dev/null || true
     kills=$((kills + 1))
+    [ $((kills % 50)) -ne 0 ] || echo "... $kills kills: $hangs hangs, $bad unreadable or different so far"
     out=run.h5.part
     [ -f run.h5 ] && out=run.h5 && finished=$((finished + 1))
     [ -f $out ] || continue # killed before the output was opened
