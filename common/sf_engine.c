@@ -50,7 +50,43 @@ void sf_engine_destroy(struct sf_engine *e)
     free(e->pair_cursor);
     free(e->pair_work);
     free(e->flow_cache);
+    free(e->order);
     free(e);
+}
+
+/* e->order from the frame's engine_order field, and the per-particle arrays
+ * read so far into that order; no field (or one of another shape): the
+ * frame's order. */
+static enum sf_err read_order(struct sf_engine *e, const struct sf_frame *frame)
+{
+    const struct sf_field *fl = sf_frame_field(frame, SF_ENGINE_FIELD_ORDER);
+    if (!fl || fl->dtype != SF_DTYPE_I32 || fl->n_components != 1) return SF_OK;
+    const size_t n = e->n;
+    const int32_t *o = fl->data;
+    int32_t *seen = calloc(n, sizeof *seen);
+    double *scratch = malloc(3 * n * sizeof *scratch);
+    e->order = malloc(n * sizeof *e->order);
+    if (!seen || !scratch || !e->order) {
+        free(seen);
+        free(scratch);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory (particle order)");
+    }
+    for (size_t k = 0; k < n; k++) {
+        if (o[k] < 0 || (size_t)o[k] >= n || seen[o[k]]++) {
+            free(seen);
+            free(scratch);
+            return sf_err_set(SF_ERR_FORMAT, "field %s: entry %zu (%ld) makes it no permutation of 0 .. %zu",
+                              SF_ENGINE_FIELD_ORDER, k, (long)o[k], n - 1);
+        }
+        e->order[k] = o[k];
+    }
+    double *one[] = {e->radius, e->mass, e->inv_mass, e->inv_inertia};
+    double *three[] = {e->x, e->v, e->omega};
+    for (size_t a = 0; a < sizeof one / sizeof *one; a++) sf_engine_permute(e, e->order, one[a], 1, scratch);
+    for (size_t a = 0; a < sizeof three / sizeof *three; a++) sf_engine_permute(e, e->order, three[a], 3, scratch);
+    free(seen);
+    free(scratch);
+    return SF_OK;
 }
 
 enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scene, const struct sf_frame *frame,
@@ -153,6 +189,11 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
         if (om) memcpy(e->omega, om, 3 * n * sizeof(double));
     }
 
+    /* the particle order a checkpoint was in (sf_engine_sort), while sorting is on */
+    double sort_every = sf_scene_number(&scene->integrator, "sort_every");
+    e->sort_every = isfinite(sort_every) && sort_every > 0 ? (long)sort_every : 0;
+    if (e->sort_every > 0 && (err = read_order(e, frame))) goto fail;
+
     /* integrator */
     e->integrator_component = &scene->integrator;
     e->integrator = sf_integrator_find(scene->integrator.desc->name);
@@ -200,9 +241,9 @@ enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame)
     enum sf_err err = sf_engine_update_pairs(e);
     if (err) return err;
     if (restart) {
-        memcpy(e->force, f, 3 * e->n * sizeof *f);
-        if (e->rotation) memcpy(e->torque, t, 3 * e->n * sizeof *t);
-        if (s) memcpy(e->stress, s, 9 * e->n * sizeof *s);
+        sf_engine_gather(e, f, e->force, 3);
+        if (e->rotation) sf_engine_gather(e, t, e->torque, 3);
+        if (s) sf_engine_gather(e, s, e->stress, 9);
     }
     if ((err = e->integrator->start(e, frame, restart))) return err;
     return sf_engine_check_finite(e);
@@ -212,8 +253,13 @@ enum sf_err sf_engine_step(struct sf_engine *e)
 {
     if (e->step == INT64_MAX)
         return sf_err_set(SF_ERR_NUMERIC, "step %lld: the step counter cannot count further", (long long)e->step);
-    enum sf_err err = e->integrator->step(e);
-    if (err) return err;
+    enum sf_err err;
+    /* the spatial order, at steps that are multiples of sort_every: a
+     * function of the step, so that a restart reorders where the continuous
+     * run did (the order itself travels in the checkpoint) */
+    if (e->sort_every > 0 && e->has_pair_effects && e->step % e->sort_every == 0 && (err = sf_engine_sort(e)))
+        return err;
+    if ((err = e->integrator->step(e))) return err;
     if (e->max_overlap > e->overlap_abort * e->a_small)
         return sf_err_set(SF_ERR_NUMERIC,
                           "step %lld: largest overlap %.4g a exceeds overlap_abort %g a (stiffness too low or dt too "
@@ -222,13 +268,15 @@ enum sf_err sf_engine_step(struct sf_engine *e)
     return SF_OK;
 }
 
-static enum sf_err put_field(struct sf_frame *fr, const char *name, int comps, const char *unit, const double *src)
+/* An engine array into the frame, in the frame's order. */
+static enum sf_err put_field(const struct sf_engine *e, struct sf_frame *fr, const char *name, int comps,
+                             const char *unit, const double *src)
 {
     struct sf_field *fl;
     sf_frame_remove_field(fr, name);
     enum sf_err err = sf_frame_add_field(fr, name, SF_DTYPE_F64, comps, unit, &fl);
     if (err) return err;
-    memcpy(fl->data, src, fr->n_particles * (size_t)comps * sizeof(double));
+    sf_engine_scatter(e, src, fl->data, comps);
     return SF_OK;
 }
 
@@ -257,12 +305,19 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
 {
     enum sf_err err;
     if (fr->n_particles != e->n) return sf_err_set(SF_ERR_USAGE, "frame has %zu particles, engine %zu", fr->n_particles, e->n);
-    if ((err = put_field(fr, SF_FIELD_POSITION, 3, "a", e->x))) return err;
-    if ((err = put_field(fr, SF_FIELD_VELOCITY, 3, "a/time", e->v))) return err;
-    if (e->rotation && (err = put_field(fr, SF_FIELD_OMEGA, 3, "1/time", e->omega))) return err;
-    if ((err = put_field(fr, SF_FIELD_STRESS, 9, "eta*a^3/time", e->stress))) return err;
-    if ((err = put_field(fr, "force", 3, "eta*a^2/time", e->force))) return err;
-    if (e->rotation && (err = put_field(fr, "torque", 3, "eta*a^3/time", e->torque))) return err;
+    if ((err = put_field(e, fr, SF_FIELD_POSITION, 3, "a", e->x))) return err;
+    if ((err = put_field(e, fr, SF_FIELD_VELOCITY, 3, "a/time", e->v))) return err;
+    if (e->rotation && (err = put_field(e, fr, SF_FIELD_OMEGA, 3, "1/time", e->omega))) return err;
+    if ((err = put_field(e, fr, SF_FIELD_STRESS, 9, "eta*a^3/time", e->stress))) return err;
+    if ((err = put_field(e, fr, "force", 3, "eta*a^2/time", e->force))) return err;
+    if (e->rotation && (err = put_field(e, fr, "torque", 3, "eta*a^3/time", e->torque))) return err;
+    /* the engine's order (a checkpoint field: a restart continues in it) */
+    sf_frame_remove_field(fr, SF_ENGINE_FIELD_ORDER);
+    if (e->order) {
+        struct sf_field *fl;
+        if ((err = sf_frame_add_field(fr, SF_ENGINE_FIELD_ORDER, SF_DTYPE_I32, 1, "", &fl))) return err;
+        memcpy(fl->data, e->order, e->n * sizeof *e->order);
+    }
     fr->step = e->step;
     fr->time = e->time;
     memcpy(fr->box, e->box, sizeof e->box);
@@ -287,7 +342,8 @@ enum sf_err sf_engine_to_frame(const struct sf_engine *e, struct sf_frame *fr)
         (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_SKIN], e->skin)) ||
         (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_A_SMALL], e->a_small)) ||
         (err = sf_meta_set_text(fr, &m[SF_ENGINE_META_ROTATION], e->rotation ? "on" : "off")) ||
-        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_MAX_OVERLAP], e->max_overlap)))
+        (err = sf_meta_set_number(fr, &m[SF_ENGINE_META_MAX_OVERLAP], e->max_overlap)) ||
+        (err = sf_meta_set_integer(fr, &m[SF_ENGINE_META_SORT_EVERY], e->sort_every)))
         return err;
     if ((err = stamp_effects(e, fr))) return err;
     if (e->integrator->to_frame && (err = e->integrator->to_frame(e, fr))) return err;
@@ -332,7 +388,8 @@ int sf_engine_writes_meta(const struct sf_engine *e, const char *key)
 int sf_engine_writes_field(const struct sf_engine *e, const char *name)
 {
     static const char *const own[] = {SF_FIELD_ID,    SF_FIELD_SPECIES, SF_FIELD_RADIUS, SF_FIELD_POSITION, SF_FIELD_VELOCITY,
-                                      SF_FIELD_OMEGA, SF_FIELD_STRESS,  "force",         "torque"};
+                                      SF_FIELD_OMEGA, SF_FIELD_STRESS,  "force",         "torque",
+                                      SF_ENGINE_FIELD_ORDER};
     for (size_t k = 0; k < sizeof own / sizeof *own; k++)
         if (!strcmp(own[k], name)) return 1;
     for (size_t k = 0; k < e->integrator->n_fields; k++)

@@ -332,6 +332,121 @@ void sf_engine_restore_motion(struct sf_engine *e, const struct sf_engine_motion
 
 void sf_engine_invalidate_pairs(struct sf_engine *e) { e->pairs_invalid = 1; }
 
+/* ---- the particle order ---- */
+
+void sf_engine_scatter(const struct sf_engine *e, const double *src, double *dst, int comps)
+{
+    const size_t n = e->n, c = (size_t)comps;
+    if (!e->order) {
+        memcpy(dst, src, n * c * sizeof *dst);
+        return;
+    }
+    for (size_t k = 0; k < n; k++) memcpy(dst + c * (size_t)e->order[k], src + c * k, c * sizeof *dst);
+}
+
+void sf_engine_gather(const struct sf_engine *e, const double *src, double *dst, int comps)
+{
+    const size_t n = e->n, c = (size_t)comps;
+    if (!e->order) {
+        memcpy(dst, src, n * c * sizeof *dst);
+        return;
+    }
+    for (size_t k = 0; k < n; k++) memcpy(dst + c * k, src + c * (size_t)e->order[k], c * sizeof *dst);
+}
+
+void sf_engine_permute(const struct sf_engine *e, const int32_t *from, double *a, int comps, double *scratch)
+{
+    if (!a) return;
+    const size_t n = e->n, c = (size_t)comps;
+    for (size_t k = 0; k < n; k++) memcpy(scratch + c * k, a + c * (size_t)from[k], c * sizeof *a);
+    memcpy(a, scratch, n * c * sizeof *a);
+}
+
+/* The bits of v (10 used) spread to every third bit. */
+static uint64_t spread3(uint64_t v)
+{
+    v &= 0x3ff;
+    v = (v | v << 16) & 0x30000ffULL;
+    v = (v | v << 8) & 0x300f00fULL;
+    v = (v | v << 4) & 0x30c30c3ULL;
+    v = (v | v << 2) & 0x9249249ULL;
+    return v;
+}
+
+static int cmp_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return (x > y) - (x < y);
+}
+
+/* Cells of the neighbour list's size (largest diameter + range + skin, at
+ * most 1024 a side), visited in Morton (Z) order, the particles of a cell in
+ * their current order: a particle's neighbours are then mostly a few cache
+ * lines away, and the cells of a 3 x 3 x 3 block close together. */
+enum sf_err sf_engine_sort(struct sf_engine *e)
+{
+    const size_t n = e->n;
+    if (n < 2) return SF_OK;
+    uint64_t *key = malloc(n * sizeof *key);
+    int32_t *from = malloc(n * sizeof *from);
+    double *scratch = malloc(9 * n * sizeof *scratch);
+    if (!e->order) {
+        e->order = malloc(n * sizeof *e->order);
+        if (e->order)
+            for (size_t i = 0; i < n; i++) e->order[i] = (int32_t)i;
+    }
+    if (!key || !from || !scratch || !e->order) {
+        free(key);
+        free(from);
+        free(scratch);
+        return sf_err_set(SF_ERR_NOMEM, "out of memory (particle order of %zu particles)", n);
+    }
+    double amax = 0;
+    for (size_t i = 0; i < n; i++)
+        if (e->radius[i] > amax) amax = e->radius[i];
+    const double side = 2 * amax + e->range + e->skin;
+    double scale[3];
+    int nc[3];
+    for (int d = 0; d < 3; d++) {
+        double c = floor(e->box[d] / side);
+        nc[d] = c < 1 ? 1 : c > 1024 ? 1024 : (int)c;
+        scale[d] = nc[d] / e->box[d];
+    }
+    for (size_t i = 0; i < n; i++) {
+        uint64_t c[3];
+        for (int d = 0; d < 3; d++) {
+            double f = floor(e->x[3 * i + (size_t)d] * scale[d]);
+            c[d] = f < 0 ? 0 : f >= nc[d] ? (uint64_t)(nc[d] - 1) : (uint64_t)f;
+        }
+        key[i] = (spread3(c[0]) | spread3(c[1]) << 1 | spread3(c[2]) << 2) << 32 | (uint64_t)i;
+    }
+    qsort(key, n, sizeof *key, cmp_u64);
+    int moved = 0;
+    for (size_t k = 0; k < n; k++) {
+        from[k] = (int32_t)(key[k] & 0xffffffffu);
+        if ((size_t)from[k] != k) moved = 1;
+    }
+    free(key);
+    enum sf_err err = SF_OK;
+    if (moved) {
+        /* every per-particle array of the engine; the pair arrays are rebuilt */
+        double *one[] = {e->radius, e->mass, e->inv_mass, e->inv_inertia};
+        double *three[] = {e->x, e->v, e->omega, e->force, e->torque, e->disp, e->external_force, e->flow_cache};
+        for (size_t a = 0; a < sizeof one / sizeof *one; a++) sf_engine_permute(e, from, one[a], 1, scratch);
+        for (size_t a = 0; a < sizeof three / sizeof *three; a++) sf_engine_permute(e, from, three[a], 3, scratch);
+        sf_engine_permute(e, from, e->stress, 9, scratch);
+        int32_t *o = (int32_t *)scratch;
+        for (size_t k = 0; k < n; k++) o[k] = e->order[from[k]];
+        memcpy(e->order, o, n * sizeof *o);
+        if (e->integrator && e->integrator->permute) err = e->integrator->permute(e, from, scratch);
+        sf_engine_invalidate_pairs(e);
+    }
+    e->n_sorts++;
+    free(from);
+    free(scratch);
+    return err;
+}
+
 const struct sf_meta_desc sf_engine_meta[SF_ENGINE_META_COUNT] = {
     {"sf.run.integrator", SF_META_TEXT, "", NULL, "the integrator"},
     {"sf.run.dt", SF_META_NUMBER, "time", NULL, "timestep (adaptive: the next step's)"},
@@ -346,6 +461,7 @@ const struct sf_meta_desc sf_engine_meta[SF_ENGINE_META_COUNT] = {
     {"sf.run.a_small", SF_META_NUMBER, "a", NULL, "smallest radius"},
     {"sf.run.rotation", SF_META_CHOICE, "", "on|off", "angular velocities carried"},
     {"sf.run.max_overlap", SF_META_NUMBER, "a", NULL, "largest overlap at the last pair update"},
+    {"sf.run.sort_every", SF_META_INTEGER, "", NULL, "steps between spatial reorderings of the particles (0: never)"},
 };
 
 enum sf_err sf_engine_read_origin(struct sf_engine *e, const struct sf_frame *frame)

@@ -100,6 +100,9 @@
 struct sf_neighbor;
 
 enum { SF_EFFECT_CONSERVATIVE = 1, SF_EFFECT_RESISTIVE = 2, SF_EFFECT_ALL = 3 };
+/* The checkpoint field of the particle order (i32 x1, written while sorting
+ * is on): the engine's particle k is the frame's particle engine_order[k]. */
+#define SF_ENGINE_FIELD_ORDER "engine_order"
 /* Scratch doubles per active pair entry in e->pair_work. */
 #define SF_PAIR_WORK 9
 /* Loops over fewer particles than this run on one thread (OpenMP start-up
@@ -239,6 +242,13 @@ struct sf_integrator_desc {
     /* The checkpoint fields to_frame may write. */
     const char *const *fields;
     size_t n_fields;
+    /* The engine reorders its particles (sf_engine_sort): move every
+     * per-particle array the integrator keeps from one step to the next so
+     * that its new entry k is its old entry from[k] (sf_engine_permute does
+     * one array). May be NULL when the integrator keeps none. Its to_frame
+     * writes per-particle fields in the frame's order (sf_engine_scatter)
+     * and its start reads them back with sf_engine_gather. */
+    enum sf_err (*permute)(struct sf_engine *e, const int32_t *from, double *scratch);
 };
 /* The registered integrators (common/sf_integrator.c, from
  * common/integrators/list.h), in list order; the first is a scene's default. */
@@ -323,6 +333,13 @@ struct sf_engine {
     char limit_name[64];         /* what sets dt_limit */
     double dt_override;          /* > 0: use this dt (sf-run --dt) */
     int threads;
+    /* spatial order (sf_engine_sort): every per-particle array holds the
+     * particles in the order of their cells (Morton order of the
+     * neighbour-list cells), so that a pair walk reads memory close to where
+     * it last read; what a user sees stays in the frame's order */
+    long sort_every;             /* steps between reorderings (at the start of a step with step % sort_every == 0), 0 = off */
+    int32_t *order;              /* n: the engine's particle k is the frame's particle order[k] */
+    long n_sorts;                /* reorderings so far (this process) */
     int adaptive_dt;             /* 1: the integrator changes e->dt every step (overdamped):
                                     run by time, not by a step count */
     char integrator_status[128]; /* short text for the progress line, e.g. solver iterations */
@@ -372,13 +389,29 @@ void sf_engine_restore_motion(struct sf_engine *e, const struct sf_engine_motion
 /* Make the next sf_engine_update_pairs rebuild the neighbour list. */
 void sf_engine_invalidate_pairs(struct sf_engine *e);
 
+/* The particle order. The engine's arrays hold its particles in its own
+ * order (e->order maps it to the frame's); frames are always in the frame's
+ * (the input's) order. sf_engine_scatter copies an engine array of `comps`
+ * doubles per particle into frame order, sf_engine_gather a frame array into
+ * engine order. sf_engine_permute reorders one engine array in place so that
+ * its new entry k is its old entry from[k] (scratch: comps * n doubles).
+ * sf_engine_sort puts the particles into cell order now (sf_engine_step does
+ * it every e->sort_every steps): every array of the engine and, through its
+ * permute hook, of the integrator follows; the neighbour list is rebuilt at
+ * the next sf_engine_update_pairs. Deterministic: a function of the
+ * positions, the radii and the current order only. */
+void sf_engine_scatter(const struct sf_engine *e, const double *src, double *dst, int comps);
+void sf_engine_gather(const struct sf_engine *e, const double *src, double *dst, int comps);
+void sf_engine_permute(const struct sf_engine *e, const int32_t *from, double *a, int comps, double *scratch);
+enum sf_err sf_engine_sort(struct sf_engine *e);
+
 /* The keys the engine writes into every frame (sf_engine_to_frame), in
  * order; indices SF_ENGINE_META_*. */
 enum {
     SF_ENGINE_META_INTEGRATOR, SF_ENGINE_META_DT, SF_ENGINE_META_TAU_LUB, SF_ENGINE_META_DT_OVER_TAU_LUB,
     SF_ENGINE_META_DT_LIMIT, SF_ENGINE_META_DT_LIMIT_BY, SF_ENGINE_META_ORIGIN_STEP, SF_ENGINE_META_ORIGIN_TIME,
     SF_ENGINE_META_THREADS, SF_ENGINE_META_SKIN, SF_ENGINE_META_A_SMALL, SF_ENGINE_META_ROTATION,
-    SF_ENGINE_META_MAX_OVERLAP, SF_ENGINE_META_COUNT
+    SF_ENGINE_META_MAX_OVERLAP, SF_ENGINE_META_SORT_EVERY, SF_ENGINE_META_COUNT
 };
 extern const struct sf_meta_desc sf_engine_meta[SF_ENGINE_META_COUNT];
 /* The run's time origin (e->origin_step, e->origin_time) from the frame's

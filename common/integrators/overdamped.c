@@ -1450,8 +1450,8 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
             double ndt = 0;
             if ((err = meta_num(frame, M_IMPLICIT_DT, &ndt))) return err;
             if (iv && (iw || !e->rotation) && ndt > 0) {
-                memcpy(e->v, iv, 3 * e->n * sizeof *e->v);
-                if (iw) memcpy(e->omega, iw, 3 * e->n * sizeof *e->omega);
+                sf_engine_gather(e, iv, e->v, 3);
+                if (iw) sf_engine_gather(e, iw, e->omega, 3);
                 s->next_dt = ndt;
                 have_imp = 1;
             } else { /* from a frame without them: as a fresh start does */
@@ -1470,8 +1470,8 @@ static enum sf_err overdamped_start(struct sf_engine *e, const struct sf_frame *
         double pdt;
         if ((err = meta_num(frame, M_PREVIOUS_DT, &pdt))) return err;
         if (pv && (pw || !e->rotation) && sf_frame_meta_get(frame, meta[M_PREVIOUS_DT].key)) {
-            memcpy(s->prev, pv, 3 * e->n * sizeof *s->prev);
-            if (pw) memcpy(s->prev + 3 * e->n, pw, 3 * e->n * sizeof *s->prev);
+            sf_engine_gather(e, pv, s->prev, 3);
+            if (pw) sf_engine_gather(e, pw, s->prev + 3 * e->n, 3);
             s->last_dt = pdt;
             s->have_prev = s->last_dt > 0;
         }
@@ -1518,10 +1518,10 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
     if (s->warm == WARM_LINEAR && s->have_prev) {
         struct sf_field *fv, *fw = NULL;
         if ((err = sf_frame_add_field(f, FIELD_PREV_V, SF_DTYPE_F64, 3, "a/time", &fv))) return err;
-        memcpy(fv->data, s->prev, 3 * n * sizeof *s->prev);
+        sf_engine_scatter(e, s->prev, fv->data, 3);
         if (e->rotation) {
             if ((err = sf_frame_add_field(f, FIELD_PREV_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
-            memcpy(fw->data, s->prev + 3 * n, 3 * n * sizeof *s->prev);
+            sf_engine_scatter(e, s->prev + 3 * n, fw->data, 3);
         }
         if ((err = sf_meta_set_number(f, &meta[M_PREVIOUS_DT], s->last_dt))) return err;
     } else {
@@ -1536,10 +1536,10 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
         struct sf_field *fv, *fw;
         const double *u = s->uimp_saved ? s->uimp : e->v, *w = s->uimp_saved ? s->uimp + 3 * n : e->omega;
         if ((err = sf_frame_add_field(f, FIELD_IMP_V, SF_DTYPE_F64, 3, "a/time", &fv))) return err;
-        memcpy(fv->data, u, 3 * n * sizeof *u);
+        sf_engine_scatter(e, u, fv->data, 3);
         if (e->rotation) {
             if ((err = sf_frame_add_field(f, FIELD_IMP_W, SF_DTYPE_F64, 3, "1/time", &fw))) return err;
-            memcpy(fw->data, w, 3 * n * sizeof *w);
+            sf_engine_scatter(e, w, fw->data, 3);
         }
         if ((err = sf_meta_set_number(f, &meta[M_IMPLICIT_DT], s->next_dt))) return err;
     } else {
@@ -1563,6 +1563,23 @@ static enum sf_err overdamped_to_frame(const struct sf_engine *e, struct sf_fram
     return SF_OK;
 }
 
+/* The engine reorders the particles (sf_engine_sort, between steps): the
+ * vectors a step reads from the one before follow — the warm-start history
+ * (cur, prev) and the implicit U waiting in uimp. Everything else is
+ * recomputed within a step (the solver order, the matrix, its factor). */
+static enum sf_err overdamped_permute(struct sf_engine *e, const int32_t *from, double *scratch)
+{
+    struct overdamped *s = e->integrator_state;
+    const size_t n3 = 3 * e->n;
+    double *vec[] = {s->cur, s->prev, s->uimp};
+    for (size_t a = 0; a < sizeof vec / sizeof *vec; a++) {
+        if (!vec[a]) continue;
+        sf_engine_permute(e, from, vec[a], 3, scratch);
+        if (s->m > n3) sf_engine_permute(e, from, vec[a] + n3, 3, scratch);
+    }
+    return SF_OK;
+}
+
 static const struct sf_param_desc params[] = {
     {"method", SF_PARAM_CHOICE, "", "heun", 0, 0, 0, "euler|heun", "position update: explicit Euler or predictor-corrector"},
     {"disp_max", SF_PARAM_NUMBER, "a", "0.08", 0, 1e-9, 1, NULL, "largest particle displacement per step relative to the imposed flow (adaptive dt)"},
@@ -1578,6 +1595,7 @@ static const struct sf_param_desc params[] = {
     {"ic_domains", SF_PARAM_INTEGER, "", NULL, 0, 1, 64, NULL, "slabs of the cells ordering; when unset, the largest power of 2 <= min(N/1000, 16, L/(10 a)) along the longest side L (a function of the system only: results never depend on the thread count)"},
     {"warm_start", SF_PARAM_CHOICE, "", "previous", 0, 0, 0, "previous|linear", "first guess of each solve: the last solution, or extrapolated linearly in time from the last two"},
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
+    {"sort_every", SF_PARAM_INTEGER, "", "20", 0, 0, 1e9, NULL, "steps between spatial reorderings of the particles in memory (Morton order of cells, for cache locality; frames keep the input's order); 0: never"},
 };
 
 const struct sf_integrator_desc sf_integrator_overdamped = {
@@ -1592,4 +1610,5 @@ const struct sf_integrator_desc sf_integrator_overdamped = {
     .n_meta = M_COUNT,
     .fields = fields,
     .n_fields = sizeof fields / sizeof *fields,
+    .permute = overdamped_permute,
 };

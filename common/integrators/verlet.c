@@ -85,6 +85,7 @@ static const struct sf_param_desc params[] = {
     {"dt", SF_PARAM_NUMBER, "time", NULL, 0, 1e-300, HUGE_VAL, NULL, "timestep; when unset, dt = dt_over_tau_lub * tau_lub"},
     {"dt_over_tau_lub", SF_PARAM_NUMBER, "", "0.2", 0, 1e-6, 100, NULL, "timestep as a fraction of the small-small lubrication time"},
     {"skin", SF_PARAM_NUMBER, "a", "0.2", 0, 0, 10, NULL, "neighbour-list skin beyond the largest interaction range"},
+    {"sort_every", SF_PARAM_INTEGER, "", "10000", 0, 0, 1e9, NULL, "steps between spatial reorderings of the particles in memory (Morton order of cells, for cache locality; frames keep the input's order); 0: never"},
 };
 
 const struct sf_integrator_desc sf_integrator_verlet = {
