@@ -38,10 +38,14 @@
 #   SF_SCALE_OD_STRAIN="0.02 0.06" (the two overdamped run lengths)   SF_SCALE_OD_WORK=30000
 #   SF_SCALE_LAMMPS=lmp ("" = skip LAMMPS)   SF_SCALE_VERLET=1 / SF_SCALE_OD=1 (0 = skip)
 #   SF_SCALE_BIN=DIR (the binaries to measure; default bin/: give a frozen copy when bin/ may be rebuilt during the run)
+#   SF_SCALE_BASE=DIR (a baseline build's binaries, measured interleaved beside SF_SCALE_BIN: for every N in
+#     every repeat its sf Verlet right after the measured one and its overdamped right after the measured one;
+#     an extra table gives both, the speed-up base/new as a median of per-repeat ratios, and both growths)
 # A quick look: SF_SCALE_N="1000 3000" SF_SCALE_REPEAT=1 SF_SCALE_VERLET_WORK=2e6 sh tests/bench/scaling.sh
 set -e
 top=$(cd "$(dirname "$0")/../.." && pwd)
 bin="${SF_SCALE_BIN:-$top/bin}"
+base=${SF_SCALE_BASE:-}
 sizes=${SF_SCALE_N:-1000 3000 10000 30000 100000}
 phi=${SF_SCALE_PHI:-0.55}
 repeat=${SF_SCALE_REPEAT:-3}
@@ -102,7 +106,7 @@ for n in $sizes; do
     echo "$N" > "$d/N"; echo "$box" > "$d/box"
     awk -v w="$vwork" -v n="$N" -v m="$vmin" 'BEGIN { s = int(w / n + 0.5); print (s < m) ? m : s }' > "$d/vsteps"
     awk -v w="$odwork" -v n="$N" 'BEGIN { k = int((w + n - 1) / n); print (k < 1) ? 1 : k }' > "$d/k"
-    for f in vr lr ratio vm lm vsh orr om osh load vgrow ogrow; do : > "$d/$f"; done
+    for f in vr lr ratio vm lm vsh orr om osh load vgrow ogrow bvr bor vspeed ospeed bratio bogrow bvgrow; do : > "$d/$f"; done
 done
 # the measurements: every N in every repeat (sizes interleaved too, so that the growth
 # from the smallest N is also a per-repeat ratio, not one of two different hours' loads)
@@ -119,6 +123,13 @@ while [ $r -lt "$repeat" ]; do
             v=$(awk -v n="$N" -v s="$vsteps" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0) ? d / (n * s) : "NaN" }' "$work/v0" "$work/v1")
             printf '%s ' "$v" >> "$d/vr"; printf '%s ' "$(cut -d' ' -f2 "$work/v1")" >> "$d/vm"
             printf '%s ' "$(awk '{ t[NR] = $1 } END { printf "%.3g", t[1] / t[2] }' "$work/v0" "$work/v1")" >> "$d/vsh"
+            if [ -n "$base" ]; then
+                timed "$work/bv0" 1 "$base/sf-run" -q -j 1 --dt "$dt" -n 0 "$work/verlet.scene" -i "$d/init.h5"
+                timed "$work/bv1" 1 "$base/sf-run" -q -j 1 --dt "$dt" -n "$vsteps" "$work/verlet.scene" -i "$d/init.h5"
+                bv=$(awk -v n="$N" -v s="$vsteps" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0) ? d / (n * s) : "NaN" }' "$work/bv0" "$work/bv1")
+                printf '%s ' "$bv" >> "$d/bvr"
+                printf '%s ' "$(awk -v a="$v" -v b="$bv" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", b / a; else print "NaN" }')" >> "$d/vspeed"
+            fi
             if [ -n "$lmp" ]; then
                 for s in 0 "$vsteps"; do
                     timed "$work/l$s" 1 "$lmp" -log none -screen none -in "$top/tests/bench/lammps/bench.in" \
@@ -127,6 +138,7 @@ while [ $r -lt "$repeat" ]; do
                 l=$(awk -v n="$N" -v s="$vsteps" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0) ? d / (n * s) : "NaN" }' "$work/l0" "$work/l$vsteps")
                 printf '%s ' "$l" >> "$d/lr"; printf '%s ' "$(cut -d' ' -f2 "$work/l$vsteps")" >> "$d/lm"
                 printf '%s ' "$(awk -v a="$v" -v b="$l" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", b / a; else print "NaN" }')" >> "$d/ratio"
+                [ -n "$base" ] && printf '%s ' "$(awk -v a="$bv" -v b="$l" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", b / a; else print "NaN" }')" >> "$d/bratio"
             fi
         fi
         if [ "$do_o" = 1 ]; then
@@ -138,6 +150,15 @@ while [ $r -lt "$repeat" ]; do
             o=$(awk -v n="$N" -v a="$e1" -v b="$e2" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0 && b > a) ? d / (n * (b - a)) : "NaN" }' "$work/o1" "$work/o2")
             printf '%s ' "$o" >> "$d/orr"; printf '%s ' "$(cut -d' ' -f2 "$work/o2")" >> "$d/om"
             printf '%s ' "$(awk '{ t[NR] = $1 } END { printf "%.3g", t[1] / t[2] }' "$work/o1" "$work/o2")" >> "$d/osh"
+            if [ -n "$base" ]; then
+                timed "$work/bo1" "$k" "$base/sf-run" -q -j 1 --strain "$s1" "$work/overdamped.scene" -i "$d/init.h5" -o "$work/bo1.sf"
+                timed "$work/bo2" "$k" "$base/sf-run" -q -j 1 --strain "$s2" "$work/overdamped.scene" -i "$d/init.h5" -o "$work/bo2.sf"
+                b1=$(awk -v t="$(hdr "$work/bo1.sf" time)" -v g="$rate" 'BEGIN { printf "%.8g", t * g }')
+                b2=$(awk -v t="$(hdr "$work/bo2.sf" time)" -v g="$rate" 'BEGIN { printf "%.8g", t * g }')
+                bo=$(awk -v n="$N" -v a="$b1" -v b="$b2" '{ t[NR] = $1 } END { d = t[2] - t[1]; printf "%.6g", (d > 0 && b > a) ? d / (n * (b - a)) : "NaN" }' "$work/bo1" "$work/bo2")
+                printf '%s ' "$bo" >> "$d/bor"
+                printf '%s ' "$(awk -v a="$o" -v b="$bo" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", b / a; else print "NaN" }')" >> "$d/ospeed"
+            fi
             awk -v a="$(hdr "$work/o1.sf" sf.run.solver_iterations_total)" -v b="$(hdr "$work/o2.sf" sf.run.solver_iterations_total)" \
                 -v c="$(hdr "$work/o1.sf" sf.run.solver_solves)" -v d="$(hdr "$work/o2.sf" sf.run.solver_solves)" \
                 -v s1="$(hdr "$work/o1.sf" step)" -v s2="$(hdr "$work/o2.sf" step)" \
@@ -145,10 +166,12 @@ while [ $r -lt "$repeat" ]; do
         fi
         # growth from the smallest N, within this repeat
         n0=${sizes%% *}
-        [ "$n" = "$n0" ] && { echo "$v" > "$work/v.$n0"; echo "$o" > "$work/o.$n0"; }
+        [ "$n" = "$n0" ] && { echo "$v" > "$work/v.$n0"; echo "$o" > "$work/o.$n0"; echo "${bv:-}" > "$work/bv.$n0"; echo "${bo:-}" > "$work/bo.$n0"; }
+        printf '%s ' "$(awk -v a="${bv:-}" -v b="$(cat "$work/bv.$n0" 2>/dev/null)" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", a / b; else print "NaN" }')" >> "$d/bvgrow"
+        printf '%s ' "$(awk -v a="${bo:-}" -v b="$(cat "$work/bo.$n0" 2>/dev/null)" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", a / b; else print "NaN" }')" >> "$d/bogrow"
         printf '%s ' "$(awk -v a="$v" -v b="$(cat "$work/v.$n0" 2>/dev/null)" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", a / b; else print "NaN" }')" >> "$d/vgrow"
         printf '%s ' "$(awk -v a="$o" -v b="$(cat "$work/o.$n0" 2>/dev/null)" 'BEGIN { if (a + 0 > 0 && b + 0 > 0) printf "%.4g", a / b; else print "NaN" }')" >> "$d/ogrow"
-        echo "scaling: repeat $r N=$N: verlet ${v:-} s/particle-step, lammps ${l:-}, overdamped ${o:-} s/particle/strain (steps, solves, it/solve: $(cat "$d/oit" 2>/dev/null))" >&2
+        echo "scaling: repeat $r N=$N: verlet ${v:-} s/particle-step, lammps ${l:-}, overdamped ${o:-} s/particle/strain (steps, solves, it/solve: $(cat "$d/oit" 2>/dev/null))${base:+; baseline verlet ${bv:-}, overdamped ${bo:-}}" >&2
     done
 done
 # one row per N: N box vsteps | verlet med min max | lammps med min max | ratio med min max | od med min max |
@@ -164,7 +187,10 @@ for n in $sizes; do
         for f in vm lm om; do printf '%s ' "$(stats < "$d/$f" | cut -d' ' -f1)"; done
         printf '%s %s %s ' "$(stats < "$d/vsh" | cut -d' ' -f1)" "$(stats < "$d/osh" | cut -d' ' -f1)" "$(cat "$d/k")"
         printf '%s ' "$(tr ' ' '\n' < "$d/load" | grep -v '^$' | sort -g | awk 'NR == 1 { a = $1 } { b = $1 } END { printf "%s-%s", a, b }')"
-        printf '%s %s\n' "$(stats < "$d/vgrow")" "$(stats < "$d/ogrow")"
+        printf '%s %s ' "$(stats < "$d/vgrow")" "$(stats < "$d/ogrow")"
+        # 32.. the baseline: verlet, od | speed-ups verlet, od | LAMMPS/baseline | growths od, verlet
+        for f in bvr bor vspeed ospeed bratio bogrow bvgrow; do printf '%s ' "$(stats < "$d/$f")"; done
+        echo
     } >> "$work/rows"
 done
 load1=$(cut -d' ' -f1-3 /proc/loadavg)
@@ -218,6 +244,20 @@ echo "|---|---|---|---|---|---|---|---|---|"
 awk '{
     printf "| %s | %s | %s, %s | %s | **%.3g** [%.3g, %.3g] | **%.2f** [%.2f, %.2f] | %.2f | %.2f | %s |\n",
         $1, $24, $16, $17, $18, $13 * 1e3, $14 * 1e3, $15 * 1e3, $29, $30, $31, $23, $21 / $1, $25 }' "$work/rows"
+echo
+fi
+if [ -n "$base" ]; then
+echo "## Against the baseline"
+echo
+echo "Baseline: the binaries in $base ($( "$base/sf-run" --version 2>/dev/null | head -n 1 )), measured in the same repeats right after the ones"
+echo "above (sf Verlet, then the baseline's; sf overdamped, then the baseline's), same packings, same runs. Speed-up = baseline cost"
+echo "over this build's, the median of the per-repeat ratios [min, max]."
+echo
+echo "| N | Verlet µs/particle-step: baseline, this | **Verlet speed-up** | sf/LAMMPS: baseline, this | overdamped ms/particle/strain: baseline, this | **overdamped speed-up** | overdamped growth from the smallest N: baseline, this |"
+echo "|---|---|---|---|---|---|---|"
+awk '{
+    printf "| %s | %.3g, %.3g | **%.2f** [%.2f, %.2f] | %.2f, %.2f | %.3g, %.3g | **%.2f** [%.2f, %.2f] | %.2f, %.2f |\n",
+        $1, $32 * 1e6, $4 * 1e6, $38, $39, $40, $44, $10, $35 * 1e3, $13 * 1e3, $41, $42, $43, $47, $29 }' "$work/rows"
 echo
 fi
 echo "## Targets (issue 15 item 3)"

@@ -58,6 +58,16 @@ static int sys_open(struct sys *s, const char *scene_text, size_t n, const doubl
     return 0;
 }
 
+/* The engine's index of the frame's particle i (the engine reorders its
+ * particles every sort_every steps: sf_engine_sort). */
+static inline size_t sys_index(const struct sys *s, size_t i)
+{
+    if (!s->e->order) return i;
+    for (size_t k = 0; k < s->e->n; k++)
+        if ((size_t)s->e->order[k] == i) return k;
+    return SIZE_MAX;
+}
+
 /* The engine's state written into a checkpoint frame fr (a copy of s->frame
  * with the engine's fields): 0 on success. */
 static inline int sys_checkpoint(struct sys *s, struct sf_frame *fr)

@@ -426,7 +426,8 @@ static void test_lees_edwards_pair(void)
         CHECK(sf_engine_start(s.e, &s.frame) == SF_OK);
         for (int q = 0; q < 60; q++) CHECK(sf_engine_step(s.e) == SF_OK);
         CHECK(s.e->n_builds >= 1);
-        double d[3] = {s.e->x[3] - s.e->x[0], s.e->x[4] - s.e->x[1], s.e->x[5] - s.e->x[2]};
+        const double *x0 = s.e->x + 3 * sys_index(&s, 0), *x1 = s.e->x + 3 * sys_index(&s, 1);
+        double d[3] = {x1[0] - x0[0], x1[1] - x0[1], x1[2] - x0[2]};
         if (d[1] < -10) { d[1] += 20; d[0] += s.e->le_offset; }
         if (d[1] > 10) { d[1] -= 20; d[0] -= s.e->le_offset; }
         d[0] -= 20 * round(d[0] / 20);
