@@ -192,6 +192,7 @@ enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scen
     /* the particle order a checkpoint was in (sf_engine_sort), while sorting is on */
     double sort_every = sf_scene_number(&scene->integrator, "sort_every");
     e->sort_every = isfinite(sort_every) && sort_every > 0 ? (long)sort_every : 0;
+    e->sort_step = INT64_MIN;
     if (e->sort_every > 0 && (err = read_order(e, frame))) goto fail;
 
     /* integrator */
@@ -226,6 +227,14 @@ fail:
     return err;
 }
 
+/* The spatial order is due at steps that are multiples of sort_every: a
+ * function of the step, so that a restart reorders where the continuous run
+ * did (the order itself travels in the checkpoint), once per step. */
+static int sort_due(const struct sf_engine *e)
+{
+    return e->sort_every > 0 && e->has_pair_effects && e->step % e->sort_every == 0 && e->sort_step != e->step;
+}
+
 enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame)
 {
     const double *f = sf_frame_f64(frame, "force", 3);
@@ -238,8 +247,11 @@ enum sf_err sf_engine_start(struct sf_engine *e, const struct sf_frame *frame)
         if (!scene || !mine || strcmp(scene, mine)) restart = 0;
         free(mine);
     }
-    enum sf_err err = sf_engine_update_pairs(e);
-    if (err) return err;
+    /* a sort due at this step is done before the first neighbour list, not
+     * after it (sf_engine_step skips it then) */
+    enum sf_err err;
+    if (sort_due(e) && (err = sf_engine_sort(e))) return err;
+    if ((err = sf_engine_update_pairs(e))) return err;
     if (restart) {
         sf_engine_gather(e, f, e->force, 3);
         if (e->rotation) sf_engine_gather(e, t, e->torque, 3);
@@ -254,11 +266,7 @@ enum sf_err sf_engine_step(struct sf_engine *e)
     if (e->step == INT64_MAX)
         return sf_err_set(SF_ERR_NUMERIC, "step %lld: the step counter cannot count further", (long long)e->step);
     enum sf_err err;
-    /* the spatial order, at steps that are multiples of sort_every: a
-     * function of the step, so that a restart reorders where the continuous
-     * run did (the order itself travels in the checkpoint) */
-    if (e->sort_every > 0 && e->has_pair_effects && e->step % e->sort_every == 0 && (err = sf_engine_sort(e)))
-        return err;
+    if (sort_due(e) && (err = sf_engine_sort(e))) return err;
     if ((err = e->integrator->step(e))) return err;
     if (e->max_overlap > e->overlap_abort * e->a_small)
         return sf_err_set(SF_ERR_NUMERIC,

@@ -442,6 +442,7 @@ enum sf_err sf_engine_sort(struct sf_engine *e)
         sf_engine_invalidate_pairs(e);
     }
     e->n_sorts++;
+    e->sort_step = e->step;
     free(from);
     free(scratch);
     return err;

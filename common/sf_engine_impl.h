@@ -340,6 +340,7 @@ struct sf_engine {
     long sort_every;             /* steps between reorderings (at the start of a step with step % sort_every == 0), 0 = off */
     int32_t *order;              /* n: the engine's particle k is the frame's particle order[k] */
     long n_sorts;                /* reorderings so far (this process) */
+    int64_t sort_step;           /* the step of the last reordering (INT64_MIN: none) */
     int adaptive_dt;             /* 1: the integrator changes e->dt every step (overdamped):
                                     run by time, not by a step count */
     char integrator_status[128]; /* short text for the progress line, e.g. solver iterations */
