@@ -5,11 +5,13 @@
 #include "check.h"
 #include "engine_util.h"
 
+/* The engine keeps its own particle order here (sort_every 0 in the scenes):
+ * these tests set and read its arrays by index (sf_engine_sort). */
 static const double BOX[3] = {20, 20, 20};
 
 static void test_pair_virial(void)
 {
-    const char *scene = "flow rest\nintegrator verlet\neffect contact\n  stiffness 1e4\n";
+    const char *scene = "flow rest\nintegrator verlet\n  sort_every 0\neffect contact\n  stiffness 1e4\n";
     double n[3] = {1.0 / 3, 2.0 / 3, 2.0 / 3}, delta = 0.01, ai = 1, aj = 1.4, d = ai + aj - delta;
     double r[2] = {ai, aj}, x[6] = {10, 10, 10, 10 - d * n[0], 10 - d * n[1], 10 - d * n[2]};
     struct sys s;
@@ -30,7 +32,7 @@ static void test_pair_virial(void)
  * in the compressional and the extensional quadrant (SPEC §0 E4). */
 static void test_lubrication_stress_sign(void)
 {
-    const char *scene = "flow rest\nintegrator verlet\neffect lubrication\n";
+    const char *scene = "flow rest\nintegrator verlet\n  sort_every 0\neffect lubrication\n";
     for (int quad = 0; quad < 2; quad++) {
         double s2 = sqrt(0.5), d = 2.02, g = 0.1;
         double n[3] = {s2, quad ? s2 : -s2, 0};
@@ -71,7 +73,7 @@ static void test_momentum(void)
     static double r[N], x[3 * N], v[3 * N];
     double spacing = 2.2, L = S * spacing, box[3] = {L, L, L};
     dense(S, spacing, r, x, v, 11);
-    const char *scene = "flow shear\n  shear_rate 0.3\nintegrator verlet\n  dt 1e-5\neffect contact\n"
+    const char *scene = "flow shear\n  shear_rate 0.3\nintegrator verlet\n  sort_every 0\n  dt 1e-5\neffect contact\n"
                         "effect lubrication\neffect lubrication_tangential\n";
     struct sys s;
     memset(&s, 0, sizeof s);
@@ -122,7 +124,7 @@ static void test_momentum(void)
 /* A pair straddling the y boundary = the same pair in the bulk. */
 static void test_le_invariance(void)
 {
-    const char *scene = "flow shear\n  shear_rate 0.2\nintegrator verlet\n  dt 1e-5\neffect contact\n"
+    const char *scene = "flow shear\n  shear_rate 0.2\nintegrator verlet\n  sort_every 0\n  dt 1e-5\neffect contact\n"
                         "effect lubrication\neffect lubrication_tangential\n";
     double L = 20, g = 0.2, off = 6.3, box[3] = {L, L, L};
     double r[2] = {1, 1.4};
@@ -182,7 +184,7 @@ static void test_affine(void)
         v[3 * k + 1] = 0;
         v[3 * k + 2] = 0;
     }
-    const char *scene = "flow shear\n  shear_rate 0.5\nintegrator verlet\n  dt 4e-4\neffect contact\n"
+    const char *scene = "flow shear\n  shear_rate 0.5\nintegrator verlet\n  sort_every 0\n  dt 4e-4\neffect contact\n"
                         "effect lubrication\neffect drag\n";
     struct sys s;
     CHECK(sys_open(&s, scene, N, box, r, x, v, 0, 0) == 0);
