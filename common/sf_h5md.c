@@ -770,6 +770,7 @@ struct relem {
     double declared, stored; /* [bytes] the dataset's extent and what the file holds of it */
     hsize_t chunk0, chunk1;  /* rows per chunk (0: not chunked); columns per chunk */
     int text;                /* 1-byte integers with one dim besides the frames': text rows (text_create) */
+    int unchecked;           /* its step or time chunk failed its checksum and was read without it (sf's own file) */
     /* fields */
     char name[SF_NAME_MAX];
     enum sf_dtype dtype;
@@ -812,8 +813,15 @@ static enum sf_err rerr(const struct sf_h5md_reader *r, const char *fmt, const c
 static int declared_fits(hid_t d, int rank, const hsize_t *dims, double *declared_out, double *stored_out);
 
 /* Read a 1-d step or time dataset (or a scalar with an "offset" attribute,
- * which H5MD allows for fixed intervals) into n values as double or int64. */
-static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, void **out)
+ * which H5MD allows for fixed intervals) into n values as double or int64.
+ * own (a file sf wrote): a chunk that fails its Fletcher32 checksum is read
+ * again without the check, and *unchecked set. sf rewrites the last step and
+ * time chunk in place at each flush, with the new rows past the extent the
+ * file's metadata still gives; a kill can stop that write between two pages
+ * (seen once in 550 kills: the page with the new row written, the one with the
+ * checksum not), which leaves the rows within the extent as they were and
+ * only the checksum stale. */
+static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, int own, int *unchecked, void **out)
 {
     *out = NULL;
     if (H5Lexists(group, name, H5P_DEFAULT) <= 0) return 0;
@@ -852,6 +860,12 @@ static int read_axis(hid_t group, const char *name, size_t n_rows, int as_int, v
         hid_t ms = H5Screate_simple(1, &count, NULL);
         ok = n_rows == 0 || (H5Sselect_hyperslab(s, H5S_SELECT_SET, &start, NULL, &count, NULL) >= 0 &&
                              H5Dread(d, mt, ms, s, H5P_DEFAULT, v) >= 0);
+        if (!ok && own && n_rows > 0) {
+            hid_t dxpl = H5Pcreate(H5P_DATASET_XFER);
+            ok = dxpl >= 0 && H5Pset_edc_check(dxpl, H5Z_DISABLE_EDC) >= 0 && H5Dread(d, mt, ms, s, dxpl, v) >= 0;
+            if (dxpl >= 0) H5Pclose(dxpl);
+            if (ok) *unchecked = 1;
+        }
         H5Sclose(ms);
     }
     H5Sclose(s);
@@ -888,7 +902,7 @@ static int declared_fits(hid_t d, int rank, const hsize_t *dims, double *declare
 /* Open element `name` under loc: a group with value (+ step, time) or a
  * plain dataset (fixed). Returns 1 if opened, 0 if absent, -1 if malformed,
  * -2 if it declares more data than the file holds (e->declared, e->stored). */
-static int relem_open(struct relem *e, hid_t loc, const char *name)
+static int relem_open(struct relem *e, hid_t loc, const char *name, int own)
 {
     memset(e, 0, sizeof *e);
     e->value = -1;
@@ -945,8 +959,8 @@ static int relem_open(struct relem *e, hid_t loc, const char *name)
         ok = e->rank >= 1;
         e->n_rows = ok ? (size_t)e->dims[0] : 0;
         void *steps = NULL, *times = NULL;
-        if (ok && !read_axis(group, "step", e->n_rows, 1, &steps)) ok = 0;
-        if (ok && !read_axis(group, "time", e->n_rows, 0, &times)) times = NULL; /* time is optional */
+        if (ok && !read_axis(group, "step", e->n_rows, 1, own, &e->unchecked, &steps)) ok = 0;
+        if (ok && !read_axis(group, "time", e->n_rows, 0, own, &e->unchecked, &times)) times = NULL; /* time is optional */
         e->steps = steps;
         e->times = times;
     }
@@ -1076,7 +1090,7 @@ static herr_t collect_field(hid_t loc, const char *link, const link_info *info, 
     struct sf_h5md_reader *r = c->r;
     if (!strcmp(link, "box")) return 0;
     struct relem e;
-    int k = relem_open(&e, loc, link);
+    int k = relem_open(&e, loc, link, r->own);
     if (k == 0) return 0;
     if (k == -2) {
         char where[600];
@@ -1333,7 +1347,7 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
         e = rerr(r, "%s", "not H5MD (the particle group has no box)");
         goto fail;
     }
-    int k = relem_open(&r->edges, box, "edges");
+    int k = relem_open(&r->edges, box, "edges", r->own);
     if (k == -2) { e = too_big(r, PARTICLES "/box/edges", &r->edges); goto fail; }
     if (k <= 0) { e = rerr(r, "%s", k < 0 ? "box edges are malformed" : "the box has no edges (sf needs a periodic box)"); goto fail; }
     {
@@ -1377,7 +1391,7 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
         if (i >= PAR_SCENE && H5Lexists(r->file, parent, H5P_DEFAULT) <= 0) continue;
         hid_t g = H5Gopen2(r->file, parent, H5P_DEFAULT);
         if (g < 0) continue;
-        int ke = relem_open(&r->extra[i], g, slash + 1);
+        int ke = relem_open(&r->extra[i], g, slash + 1, r->own);
         if (ke > 0) snprintf(r->extra[i].name, sizeof r->extra[i].name, "%s", names[i]);
         if (ke == -2) {
             e = too_big(r, names[i], &r->extra[i]);
@@ -1386,6 +1400,16 @@ enum sf_err sf_h5md_open_read(struct sf_h5md_reader **out, const char *path)
         }
         if (ke < 0) sf_log_warn("%s: ignoring malformed %s", path, names[i]);
         H5Gclose(g);
+    }
+    {
+        const char *unchecked = r->edges.unchecked ? "box/edges" : NULL;
+        for (int i = 0; i < N_EXTRA && !unchecked; i++)
+            if (r->extra[i].unchecked) unchecked = names[i];
+        for (size_t j = 0; j < r->n_fields && !unchecked; j++)
+            if (r->fields[j].unchecked) unchecked = r->fields[j].name;
+        if (unchecked)
+            sf_log_warn("%s: a step or time chunk of %s fails its checksum (a write torn by a kill): read without the check",
+                        path, unchecked);
     }
     if (r->own && r->ref) {
         /* sf writes a row of every element per frame: rows beyond the
