@@ -157,83 +157,12 @@ static void contact_offdiagonal(const struct sf_engine *e, const struct overdamp
 
 /* ---- deterministic vector operations (chunked, fixed summation order) ---- */
 
-static double sum_chunks(const struct overdamped *s, size_t nc)
-{
-    double t = 0;
-    for (size_t c = 0; c < nc; c++) t += s->partial[c];
-    return t;
-}
-
-static double dot(struct overdamped *s, const double *a, const double *b)
-{
-    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
-#pragma omp parallel for schedule(static) if (nc > 1)
-    for (size_t c = 0; c < nc; c++) {
-        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
-        double t = 0;
-        for (size_t k = lo; k < hi; k++) t += a[k] * b[k];
-        s->partial[c] = t;
-    }
-    return sum_chunks(s, nc);
-}
-
-/* x += alpha p; r -= alpha q; returns |r|^2 */
-static double update(struct overdamped *s, double alpha)
-{
-    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
-    double *x = s->x, *r = s->r;
-    const double *p = s->p, *q = s->q;
-#pragma omp parallel for schedule(static) if (nc > 1)
-    for (size_t c = 0; c < nc; c++) {
-        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
-        double t = 0;
-        for (size_t k = lo; k < hi; k++) {
-            x[k] += alpha * p[k];
-            r[k] -= alpha * q[k];
-            t += r[k] * r[k];
-        }
-        s->partial[c] = t;
-    }
-    return sum_chunks(s, nc);
-}
-
-/* r = b - q; returns |r|^2 */
-static double residual(struct overdamped *s)
-{
-    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
-#pragma omp parallel for schedule(static) if (nc > 1)
-    for (size_t c = 0; c < nc; c++) {
-        size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
-        double t = 0;
-        for (size_t k = lo; k < hi; k++) {
-            s->r[k] = s->b[k] - s->q[k];
-            t += s->r[k] * s->r[k];
-        }
-        s->partial[c] = t;
-    }
-    return sum_chunks(s, nc);
-}
-
-/* p = z + beta p (beta = 0: p = z) */
-static void direction(struct overdamped *s, double beta)
-{
-    const size_t m = s->m;
-    double *p = s->p;
-    const double *z = s->z;
-    if (beta == 0) {
-#pragma omp parallel for schedule(static) if (m > CHUNK)
-        for (size_t k = 0; k < m; k++) p[k] = z[k];
-        return;
-    }
-#pragma omp parallel for schedule(static) if (m > CHUNK)
-    for (size_t k = 0; k < m; k++) p[k] = z[k] + beta * p[k];
-}
-
-/* The same operations as orphaned worksharing loops, for cg_assembled: every
- * thread of the enclosing team calls them (outside a parallel region they run
- * serially); chunk c's sum goes to buf[c], and the implicit barrier at the
- * end of each loop is what makes buf complete before anyone reads it. The
- * arithmetic, and so every bit of the result, is that of the functions above. */
+/* Orphaned worksharing loops: every thread of the enclosing team calls them
+ * (cg_assembled runs them all in one region; the wrappers below give each its
+ * own), and outside a parallel region they run serially. Chunk c's sum goes
+ * to buf[c]; the implicit barrier at the end of each loop makes buf complete
+ * before anyone reads it. Sums are over fixed chunks in a fixed order, so no
+ * result depends on the thread count. */
 static double sum_buf(const double *buf, size_t nc)
 {
     double t = 0;
@@ -253,6 +182,7 @@ static void dot_ws(const struct overdamped *s, const double *a, const double *b,
     }
 }
 
+/* x += alpha p; r -= alpha q; buf: chunks of |r|^2 */
 static void update_ws(struct overdamped *s, double alpha, double *buf)
 {
     const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
@@ -271,6 +201,7 @@ static void update_ws(struct overdamped *s, double alpha, double *buf)
     }
 }
 
+/* r = b - q; buf: chunks of |r|^2 */
 static void residual_ws(struct overdamped *s, double *buf)
 {
     const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
@@ -286,6 +217,7 @@ static void residual_ws(struct overdamped *s, double *buf)
     }
 }
 
+/* p = z + beta p (beta = 0: p = z) */
 static void direction_ws(struct overdamped *s, double beta)
 {
     const size_t m = s->m;
@@ -298,6 +230,36 @@ static void direction_ws(struct overdamped *s, double beta)
     }
 #pragma omp for schedule(static)
     for (size_t k = 0; k < m; k++) p[k] = z[k] + beta * p[k];
+}
+
+/* The same, each in its own parallel region (one chunk: serial), summed */
+static size_t n_chunks(const struct overdamped *s) { return (s->m + CHUNK - 1) / CHUNK; }
+
+static double dot(struct overdamped *s, const double *a, const double *b)
+{
+#pragma omp parallel if (n_chunks(s) > 1)
+    dot_ws(s, a, b, s->partial);
+    return sum_buf(s->partial, n_chunks(s));
+}
+
+static double update(struct overdamped *s, double alpha)
+{
+#pragma omp parallel if (n_chunks(s) > 1)
+    update_ws(s, alpha, s->partial);
+    return sum_buf(s->partial, n_chunks(s));
+}
+
+static double residual(struct overdamped *s)
+{
+#pragma omp parallel if (n_chunks(s) > 1)
+    residual_ws(s, s->partial);
+    return sum_buf(s->partial, n_chunks(s));
+}
+
+static void direction(struct overdamped *s, double beta)
+{
+#pragma omp parallel if (n_chunks(s) > 1)
+    direction_ws(s, beta);
 }
 
 /* index of unknown d (0..w-1) of particle i in the solver layout [u (3n) | omega (3n)] */
@@ -1078,7 +1040,7 @@ static double precondition(const struct sf_engine *e, struct overdamped *s)
     if (s->ic_ok) return ic_apply(e, s);
 #pragma omp parallel if (e->n > CHUNK)
     block_precondition_ws(e, s, s->partial);
-    return sum_chunks(s, (e->n + CHUNK - 1) / CHUNK);
+    return sum_buf(s->partial, (e->n + CHUNK - 1) / CHUNK);
 }
 
 /* Preconditioned CG on the assembled matrix from s->x, to |r| <= goal:
