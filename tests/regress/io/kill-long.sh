@@ -24,17 +24,8 @@ cmp="/usr/bin/python3 $SF_TOP/tests/regress/io/framecmp.py"
 seed=${SF_KILL_SEED:-$(date +%s)} n_kills=${SF_KILLS:-200}
 echo "seed $seed, $n_kills kills, a frame every ${SF_KILL_EVERY:-30} steps, sf-run from $(command -v sf-run)"
 t="timeout -s KILL 10"
-sf-init -q -n 150 -p 0.45 -s 4 --shear-rate 0.05 -o init.sf
-cat > s.scene <<'S'
-flow shear
-  shear_rate 0.05
-integrator verlet
-effect contact
-effect lubrication
-effect drag
-S
-steps=1500 every=${SF_KILL_EVERY:-30}
-sf-run -q -j 1 -n $steps -e $every s.scene -i init.sf -o ref.sf
+every=${SF_KILL_EVERY:-30}
+. "$SF_TOP/tests/lib/kill-setup.sh"
 t0=$(date +%s%N)
 sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o timing.h5
 span=${SF_KILL_SPAN:-$(( ($(date +%s%N) - t0) / 1000000 ))}

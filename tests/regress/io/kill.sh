@@ -13,17 +13,8 @@ export OMP_NUM_THREADS=1
 cmp="/usr/bin/python3 $SF_TOP/tests/regress/io/framecmp.py"
 seed=${SF_KILL_SEED:-$(date +%s)}
 echo "seed $seed"
-sf-init -q -n 150 -p 0.45 -s 4 --shear-rate 0.05 -o init.sf
-cat > s.scene <<'S'
-flow shear
-  shear_rate 0.05
-integrator verlet
-effect contact
-effect lubrication
-effect drag
-S
-steps=1500 every=30
-sf-run -q -j 1 -n $steps -e $every s.scene -i init.sf -o ref.sf
+every=30
+. "$SF_TOP/tests/lib/kill-setup.sh"
 kills=0 resumed=0 torn=0 k=0
 for ext in sf h5; do
     # how long a run takes, to spread the kills over it
