@@ -196,6 +196,15 @@ static void band_quantiles(const double *samples, int n_ok, int w, double level,
     free(col);
 }
 
+/* the progress line of the band sampling, after sample s of n (started at t0) */
+static void bands_progress(int s, int n, int n_fail, double t0)
+{
+    if (!sf_tool_progress_due()) return;
+    char eta[32];
+    double el = sf_tool_now() - t0;
+    sf_tool_progress("bands: %d/%d samples (%d failed), %s", s + 1, n, n_fail, sf_tool_eta(el / (s + 1) * (n - s - 1), eta));
+}
+
 static void bands_store(const struct sf_predict_request *o, const double *samples, int n_ok, int n_fail, int nq, int n, double *buf,
                  struct sf_predict_output *out, struct sf_table *meta)
 {
@@ -604,12 +613,7 @@ static enum sf_err flow_bands(const struct sf_predict_request *o, const struct s
         }
         if (ok) n_ok++;
         else n_fail++;
-        if (sf_tool_progress_due()) {
-            char eta[32];
-            double el = sf_tool_now() - t_bands;
-            sf_tool_progress("bands: %d/%d samples (%d failed), %s", s + 1, o->bands, n_fail,
-                             sf_tool_eta(el / (s + 1) * (o->bands - s - 1), eta));
-        }
+        bands_progress(s, o->bands, n_fail, t_bands);
     }
     bands_store(o, samples, n_ok, n_fail, nq, n, lo, out, meta);
     /* each sample's velocity, so that a comparison can band J the way it
@@ -866,12 +870,7 @@ static enum sf_err paper_bands(const struct sf_predict_request *o, const struct 
         }
         row[nq * n] = r.Lambda;
         n_ok++;
-        if (sf_tool_progress_due()) {
-            char eta[32];
-            double el = sf_tool_now() - t_bands;
-            sf_tool_progress("bands: %d/%d samples (%d failed), %s", s + 1, o->bands, n_fail,
-                             sf_tool_eta(el / (s + 1) * (o->bands - s - 1), eta));
-        }
+        bands_progress(s, o->bands, n_fail, t_bands);
     }
     bands_store(o, samples, n_ok, n_fail, nq, n, lo, out, meta);
     free(samples);
