@@ -188,22 +188,6 @@ static herr_t add_name(hid_t loc, const char *name, const H5L_info_t *info, void
     return 0;
 }
 
-static enum sf_err add_meta(struct sf_table *t, const char *key, const char *value)
-{
-    struct sf_meta *m = realloc(t->meta, (t->n_meta + 1) * sizeof *m);
-    if (!m) return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    t->meta = m;
-    m[t->n_meta].key = strdup(key);
-    m[t->n_meta].value = strdup(value);
-    if (!m[t->n_meta].key || !m[t->n_meta].value) {
-        free(m[t->n_meta].key);
-        free(m[t->n_meta].value);
-        return sf_err_set(SF_ERR_NOMEM, "out of memory");
-    }
-    t->n_meta++;
-    return SF_OK;
-}
-
 struct meta_ctx { struct sf_table *t; enum sf_err e; };
 
 static herr_t read_meta(hid_t loc, const char *name, const H5A_info_t *info, void *data)
@@ -217,7 +201,7 @@ static herr_t read_meta(hid_t loc, const char *name, const H5A_info_t *info, voi
     for (char *p = v[0];;) { /* one metadata line per line of the value */
         char *nl = strchr(p, '\n');
         if (nl) *nl = '\0';
-        if ((mc->e = add_meta(mc->t, name, p))) break;
+        if ((mc->e = sf_table_add_meta(mc->t, name, p))) break;
         if (!nl) break;
         p = nl + 1;
     }
