@@ -48,19 +48,24 @@ double sf_engine_omega_inf_z(const struct sf_engine *e, size_t i)
 /* u_inf (and omega_inf_z with rotation) at the current positions, so that the
  * drag, the tangential terms and the skin bookkeeping evaluate sin/cos (or a
  * table lookup) once per particle and position. Same values as uncached. */
-static void update_flow_cache(struct sf_engine *e)
+static void update_flow_cache_ws(struct sf_engine *e)
 {
     double *c = e->flow_cache;
     if (!c) return;
     const size_t n = e->n;
     const int rot = e->rotation;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         double y = e->x[3 * i + 1];
         c[3 * i + 1] = sf_flow_velocity(&e->flow, y);
         c[3 * i + 2] = rot ? -0.5 * sf_flow_gradient(&e->flow, y) : 0.0;
         c[3 * i] = y;
     }
+}
+
+static void update_flow_cache(struct sf_engine *e)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), update_flow_cache_ws(e));
 }
 
 static int need_rebuild(const struct sf_engine *e)
@@ -121,29 +126,11 @@ static enum sf_err update_mirror(struct sf_engine *e)
     return SF_OK;
 }
 
-enum sf_err sf_engine_update_pairs(struct sf_engine *e)
+/* The active pairs of the list (gap < range) with their normals and gaps,
+ * and the largest overlap into e->max_overlap (0 before the call). Orphaned:
+ * see SF_OMP_REGION; the maximum does not depend on the order it is taken in. */
+static void active_pairs_ws(struct sf_engine *e)
 {
-    e->max_overlap = 0;
-    update_flow_cache(e);
-    if (!e->has_pair_effects) return SF_OK;
-    if (need_rebuild(e)) {
-        enum sf_err err = sf_neighbor_build(e->neighbor, e->x, e->radius, e->box, e->lees_edwards, e->le_offset,
-                                            e->range + e->skin);
-        if (err) return err;
-        memset(e->disp, 0, 3 * e->n * sizeof *e->disp);
-        e->pairs_invalid = 0;
-        e->time_since_build = 0;
-        e->n_builds++;
-        size_t total = e->neighbor->start[e->n];
-        if (total > e->pair_capacity || !e->pairs) {
-            size_t cap = e->neighbor->capacity;
-            struct sf_pair *p = realloc(e->pairs, (cap ? cap : 1) * sizeof *p);
-            if (!p) return sf_err_set(SF_ERR_NOMEM, "out of memory (pair list of %zu entries)", cap);
-            e->pairs = p;
-            e->pair_capacity = cap;
-        }
-        memcpy(e->pair_start, e->neighbor->start, (e->n + 1) * sizeof *e->pair_start);
-    }
     const struct sf_neighbor *nl = e->neighbor;
     const double inv_box[3] = {1.0 / e->box[0], 1.0 / e->box[1], 1.0 / e->box[2]};
     const double box[3] = {e->box[0], e->box[1], e->box[2]};
@@ -157,7 +144,7 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
     int32_t *restrict count = e->pair_count, *restrict cursor = e->pair_cursor;
     double max_overlap = 0;
     const size_t n = e->n;
-#pragma omp parallel for schedule(static) reduction(max : max_overlap) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static) nowait
     for (size_t i = 0; i < n; i++) {
         struct sf_pair *p = pairs + start[i];
         int32_t m = 0, lower = 0;
@@ -196,7 +183,35 @@ enum sf_err sf_engine_update_pairs(struct sf_engine *e)
         count[i] = m;
         cursor[i] = lower;
     }
-    e->max_overlap = max_overlap;
+#pragma omp critical(sf_max_overlap)
+    if (max_overlap > e->max_overlap) e->max_overlap = max_overlap;
+#pragma omp barrier
+}
+
+enum sf_err sf_engine_update_pairs(struct sf_engine *e)
+{
+    e->max_overlap = 0;
+    update_flow_cache(e);
+    if (!e->has_pair_effects) return SF_OK;
+    if (need_rebuild(e)) {
+        enum sf_err err = sf_neighbor_build(e->neighbor, e->x, e->radius, e->box, e->lees_edwards, e->le_offset,
+                                            e->range + e->skin);
+        if (err) return err;
+        memset(e->disp, 0, 3 * e->n * sizeof *e->disp);
+        e->pairs_invalid = 0;
+        e->time_since_build = 0;
+        e->n_builds++;
+        size_t total = e->neighbor->start[e->n];
+        if (total > e->pair_capacity || !e->pairs) {
+            size_t cap = e->neighbor->capacity;
+            struct sf_pair *p = realloc(e->pairs, (cap ? cap : 1) * sizeof *p);
+            if (!p) return sf_err_set(SF_ERR_NOMEM, "out of memory (pair list of %zu entries)", cap);
+            e->pairs = p;
+            e->pair_capacity = cap;
+        }
+        memcpy(e->pair_start, e->neighbor->start, (e->n + 1) * sizeof *e->pair_start);
+    }
+    SF_OMP_REGION(sf_omp_team(e->n), active_pairs_ws(e));
     return e->pair_once ? update_mirror(e) : SF_OK;
 }
 
@@ -219,15 +234,15 @@ void sf_engine_forces(struct sf_engine *e)
         for (size_t k = 0; k < 3 * e->n; k++) e->force[k] += e->external_force[k];
 }
 
-void sf_engine_advance(struct sf_engine *e, double dt, double *v)
+/* the loop of sf_engine_advance (orphaned: see SF_OMP_REGION) */
+static void advance_ws(struct sf_engine *e, double dt, double *v)
 {
     const size_t n = e->n;
     const double Lx = e->box[0], Ly = e->box[1], Lz = e->box[2];
-    if (e->lees_edwards) e->le_offset = sf_engine_wrap(e->le_offset + e->le_velocity * dt, Lx);
     const double off = e->le_offset, lev = e->le_velocity;
     const int le = e->lees_edwards, track = e->has_pair_effects;
     double *ev = e->v;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         double *x = e->x + 3 * i;
         double *vi = v + 3 * i;
@@ -252,6 +267,12 @@ void sf_engine_advance(struct sf_engine *e, double dt, double *v)
         x[0] = sf_engine_wrap(x[0], Lx);
         x[2] = sf_engine_wrap(x[2], Lz);
     }
+}
+
+void sf_engine_advance(struct sf_engine *e, double dt, double *v)
+{
+    if (e->lees_edwards) e->le_offset = sf_engine_wrap(e->le_offset + e->le_velocity * dt, e->box[0]);
+    SF_OMP_REGION(sf_omp_team(e->n), advance_ws(e, dt, v));
     e->time_since_build += dt;
 }
 

@@ -88,6 +88,7 @@
 #define SF_ENGINE_IMPL_H
 
 #include <math.h>
+#include <omp.h>
 #include <stddef.h>
 #include <stdint.h>
 #include "sf_engine.h"
@@ -110,6 +111,23 @@ enum { SF_EFFECT_CONSERVATIVE = 1, SF_EFFECT_RESISTIVE = 2, SF_EFFECT_ALL = 3 };
 #ifndef SF_OMP_MIN
 #define SF_OMP_MIN 256
 #endif
+/* Whether work over n items should start a team of threads. With one thread
+ * a parallel region still costs libgomp a futex system call at each barrier
+ * (its own and those of the worksharing loops inside): hundreds per
+ * overdamped step, 7-8% of a one-thread run's CPU as system time. */
+static inline int sf_omp_team(size_t n) { return n >= SF_OMP_MIN && omp_get_max_threads() > 1; }
+/* CALL (code whose loops are orphaned worksharing constructs) in a parallel
+ * region when TEAM, else called directly: worksharing outside any region
+ * runs serially, with no barrier and no system call. Either way the same
+ * operations in the same order, so the results are bitwise the same. */
+#define SF_OMP_REGION(team, call)                                                                                      \
+    do {                                                                                                               \
+        if (team) {                                                                                                    \
+            _Pragma("omp parallel") call;                                                                              \
+        } else {                                                                                                       \
+            call;                                                                                                      \
+        }                                                                                                              \
+    } while (0)
 
 /* One interacting pair seen from particle i. */
 struct sf_pair {

@@ -19,12 +19,12 @@ static enum sf_err init(void **state, const struct sf_scene_component *c, const 
     return SF_OK;
 }
 
-static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+static void compute_ws(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
 {
     const struct contact *s = state;
     const double k = s->k;
     const size_t n = e->n;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t m = e->pair_count[i];
@@ -48,6 +48,11 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
         if (ev->stress)
             for (int a = 0; a < 9; a++) ev->stress[9 * i + a] += S[a];
     }
+}
+
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), compute_ws(state, e, ev));
 }
 
 /* Verlet: 2/omega_max, omega_max = sqrt(2 Z k / m_small), Z = 6 neighbours;

@@ -21,12 +21,12 @@ static enum sf_err init(void **state, const struct sf_scene_component *c, const 
     return SF_OK;
 }
 
-static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+static void compute_ws(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
 {
     const struct drag *s = state;
     const size_t n = e->n;
     const double *v = ev->v;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         double c = s->six_pi_eta * (s->small ? e->a_small : e->radius[i]);
         double u = ev->affine ? sf_engine_u_inf(e, i) : 0.0;
@@ -34,6 +34,11 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
         ev->f[3 * i + 1] += -c * v[3 * i + 1];
         ev->f[3 * i + 2] += -c * v[3 * i + 2];
     }
+}
+
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), compute_ws(state, e, ev));
 }
 
 /* diagonal block of R (overdamped preconditioner): c I on the translations */

@@ -41,13 +41,13 @@ static inline double coefficient(const struct lubrication *s, double ai, double 
     return s->six_pi_eta * ar * ar * (1.0 / h - s->inv_h_max_smooth);
 }
 
-static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+static void compute_ws(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
 {
     const struct lubrication *s = state;
     const size_t n = e->n;
     const double lev = ev->affine ? e->le_velocity : 0.0;
     const double *v = ev->v, *rad = e->radius;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const int32_t m = e->pair_count[i];
@@ -80,13 +80,18 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     }
 }
 
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), compute_ws(state, e, ev));
+}
+
 /* diagonal block of R (overdamped preconditioner): sum_j c_ij n n^T */
-static void diagonal(const void *state, const struct sf_engine *e, double *blocks)
+static void diagonal_ws(const void *state, const struct sf_engine *e, double *blocks)
 {
     const struct lubrication *s = state;
     const int w = e->rotation ? 6 : 3;
     const double *rad = e->radius;
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < e->n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         double *B = blocks + (size_t)w * w * i;
@@ -99,13 +104,18 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
     }
 }
 
+static void diagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), diagonal_ws(state, e, blocks));
+}
+
 /* off-diagonal block of R per pair entry (overdamped assembled matrix): -c_ij n n^T */
-static void offdiagonal(const void *state, const struct sf_engine *e, double *blocks)
+static void offdiagonal_ws(const void *state, const struct sf_engine *e, double *blocks)
 {
     const struct lubrication *s = state;
     const int w = e->rotation ? 6 : 3;
     const double *rad = e->radius;
-#pragma omp parallel for schedule(static) if (e->n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < e->n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         for (int32_t q = 0; q < e->pair_count[i]; q++) {
@@ -116,6 +126,11 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
                 for (int b = 0; b < 3; b++) B[w * a + b] -= c * p[q].n[a] * p[q].n[b];
         }
     }
+}
+
+static void offdiagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), offdiagonal_ws(state, e, blocks));
 }
 
 /* tau_lub of two small particles at h_c, which is also the Verlet limit (caged

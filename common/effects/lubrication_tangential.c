@@ -71,7 +71,7 @@ static void cross(const double a[3], const double b[3], double out[3])
 /* Each pair once, from the side with j > i, into e->pair_work (F, n x F, pump
  * torque); see sf_engine_update_pairs. Seen from j, F and the pump torque are
  * negated and n x F is unchanged, bitwise. */
-static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+static void compute_ws(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
 {
     const struct tangential *s = state;
     const size_t n = e->n;
@@ -81,8 +81,6 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
     double *work = e->pair_work;
     const size_t *as = e->active_start, *mirror = e->pair_mirror;
     const int pump = s->pump;
-#pragma omp parallel if (n >= SF_OMP_MIN)
-    {
 #pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
@@ -153,19 +151,23 @@ static void compute(const void *state, const struct sf_engine *e, const struct s
         if (ev->stress)
             for (int a = 0; a < 9; a++) ev->stress[9 * i + a] += S[a];
     }
-    }
+}
+
+static void compute(const void *state, const struct sf_engine *e, const struct sf_eval *ev)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), compute_ws(state, e, ev));
 }
 
 /* diagonal 6x6 block of R (overdamped preconditioner), per pair with P = I - n n
  * and [n]x the cross-product matrix:
  *   uu: c_t P    uw: c_t a_i [n]x    wu: -c_t a_i [n]x    ww: c_t a_i^2 P (+ c_p P)
  * plus the rotational drag 8 pi eta a_i^3 I on ww. */
-static void diagonal(const void *state, const struct sf_engine *e, double *blocks)
+static void diagonal_ws(const void *state, const struct sf_engine *e, double *blocks)
 {
     const struct tangential *s = state;
     const double *rad = e->radius;
     const double rot0 = 8 * M_PI * s->eta;
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < e->n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         double *B = blocks + 36 * i;
@@ -179,13 +181,18 @@ static void diagonal(const void *state, const struct sf_engine *e, double *block
     }
 }
 
+static void diagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), diagonal_ws(state, e, blocks));
+}
+
 /* off-diagonal 6x6 block of R per pair entry (overdamped assembled matrix):
  *   uu: -c_t P    uw: c_t a_j [n]x    wu: c_t a_i [n]x    ww: c_t a_i a_j P (- c_p P) */
-static void offdiagonal(const void *state, const struct sf_engine *e, double *blocks)
+static void offdiagonal_ws(const void *state, const struct sf_engine *e, double *blocks)
 {
     const struct tangential *s = state;
     const double *rad = e->radius;
-#pragma omp parallel for schedule(static) if (e->n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < e->n; i++) {
         const struct sf_pair *p = e->pairs + e->pair_start[i];
         const double ai = rad[i];
@@ -197,6 +204,11 @@ static void offdiagonal(const void *state, const struct sf_engine *e, double *bl
                       k.ct * ai * aj - k.cp);
         }
     }
+}
+
+static void offdiagonal(const void *state, const struct sf_engine *e, double *blocks)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), offdiagonal_ws(state, e, blocks));
 }
 
 /* Verlet: the rotational drag's forward-Euler bound 2 tau_r = 2 I / (8 pi eta a^3) */

@@ -101,8 +101,9 @@ struct overdamped {
     double *val;            /* w*w per block */
     double *tval;           /* w*w per block: val's blocks transposed (column-major), for the product */
     double *fac;            /* w*w per block: block IC(0) factor (diagonal and upper) */
-    double *tfac;           /* w*w per block: the upper blocks of fac transposed (w = 6, back substitution) */
-    double *fdinv;          /* m, particle-major: 1 / the diagonal of each factored diagonal block (w = 6) */
+    double *tfac;           /* w*w per block, the factor as the sweeps read it (w = 6, written by ic_row_w): row k's
+                               lower entries (k, i < k) a copy of U_ik, its diagonal entry L_k^-1 (lower, zeros
+                               above), its upper entries U_kj transposed; each sweep then streams its rows */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
     size_t cap_blocks, cap_pairs;
     double *xa, *ya;        /* m, particle-major work vectors (solver order) */
@@ -235,31 +236,29 @@ static void direction_ws(struct overdamped *s, double beta)
 /* The same, each in its own parallel region (one chunk: serial), summed */
 static size_t n_chunks(const struct overdamped *s) { return (s->m + CHUNK - 1) / CHUNK; }
 
+static int chunk_team(const struct overdamped *s) { return n_chunks(s) > 1 && omp_get_max_threads() > 1; }
+
 static double dot(struct overdamped *s, const double *a, const double *b)
 {
-#pragma omp parallel if (n_chunks(s) > 1)
-    dot_ws(s, a, b, s->partial);
+    SF_OMP_REGION(chunk_team(s), dot_ws(s, a, b, s->partial));
     return sum_buf(s->partial, n_chunks(s));
 }
 
 static double update(struct overdamped *s, double alpha)
 {
-#pragma omp parallel if (n_chunks(s) > 1)
-    update_ws(s, alpha, s->partial);
+    SF_OMP_REGION(chunk_team(s), update_ws(s, alpha, s->partial));
     return sum_buf(s->partial, n_chunks(s));
 }
 
 static double residual(struct overdamped *s)
 {
-#pragma omp parallel if (n_chunks(s) > 1)
-    residual_ws(s, s->partial);
+    SF_OMP_REGION(chunk_team(s), residual_ws(s, s->partial));
     return sum_buf(s->partial, n_chunks(s));
 }
 
 static void direction(struct overdamped *s, double beta)
 {
-#pragma omp parallel if (n_chunks(s) > 1)
-    direction_ws(s, beta);
+    SF_OMP_REGION(chunk_team(s), direction_ws(s, beta));
 }
 
 /* index of unknown d (0..w-1) of particle i in the solver layout [u (3n) | omega (3n)] */
@@ -388,8 +387,7 @@ static void matvec_bsr_ws(const struct sf_engine *e, const struct overdamped *s,
 
 static void matvec_bsr(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
 {
-#pragma omp parallel if (e->n >= SF_OMP_MIN)
-    matvec_bsr_ws(e, s, in, out);
+    SF_OMP_REGION(sf_omp_team(e->n), matvec_bsr_ws(e, s, in, out));
 }
 
 static void matvec(const struct sf_engine *e, const struct overdamped *s, const double *in, double *out)
@@ -663,19 +661,39 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
     return SF_OK;
 }
 
-/* B = L^-1 B for a lower-triangular L (w x w, from cholesky) */
+/* Li = L^-1 for a lower-triangular 6x6 L (from cholesky), zeros above the
+ * diagonal: column by column, L x = e_c by forward substitution */
+static inline void lower_inverse6(const double *L, double *Li)
+{
+    double rd[6];
+    for (int a = 0; a < 6; a++) rd[a] = 1.0 / L[6 * a + a];
+    for (int c = 0; c < 6; c++)
+        for (int a = 0; a < 6; a++) {
+            if (a < c) {
+                Li[6 * a + c] = 0.0;
+                continue;
+            }
+            double v = a == c ? 1.0 : 0.0;
+            for (int b = c; b < a; b++) v -= L[6 * a + b] * Li[6 * b + c];
+            Li[6 * a + c] = v * rd[a];
+        }
+}
+
+/* B = Li B (Li lower triangular 6x6), in place: row a from rows c <= a,
+ * the last row first */
+static inline void lower_multiply6(const double *Li, double *B)
+{
+    for (int a = 5; a >= 0; a--) {
+        struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
+        for (int c = 0; c <= a; c++) row6_axpy(&v, Li[6 * a + c], B + 6 * c);
+        row6_store(B + 6 * a, v);
+    }
+}
+
+/* B = L^-1 B for a lower-triangular L (w x w, from cholesky; w = 6 uses
+ * lower_inverse6 and lower_multiply6 instead) */
 SF_INLINE void lower_solve_block(const double *L, double *B, const int w)
 {
-    if (w == 6) { /* row by row: rows k < a are final when row a is computed */
-        for (int a = 0; a < 6; a++) {
-            struct sf_row6 v = row6_load(B + 6 * a);
-            for (int k = 0; k < a; k++) row6_axpy(&v, -L[6 * a + k], B + 6 * k);
-            const sf_v2 d = {L[6 * a + a], L[6 * a + a]};
-            for (int h = 0; h < 3; h++) v.v[h] /= d;
-            row6_store(B + 6 * a, v);
-        }
-        return;
-    }
     for (int c = 0; c < w; c++)
         for (int a = 0; a < w; a++) {
             double v = B[w * a + c];
@@ -729,6 +747,25 @@ SF_INLINE int ic_row_w(struct overdamped *s, size_t k, double shift, const int w
     }
     double *D = s->fac + ww * dk;
     if (cholesky_w(D, w)) return 1;
+    if (w == 6) {
+        /* the row's blocks also go into tfac, laid out for the sweeps of
+         * ic_apply: L_k^-1 at the diagonal entry (the 6x6 triangular solves
+         * become products, without a chain of dependent divisions); U_kj =
+         * L_k^-1 T_kj, transposed, at each upper entry (the backward sweep);
+         * and at each lower entry (k, i < k) a copy of U_ik from row i, which
+         * is final, so that the forward sweep streams its row's blocks instead
+         * of gathering them from the rows above */
+        double *Li = s->tfac + 36 * dk;
+        lower_inverse6(D, Li);
+        for (size_t q = dk + 1; q < end; q++) {
+            double *B = s->fac + 36 * q, *Bt = s->tfac + 36 * q;
+            lower_multiply6(Li, B);
+            for (int a = 0; a < 6; a++)
+                for (int b = 0; b < 6; b++) Bt[6 * b + a] = B[6 * a + b];
+        }
+        for (size_t q = s->row[k]; q < dk; q++) memcpy(s->tfac + 36 * q, s->fac + 36 * s->mpos[q], 36 * sizeof *s->tfac);
+        return 0;
+    }
     for (size_t q = dk + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
     return 0;
 }
@@ -764,18 +801,19 @@ SF_INLINE void ic_forward_row(const struct overdamped *s, double *t, size_t k, c
     if (w == 6) {
         struct sf_row6 acc = row6_load(y);
         for (size_t q = s->row[k]; q < dk; q++) {
-            const double *U = s->fac + 36 * s->mpos[q];
+            const double *U = s->tfac + 36 * q; /* U_ik */
             const double *yi = t + 6 * (size_t)s->col[q];
             struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
             for (int a = 0; a < 6; a++) row6_axpy(&v, yi[a], U + 6 * a);
             for (int h = 0; h < 3; h++) acc.v[h] -= v.v[h];
         }
-        row6_store(y, acc);
-        const double *L = s->fac + 36 * dk, *dinv = s->fdinv + 6 * k;
+        double r[6];
+        row6_store(r, acc);
+        const double *Li = s->tfac + 36 * dk; /* L_k^-1: six independent dot products, no chain */
         for (int a = 0; a < 6; a++) {
-            double v = y[a];
-            for (int c = 0; c < a; c++) v -= L[6 * a + c] * y[c];
-            y[a] = v * dinv[a];
+            double v = 0;
+            for (int c = 0; c <= a; c++) v += Li[6 * a + c] * r[c];
+            y[a] = v;
         }
         return;
     }
@@ -802,21 +840,21 @@ SF_INLINE void ic_backward_row(const struct overdamped *s, double *t, size_t k, 
     const size_t ww = (size_t)w * w, dk = s->dpos[k];
     double *z = t + (size_t)w * k;
     if (w == 6) {
+        struct sf_row6 acc = row6_load(z);
         for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
-            const double *Ut = s->tfac + 36 * q;
+            const double *Ut = s->tfac + 36 * q; /* U_kj transposed */
             const double *zj = t + 6 * (size_t)s->col[q];
             struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
             for (int b = 0; b < 6; b++) row6_axpy(&v, zj[b], Ut + 6 * b);
-            struct sf_row6 r = row6_load(z);
-            for (int h = 0; h < 3; h++) r.v[h] -= v.v[h];
-            row6_store(z, r);
+            for (int h = 0; h < 3; h++) acc.v[h] -= v.v[h];
         }
-        const double *L = s->fac + 36 * dk, *dinv = s->fdinv + 6 * k;
-        for (int a = 5; a >= 0; a--) {
-            double v = z[a];
-            for (int c = a + 1; c < 6; c++) v -= L[6 * c + a] * z[c];
-            z[a] = v * dinv[a];
-        }
+        double r[6];
+        row6_store(r, acc);
+        /* z_k = L_k^-T r = sum_c r_c (row c of L_k^-1), zero above its diagonal */
+        const double *Li = s->tfac + 36 * dk;
+        struct sf_row6 out = {{{0, 0}, {0, 0}, {0, 0}}};
+        for (int c = 0; c < 6; c++) row6_axpy(&out, r[c], Li + 6 * c);
+        row6_store(z, out);
         return;
     }
     for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
@@ -874,24 +912,8 @@ static void ic_apply_ws(const struct sf_engine *e, struct overdamped *s)
 /* the same in its own parallel region; returns r . z */
 static double ic_apply(const struct sf_engine *e, struct overdamped *s)
 {
-#pragma omp parallel if (e->n >= SF_OMP_MIN)
-    ic_apply_ws(e, s);
+    SF_OMP_REGION(sf_omp_team(e->n), ic_apply_ws(e, s));
     return dot(s, s->r, s->z);
-}
-
-/* tfac: the upper off-diagonal blocks of the factor transposed, and fdinv
- * the reciprocals of the factored diagonal blocks' diagonals (w = 6): the
- * triangular solves then multiply instead of dividing */
-static void ic_transpose(const struct sf_engine *e, struct overdamped *s)
-{
-    const size_t n = e->n;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
-    for (size_t i = 0; i < n; i++) {
-        for (int a = 0; a < 6; a++) s->fdinv[6 * i + (size_t)a] = 1.0 / s->fac[36 * s->dpos[i] + (size_t)(7 * a)];
-        for (size_t q = s->dpos[i] + 1; q < s->row[i + 1]; q++)
-            for (int a = 0; a < 6; a++)
-                for (int b = 0; b < 6; b++) s->tfac[36 * q + (size_t)(6 * b + a)] = s->fac[36 * q + (size_t)(6 * a + b)];
-    }
 }
 
 /* kdt k n n^T of every pair in contact into the translational part of the
@@ -967,7 +989,6 @@ static enum sf_err build_preconditioner(const struct sf_engine *e, struct overda
                     s->ic_shift = shifts[k];
                 }
             if (!s->ic_ok) s->ic_failures++;
-            else if (w == 6) ic_transpose(e, s);
         }
     }
 #pragma omp parallel for schedule(static) if (n > CHUNK)
@@ -1038,8 +1059,7 @@ static double precondition_ws(const struct sf_engine *e, struct overdamped *s, d
 static double precondition(const struct sf_engine *e, struct overdamped *s)
 {
     if (s->ic_ok) return ic_apply(e, s);
-#pragma omp parallel if (e->n > CHUNK)
-    block_precondition_ws(e, s, s->partial);
+    SF_OMP_REGION(e->n > CHUNK && omp_get_max_threads() > 1, block_precondition_ws(e, s, s->partial));
     return sum_buf(s->partial, (e->n + CHUNK - 1) / CHUNK);
 }
 
@@ -1053,55 +1073,56 @@ static double precondition(const struct sf_engine *e, struct overdamped *s)
  * only after the barrier of the reduction between, which each thread
  * reaches after it has read it. The operations and their order are those
  * of the loop in solve(), so the result is bitwise the same. */
-static void cg_assembled(const struct sf_engine *e, struct overdamped *s, double goal, long *it_out, double *res_out)
+/* the loop of cg_assembled, run by every thread of the team (or by the one
+ * thread without a region); the master's count and residual into *it_out, *res_out */
+static void cg_assembled_ws(const struct sf_engine *e, struct overdamped *s, double goal, long *it_out,
+                            double *res_out)
 {
     const size_t nc = (s->m + CHUNK - 1) / CHUNK;
     double *const bufs[2] = {s->partial, s->partial + (nc ? nc : 1)};
-    long it_all = 0;
-    double res_all = 0;
-#pragma omp parallel if (e->n >= SF_OMP_MIN)
-    {
-        int k = 0;
-        long it = 0;
-        double res = 0;
-        for (;;) {
-            matvec_bsr_ws(e, s, s->x, s->q);
-            residual_ws(s, bufs[k]);
-            double rr = sum_buf(bufs[k], nc);
+    int k = 0;
+    long it = 0;
+    double res = 0;
+    for (;;) {
+        matvec_bsr_ws(e, s, s->x, s->q);
+        residual_ws(s, bufs[k]);
+        double rr = sum_buf(bufs[k], nc);
+        k ^= 1;
+        res = sqrt(rr);
+        if (res <= goal || !isfinite(res) || it >= s->max_iterations) break;
+        double rz = precondition_ws(e, s, bufs[k]);
+        k ^= 1;
+        direction_ws(s, 0.0);
+        while (it < s->max_iterations) {
+            matvec_bsr_ws(e, s, s->p, s->q);
+            dot_ws(s, s->p, s->q, bufs[k]);
+            double pq = sum_buf(bufs[k], nc);
             k ^= 1;
-            res = sqrt(rr);
-            if (res <= goal || !isfinite(res) || it >= s->max_iterations) break;
-            double rz = precondition_ws(e, s, bufs[k]);
+            if (!(pq > 0)) { rr = NAN; break; }
+            double alpha = rz / pq;
+            update_ws(s, alpha, bufs[k]);
+            rr = sum_buf(bufs[k], nc);
             k ^= 1;
-            direction_ws(s, 0.0);
-            while (it < s->max_iterations) {
-                matvec_bsr_ws(e, s, s->p, s->q);
-                dot_ws(s, s->p, s->q, bufs[k]);
-                double pq = sum_buf(bufs[k], nc);
-                k ^= 1;
-                if (!(pq > 0)) { rr = NAN; break; }
-                double alpha = rz / pq;
-                update_ws(s, alpha, bufs[k]);
-                rr = sum_buf(bufs[k], nc);
-                k ^= 1;
-                it++;
-                if (!(sqrt(rr) > goal)) break;
-                double rz_new = precondition_ws(e, s, bufs[k]);
-                k ^= 1;
-                double beta = rz_new / rz;
-                rz = rz_new;
-                direction_ws(s, beta);
-            }
-            if (!isfinite(rr)) { res = NAN; break; }
+            it++;
+            if (!(sqrt(rr) > goal)) break;
+            double rz_new = precondition_ws(e, s, bufs[k]);
+            k ^= 1;
+            double beta = rz_new / rz;
+            rz = rz_new;
+            direction_ws(s, beta);
         }
-#pragma omp master
-        {
-            it_all = it;
-            res_all = res;
-        }
+        if (!isfinite(rr)) { res = NAN; break; }
     }
-    *it_out = it_all;
-    *res_out = res_all;
+#pragma omp master
+    {
+        *it_out = it;
+        *res_out = res;
+    }
+}
+
+static void cg_assembled(const struct sf_engine *e, struct overdamped *s, double goal, long *it_out, double *res_out)
+{
+    SF_OMP_REGION(sf_omp_team(e->n), cg_assembled_ws(e, s, goal, it_out, res_out));
 }
 
 /* ---- the solve ---- */
@@ -1356,7 +1377,6 @@ static void overdamped_free(struct sf_engine *e)
     free(s->val);
     free(s->tval);
     free(s->tfac);
-    free(s->fdinv);
     free(s->fac);
     free(s->pblk);
     free(s->xa);
@@ -1425,7 +1445,7 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     s->m = (size_t)(e->rotation ? 6 : 3) * n;
     size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
     int bad = 0;
-    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag, &s->fdinv,
+    double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag,
                        &s->xa, &s->ya, &s->cur, &s->prev, &s->ustar};
     for (size_t k = 0; k < sizeof vecs / sizeof *vecs; k++) bad |= !(*vecs[k] = calloc(m, sizeof(double)));
     bad |= !(s->blocks = calloc((size_t)s->w * s->w * n, sizeof(double)));

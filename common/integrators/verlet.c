@@ -47,13 +47,13 @@ static enum sf_err verlet_start(struct sf_engine *e, const struct sf_frame *fram
     return SF_OK;
 }
 
-static void kick(struct sf_engine *e)
+static void kick_ws(struct sf_engine *e)
 {
     const size_t n = e->n;
     const double hdt = 0.5 * e->dt;
     double *restrict v = e->v;
     const double *restrict f = e->force, *restrict im = e->inv_mass;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         double s = hdt * im[i];
         for (int d = 0; d < 3; d++) v[3 * i + d] += s * f[3 * i + d];
@@ -61,12 +61,14 @@ static void kick(struct sf_engine *e)
     if (!e->rotation) return;
     double *restrict w = e->omega;
     const double *restrict t = e->torque, *restrict ii = e->inv_inertia;
-#pragma omp parallel for schedule(static) if (n >= SF_OMP_MIN)
+#pragma omp for schedule(static)
     for (size_t i = 0; i < n; i++) {
         double r = hdt * ii[i];
         for (int d = 0; d < 3; d++) w[3 * i + d] += r * t[3 * i + d];
     }
 }
+
+static void kick(struct sf_engine *e) { SF_OMP_REGION(sf_omp_team(e->n), kick_ws(e)); }
 
 static enum sf_err verlet_step(struct sf_engine *e)
 {

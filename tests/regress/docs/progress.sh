@@ -9,7 +9,7 @@ export OMP_NUM_THREADS=1
 printf '%s\n' 'flow kolmogorov' '  amplitude 0.1' 'integrator verlet' 'effect contact' '  stiffness 1e4' \
     'effect lubrication' 'effect drag' > k.scene
 sf-init -q --phi 0.5 --box 7,14,7 --seed 2 --flow kolmogorov --amplitude 0.1 -o i.sf
-steps=4000
+steps=40000   # long enough (about 0.3 s at N = 44) for progress lines every 0.02 s
 SF_PROGRESS=0.02 sf-run -n $steps --every 500 -i i.sf k.scene 2> run.err | SF_PROGRESS=0.02 sf-fluct | SF_PROGRESS=0.02 sf-bin -o p.tsv 2> bin.err
 grep -q '^sf-run: [0-9]*%, strain [0-9.e+-]*, ETA [0-9]* s, [0-9.e+]* steps/s' run.err || { cat run.err; exit 1; }
 ! grep -q 'sf-fluct: [0-9]* frames\|sf-bin: [0-9]* frames' run.err bin.err
