@@ -101,7 +101,7 @@ struct overdamped {
     double *val;            /* w*w per block */
     double *tval;           /* w*w per block: val's blocks transposed (column-major), for the product */
     double *fac;            /* w*w per block: block IC(0) factor (diagonal and upper) */
-    double *tfac;           /* w*w per block, the factor as the sweeps read it (w = 6, written by ic_row_w): row k's
+    float *tfac;            /* w*w per block, the factor as the sweeps read it, in single precision (w = 6, written by ic_row_w): row k's
                                lower entries (k, i < k) a copy of U_ik, its diagonal entry L_k^-1 (lower, zeros
                                above), its upper entries U_kj transposed; each sweep then streams its rows */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
@@ -307,6 +307,14 @@ static inline void row6_store(double *p, struct sf_row6 r)
     store2(p, r.v[0]);
     store2(p + 2, r.v[1]);
     store2(p + 4, r.v[2]);
+}
+/* r += c * row p of single-precision values (widened exactly) */
+static inline void row6_axpyf(struct sf_row6 *r, double c, const float *p)
+{
+    const sf_v2 cc = {c, c};
+    r->v[0] += cc * (sf_v2){p[0], p[1]};
+    r->v[1] += cc * (sf_v2){p[2], p[3]};
+    r->v[2] += cc * (sf_v2){p[4], p[5]};
 }
 /* r += c * row p */
 static inline void row6_axpy(struct sf_row6 *r, double c, const double *p)
@@ -554,7 +562,7 @@ static enum sf_err assemble_matrix(const struct sf_engine *e, struct overdamped 
         if (f) s->fac = f;
         double *tv = realloc(s->tval, ww * cap * sizeof *tv);
         if (tv) s->tval = tv;
-        double *tf = realloc(s->tfac, ww * cap * sizeof *tf);
+        float *tf = realloc(s->tfac, ww * cap * sizeof *tf);
         if (tf) s->tfac = tf;
         size_t *mp = realloc(s->mpos, cap * sizeof *mp);
         if (mp) s->mpos = mp;
@@ -755,15 +763,22 @@ SF_INLINE int ic_row_w(struct overdamped *s, size_t k, double shift, const int w
          * and at each lower entry (k, i < k) a copy of U_ik from row i, which
          * is final, so that the forward sweep streams its row's blocks instead
          * of gathering them from the rows above */
-        double *Li = s->tfac + 36 * dk;
+        double Li[36];
         lower_inverse6(D, Li);
+        float *Lf = s->tfac + 36 * dk;
+        for (int a = 0; a < 36; a++) Lf[a] = (float)Li[a];
         for (size_t q = dk + 1; q < end; q++) {
-            double *B = s->fac + 36 * q, *Bt = s->tfac + 36 * q;
+            double *B = s->fac + 36 * q;
+            float *Bt = s->tfac + 36 * q;
             lower_multiply6(Li, B);
             for (int a = 0; a < 6; a++)
-                for (int b = 0; b < 6; b++) Bt[6 * b + a] = B[6 * a + b];
+                for (int b = 0; b < 6; b++) Bt[6 * b + a] = (float)B[6 * a + b];
         }
-        for (size_t q = s->row[k]; q < dk; q++) memcpy(s->tfac + 36 * q, s->fac + 36 * s->mpos[q], 36 * sizeof *s->tfac);
+        for (size_t q = s->row[k]; q < dk; q++) {
+            const double *U = s->fac + 36 * s->mpos[q];
+            float *Uf = s->tfac + 36 * q;
+            for (int a = 0; a < 36; a++) Uf[a] = (float)U[a];
+        }
         return 0;
     }
     for (size_t q = dk + 1; q < end; q++) lower_solve_block(D, s->fac + ww * q, w);
@@ -801,18 +816,18 @@ SF_INLINE void ic_forward_row(const struct overdamped *s, double *t, size_t k, c
     if (w == 6) {
         struct sf_row6 acc = row6_load(y);
         for (size_t q = s->row[k]; q < dk; q++) {
-            const double *U = s->tfac + 36 * q; /* U_ik */
+            const float *U = s->tfac + 36 * q; /* U_ik */
             const double *yi = t + 6 * (size_t)s->col[q];
             struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
-            for (int a = 0; a < 6; a++) row6_axpy(&v, yi[a], U + 6 * a);
+            for (int a = 0; a < 6; a++) row6_axpyf(&v, yi[a], U + 6 * a);
             for (int h = 0; h < 3; h++) acc.v[h] -= v.v[h];
         }
         double r[6];
         row6_store(r, acc);
-        const double *Li = s->tfac + 36 * dk; /* L_k^-1: six independent dot products, no chain */
+        const float *Li = s->tfac + 36 * dk; /* L_k^-1: six independent dot products, no chain */
         for (int a = 0; a < 6; a++) {
             double v = 0;
-            for (int c = 0; c <= a; c++) v += Li[6 * a + c] * r[c];
+            for (int c = 0; c <= a; c++) v += (double)Li[6 * a + c] * r[c];
             y[a] = v;
         }
         return;
@@ -842,18 +857,18 @@ SF_INLINE void ic_backward_row(const struct overdamped *s, double *t, size_t k, 
     if (w == 6) {
         struct sf_row6 acc = row6_load(z);
         for (size_t q = dk + 1; q < s->row[k + 1]; q++) {
-            const double *Ut = s->tfac + 36 * q; /* U_kj transposed */
+            const float *Ut = s->tfac + 36 * q; /* U_kj transposed */
             const double *zj = t + 6 * (size_t)s->col[q];
             struct sf_row6 v = {{{0, 0}, {0, 0}, {0, 0}}};
-            for (int b = 0; b < 6; b++) row6_axpy(&v, zj[b], Ut + 6 * b);
+            for (int b = 0; b < 6; b++) row6_axpyf(&v, zj[b], Ut + 6 * b);
             for (int h = 0; h < 3; h++) acc.v[h] -= v.v[h];
         }
         double r[6];
         row6_store(r, acc);
         /* z_k = L_k^-T r = sum_c r_c (row c of L_k^-1), zero above its diagonal */
-        const double *Li = s->tfac + 36 * dk;
+        const float *Li = s->tfac + 36 * dk;
         struct sf_row6 out = {{{0, 0}, {0, 0}, {0, 0}}};
-        for (int c = 0; c < 6; c++) row6_axpy(&out, r[c], Li + 6 * c);
+        for (int c = 0; c < 6; c++) row6_axpyf(&out, r[c], Li + 6 * c);
         row6_store(z, out);
         return;
     }
