@@ -3,7 +3,9 @@
 # 1.7 us each on this VM: 12 per Verlet step, ~370 per overdamped step, 5-9%
 # of the CPU). The engine, the effects and the solver run their loops
 # without a region when there is one thread (SF_OMP_REGION), so a one-thread
-# run makes almost none; the trajectory is bitwise that of two threads.
+# Verlet step makes none and an overdamped step about 20 (its per-solve
+# assembly loops keep their own regions); the trajectory is bitwise that of
+# two threads.
 set -e
 command -v strace > /dev/null 2>&1 && strace -f -o /dev/null true 2> /dev/null ||
     { echo "SKIP strace absent or not permitted"; exit 0; }
