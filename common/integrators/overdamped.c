@@ -949,6 +949,64 @@ static void contact_rhs(const struct sf_engine *e, const struct overdamped *s, d
     }
 }
 
+#ifdef SF_DUMP_SOLVES
+/* Bench-only (tests/bench/cholmod.sh builds with -DSF_DUMP_SOLVES; the normal
+ * build has none of this): every solve with |b'| > 0 writes SF_DUMP_DIR/solve-NNNNNN.bin,
+ * all in the solver order (s->perm), particle-major, w per particle:
+ *   char magic[8] "SFDUMP1"; int64 n, w, blocks, iterations, step;
+ *   double tolerance, residual, cpu_build, cpu_ic, cpu_cg  [s, thread CPU];
+ *   int64 row[n + 1]; int32 col[blocks]; double val[w*w*blocks] (row-major blocks);
+ *   int32 id[n] (the frame's index of the particle at each solver position);
+ *   double b[w n], x0[w n] (warm start), x[w n] (sf's solution).
+ * cpu_build is all of build_preconditioner (assembly included), cpu_ic its IC(0)
+ * factor and transpose, cpu_cg cg_assembled. */
+#include <time.h>
+static double dump_cpu_ic; /* set by build_preconditioner */
+static double *dump_x0;    /* the warm start of the solve (never freed: one per process) */
+static long dump_count;
+static double dump_clock(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+static void dump_vec(FILE *f, const struct sf_engine *e, const struct overdamped *s, const double *v)
+{
+    for (size_t k = 0; k < e->n; k++)
+        for (int d = 0; d < s->w; d++) fwrite(&v[uidx(3 * e->n, (size_t)s->perm[k], d)], sizeof *v, 1, f);
+}
+static void dump_solve(const struct sf_engine *e, const struct overdamped *s, const double *x0, long long step,
+                       long it, double res, double cpu_build, double cpu_cg)
+{
+    const char *dir = getenv("SF_DUMP_DIR");
+    if (!dir || !s->assembled) return;
+    char path[4096];
+    snprintf(path, sizeof path, "%s/solve-%06ld.bin", dir, dump_count++);
+    FILE *f = fopen(path, "wb");
+    if (!f) return;
+    const size_t n = e->n, nb = s->row[n], ww = (size_t)s->w * (size_t)s->w;
+    const int64_t h[5] = {(int64_t)n, s->w, (int64_t)nb, it, step};
+    const double d[5] = {s->tolerance, res, cpu_build, dump_cpu_ic, cpu_cg};
+    fwrite("SFDUMP1", 8, 1, f);
+    fwrite(h, sizeof h, 1, f);
+    fwrite(d, sizeof d, 1, f);
+    for (size_t k = 0; k <= n; k++) {
+        int64_t r = (int64_t)s->row[k];
+        fwrite(&r, sizeof r, 1, f);
+    }
+    fwrite(s->col, sizeof *s->col, nb, f);
+    fwrite(s->val, sizeof *s->val, ww * nb, f);
+    for (size_t k = 0; k < n; k++) {
+        int32_t id = e->order ? e->order[s->perm[k]] : s->perm[k];
+        fwrite(&id, sizeof id, 1, f);
+    }
+    dump_vec(f, e, s, s->b);
+    dump_vec(f, e, s, x0);
+    dump_vec(f, e, s, s->x);
+    fclose(f);
+}
+#endif
+
 static enum sf_err build_preconditioner(const struct sf_engine *e, struct overdamped *s)
 {
     const int w = s->w;
@@ -960,6 +1018,9 @@ static enum sf_err build_preconditioner(const struct sf_engine *e, struct overda
         enum sf_err err = assemble_matrix(e, s);
         if (err) return err;
         if (s->precond == PRECOND_IC) {
+#ifdef SF_DUMP_SOLVES
+            const double t_ic = dump_clock();
+#endif
             static const double shifts[] = {0, 1e-3, 1e-2, 1e-1, 1};
             for (size_t k = 0; k < sizeof shifts / sizeof *shifts && !s->ic_ok; k++)
                 if (!ic_factor(e, s, shifts[k])) {
@@ -968,6 +1029,9 @@ static enum sf_err build_preconditioner(const struct sf_engine *e, struct overda
                 }
             if (!s->ic_ok) s->ic_failures++;
             else if (w == 6) ic_transpose(e, s);
+#ifdef SF_DUMP_SOLVES
+            dump_cpu_ic = dump_clock() - t_ic;
+#endif
         }
     }
 #pragma omp parallel for schedule(static) if (n > CHUNK)
@@ -1148,9 +1212,18 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
             if (guess == GUESS_EXTRAPOLATE)
                 for (size_t k = 0; k < m; k++) s->x[k] += ratio * (s->cur[k] - s->prev[k]);
         }
+#ifdef SF_DUMP_SOLVES
+        double *x0 = realloc(dump_x0, m * sizeof *x0); /* the warm start, kept for the dump */
+        if (!x0) return sf_err_set(SF_ERR_NOMEM, "out of memory for the solve dump");
+        memcpy(dump_x0 = x0, s->x, m * sizeof *x0);
+        const double t0 = dump_clock();
+#endif
         enum sf_err err = build_preconditioner(e, s);
         if (err) return err;
         const double goal = s->tolerance * bnorm;
+#ifdef SF_DUMP_SOLVES
+        const double t1 = dump_clock();
+#endif
         if (s->assembled) cg_assembled(e, s, goal, &it, &res);
         else for (;;) {
             /* (re)start from the true residual (the assembled product when there is
@@ -1177,6 +1250,9 @@ static enum sf_err solve(struct sf_engine *e, struct overdamped *s, long long st
             if (!isfinite(rr)) { res = NAN; break; }
         }
         res /= bnorm;
+#ifdef SF_DUMP_SOLVES
+        dump_solve(e, s, x0, step, it, res, t1 - t0, dump_clock() - t1);
+#endif
     }
     s->last_iterations = it;
     s->last_residual = res;
