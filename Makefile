@@ -5,6 +5,8 @@
 #   make bench      benchmarks (tests/bench/, results in tests/bench/RESULTS*.md)
 #   make bench-scaling  cost against N, 1e3 to 1e5 (tests/bench/RESULTS-scaling.md)
 #   make bench-preset   each preset's CPU, extrapolated from slices (tests/bench/RESULTS-preset-cost.md)
+#   make bench-cholmod  CHOLMOD against sf's IC(0)-CG on dumped solves (tests/bench/RESULTS-cholmod.md;
+#                   needs libsuitesparse-dev, installed by hand: CHOLMOD is no dependency of sf)
 #   make validate   slow physics checks (tests/validate/)
 #   make fuzz       coverage-guided fuzzing of the readers for FUZZ_SECONDS each (FUZZ_RUNS=N: N executions)
 #   make man        regenerate man/sf-effects.7's catalogue from `sf-run --list-effects`
@@ -26,7 +28,7 @@ ASAN_BIN  := $(UNIT_SRC:tests/unit/%.c=build/asan/tests/%)
 ASAN_OBJ  := $(LIB_SRC:%.c=build/asan/%.o)
 ASAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
 
-.PHONY: all deps test-deps check unit asan regress demo bench bench-scaling bench-preset validate fuzz install clean figures accuracy man
+.PHONY: all deps test-deps check unit asan regress demo bench bench-scaling bench-preset bench-cholmod validate fuzz install clean figures accuracy man
 all: $(TOOLS)
 
 deps:
@@ -100,6 +102,9 @@ bench-scaling: deps
 bench-preset: deps
 	@$(MAKE) --no-print-directory all
 	@sh tests/bench/preset-cost.sh
+bench-cholmod:
+	@$(MAKE) --no-print-directory all
+	@sh tests/bench/cholmod.sh
 
 validate: test-deps
 	@$(MAKE) --no-print-directory all
