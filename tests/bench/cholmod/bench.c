@@ -10,7 +10,9 @@
  * times, as the median of REPEAT runs, cholmod_analyze (default ordering
  * choice: AMD, METIS only if AMD's fill is poor), cholmod_factorize and
  * cholmod_solve, once with a supernodal and once with a simplicial analysis,
- * and checks the direct solution: |b - R x| / |b| and |x - x_sf| / |x_sf|.
+ * and checks the direct solution: |b - R x| / |b| and |x - x_sf| / |x_sf|; also
+ * sf's own residual recomputed from the dump (sf_res_check, against the dumped
+ * sf_res) and the asymmetry max |R_kc - R_ck^T| / max |R|.
  * Lines "solve\t..." (one per solve, columns in the header line "#solve\t...").
  * -s STRIDE: only every STRIDE-th solve so (the others: "pattern\tIDX\tSAME"),
  * -p: the supernodal analysis only (the simplicial columns nan).
@@ -229,6 +231,31 @@ static int64_t *pattern(const struct dump *d, size_t *len)
     return k;
 }
 
+/* max |R_kc - R_ck^T| / max |R|: how symmetric the dumped block rows are (CHOLMOD reads one triangle) */
+static double asymmetry(const struct dump *d)
+{
+    const size_t w = (size_t)d->w, ww = w * w;
+    double amax = 0, dmax = 0;
+    for (int64_t k = 0; k < d->n; k++)
+        for (int64_t q = d->row[k]; q < d->row[k + 1]; q++) {
+            const int64_t cb = d->col[q];
+            int64_t lo = d->row[cb], hi = d->row[cb + 1];
+            while (lo < hi) {
+                int64_t mid = lo + (hi - lo) / 2;
+                if (d->col[mid] < k) lo = mid + 1;
+                else hi = mid;
+            }
+            if (lo == d->row[cb + 1] || d->col[lo] != k) return INFINITY; /* the pattern is not symmetric */
+            const double *V = d->val + ww * (size_t)q, *T = d->val + ww * (size_t)lo;
+            for (size_t a = 0; a < w; a++)
+                for (size_t b = 0; b < w; b++) {
+                    amax = fmax(amax, fabs(V[w * a + b]));
+                    dmax = fmax(dmax, fabs(V[w * a + b] - T[w * b + a]));
+                }
+        }
+    return dmax / amax;
+}
+
 /* one solve: direct CHOLMOD, supernodal and simplicial */
 static void direct(const struct dump *d, int idx, int repeat, cholmod_common *c, int same_pattern, int first, int modes)
 {
@@ -280,17 +307,19 @@ static void direct(const struct dump *d, int idx, int repeat, cholmod_common *c,
         cholmod_free_factor(&L, c);
     }
     const double anz = (double)A->nzmax; /* the lower triangle */
+    const double sf_res = relres(d, d->x, tmp), asym = asymmetry(d);
     if (first)
         printf("#solve\tidx\tstep\tn\tm\tblocks\tnnzR\tnnzRlow\tsame_pattern\tsf_it\tsf_res\tsf_build_ms\tsf_ic_ms\tsf_cg_ms"
                "\tconv_ms\tsup_order\tsup_lnz\tsup_fl\tsup_fill\tsup_analyze_ms\tsup_factor_ms\tsup_solve_ms\tsup_res\tsup_diff"
-               "\tsim_order\tsim_lnz\tsim_analyze_ms\tsim_factor_ms\tsim_solve_ms\tsim_res\tsim_diff\tsim_is_super\n");
+               "\tsim_order\tsim_lnz\tsim_analyze_ms\tsim_factor_ms\tsim_solve_ms\tsim_res\tsim_diff\tsim_is_super"
+               "\tsf_res_check\tasym\n");
     printf("solve\t%d\t%lld\t%lld\t%zu\t%lld\t%.0f\t%.0f\t%d\t%lld\t%.3g\t%.4g\t%.4g\t%.4g"
            "\t%.4g\t%s\t%.0f\t%.4g\t%.3f\t%.4g\t%.4g\t%.4g\t%.3g\t%.3g"
-           "\t%s\t%.0f\t%.4g\t%.4g\t%.4g\t%.3g\t%.3g\t%d\n",
+           "\t%s\t%.0f\t%.4g\t%.4g\t%.4g\t%.3g\t%.3g\t%d\t%.3g\t%.3g\n",
            idx, (long long)d->step, (long long)d->n, d->m, (long long)d->nb, (double)d->nb * (double)(d->w * d->w), anz,
            same_pattern, (long long)d->it, d->res, 1e3 * d->cpu_build, 1e3 * d->cpu_ic, 1e3 * d->cpu_cg, 1e3 * tconv,
            ordering_name(ord[0]), lnz[0], fl[0], lnz[0] / anz, 1e3 * tan[0], 1e3 * tfac[0], 1e3 * tsol[0], res[0], diff[0],
-           ordering_name(ord[1]), lnz[1], 1e3 * tan[1], 1e3 * tfac[1], 1e3 * tsol[1], res[1], diff[1], super[1]);
+           ordering_name(ord[1]), lnz[1], 1e3 * tan[1], 1e3 * tfac[1], 1e3 * tsol[1], res[1], diff[1], super[1], sf_res, asym);
     fflush(stdout);
     if (first) { /* the orderings forced, supernodal */
         static const int ords[] = {CHOLMOD_AMD, CHOLMOD_METIS, CHOLMOD_NESDIS};

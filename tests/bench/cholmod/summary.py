@@ -82,6 +82,8 @@ def case(path):
         ("direct |b - R x| / |b| (supernodal)", [s["sup_res"] for s in S]),
         ("direct |b - R x| / |b| (simplicial)", [s["sim_res"] for s in S]),
         ("direct |x - x_sf| / |x_sf|", [s["sup_diff"] for s in S]),
+        ("sf's |b - R x_sf| / |b| recomputed from the dump", [s.get("sf_res_check", float("nan")) for s in S]),
+        ("asymmetry max |R_kc - R_ck^T| / max |R|", [s.get("asym", float("nan")) for s in S]),
         ("**CHOLMOD per solve ms: analyze + factor + solve, supernodal**", sup),
         ("**the same, simplicial**", sim),
         ("sf IC(0)-CG: iterations", [s["sf_it"] for s in S]),
