@@ -123,6 +123,8 @@ def case(path):
         out.append("| K | PCG it, reused factor | PCG ms, reused factor | sf IC(0) it | sf IC(0)+CG ms | amortised ms/solve over j..j+K: (analyze + factor + solve at j + PCG at j+1..j+K) / (K + 1) | sf IC(0)+CG ms/solve over the same solves |")
         out.append("|---|---|---|---|---|---|---|")
         Sby = {int(s["idx"]): s for s in S}
+        sfby = {int(s["idx"]): s["sf_ic_ms"] + s["sf_cg_ms"] for s in S1}  # sf's CPU per solve, also from the reuse lines
+        sfby.update({int(x["base"] + x["K"]): x["sf_ic_ms"] + x["sf_cg_ms"] for x in R})
         for K in sorted({int(x["K"]) for x in R}):
             rk = [x for x in R if int(x["K"]) == K]
             am, sfm = [], []
@@ -132,7 +134,7 @@ def case(path):
                     continue
                 s = Sby[b]
                 am.append((s["sup_analyze_ms"] + s["sup_factor_ms"] + s["sup_solve_ms"] + sum(x["cpu_ms"] for x in xs)) / (K + 1))
-                sfs = [Sby[i]["sf_ic_ms"] + Sby[i]["sf_cg_ms"] for i in range(b, b + K + 1) if i in Sby and i > 0]
+                sfs = [sfby[i] for i in range(b, b + K + 1) if i in sfby]
                 sfm.append(sum(sfs) / len(sfs))
             out.append(f"| {K} | {mmm([x['it'] for x in rk])} | {mmm([x['cpu_ms'] for x in rk])} | "
                        f"{mmm([x['sf_it'] for x in rk])} | {mmm([x['sf_ic_ms'] + x['sf_cg_ms'] for x in rk])} | "
