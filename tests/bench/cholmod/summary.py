@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Markdown tables from tests/bench/cholmod/bench.c outputs (one bench.tsv per
-case, its directory named N<n>-phi<phi>): python3 summary.py DIR/N*/bench.tsv.
+case, its directory named N<n>-phi<phi>): python3 summary.py [-k 1,5,20] DIR/N*/bench.tsv.
 Medians with [min, max] over the solves (sf's own timings without solve 0,
 whose CPU includes the first allocation of every work array)."""
 import os
@@ -47,6 +47,7 @@ def mmm(v):
 
 
 def case(path):
+    """the tables of one bench output"""
     name = os.path.basename(os.path.dirname(os.path.abspath(path)))
     r = read(path)
     S = r["solve"]
@@ -126,6 +127,8 @@ def case(path):
         sfby = {int(s["idx"]): s["sf_ic_ms"] + s["sf_cg_ms"] for s in S1}  # sf's CPU per solve, also from the reuse lines
         sfby.update({int(x["base"] + x["K"]): x["sf_ic_ms"] + x["sf_cg_ms"] for x in R})
         for K in sorted({int(x["K"]) for x in R}):
+            if KSHOW and K not in KSHOW:
+                continue
             rk = [x for x in R if int(x["K"]) == K]
             am, sfm = [], []
             for b in bases:
@@ -143,5 +146,10 @@ def case(path):
     return "\n".join(out)
 
 
+KSHOW = set()
 if __name__ == "__main__":
-    print("\n".join(case(p) for p in sys.argv[1:]))
+    args = sys.argv[1:]
+    if args[:1] == ["-k"]:  # -k 1,5,20: only these K in the reused-factor tables
+        KSHOW = {int(k) for k in args[1].split(",")}
+        args = args[2:]
+    print("\n".join(case(p) for p in args))
