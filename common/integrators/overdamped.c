@@ -101,9 +101,10 @@ struct overdamped {
     double *val;            /* w*w per block */
     double *tval;           /* w*w per block: val's blocks transposed (column-major), for the product */
     double *fac;            /* w*w per block: block IC(0) factor (diagonal and upper) */
-    float *tfac;            /* w*w per block, the factor as the sweeps read it, in single precision (w = 6, written by ic_row_w): row k's
-                               lower entries (k, i < k) a copy of U_ik, its diagonal entry L_k^-1 (lower, zeros
-                               above), its upper entries U_kj transposed; each sweep then streams its rows */
+    float *tfac;            /* w*w per block (w = 6, written by ic_row_w): the factor as the sweeps read it, in
+                               single precision: in row k, a copy of U_ik at the lower entries (k, i < k), L_k^-1
+                               (lower, zeros above) at the diagonal, U_kj transposed at the upper entries; each
+                               sweep then streams its rows */
     double *pblk;           /* w*w per pair entry (the effects' offdiagonal blocks) */
     size_t cap_blocks, cap_pairs;
     double *xa, *ya;        /* m, particle-major work vectors (solver order) */
