@@ -64,29 +64,20 @@ static enum sf_err read_order(struct sf_engine *e, const struct sf_frame *frame)
     const size_t n = e->n;
     const int32_t *o = fl->data;
     int32_t *seen = calloc(n, sizeof *seen);
-    double *scratch = malloc(3 * n * sizeof *scratch);
+    double *scratch = malloc(9 * n * sizeof *scratch);
     e->order = malloc(n * sizeof *e->order);
-    if (!seen || !scratch || !e->order) {
-        free(seen);
-        free(scratch);
-        return sf_err_set(SF_ERR_NOMEM, "out of memory (particle order)");
+    enum sf_err err = SF_OK;
+    if (!seen || !scratch || !e->order) err = sf_err_set(SF_ERR_NOMEM, "out of memory (particle order)");
+    for (size_t k = 0; k < n && !err; k++) {
+        if (o[k] < 0 || (size_t)o[k] >= n || seen[o[k]]++)
+            err = sf_err_set(SF_ERR_FORMAT, "field %s: entry %zu (%ld) makes it no permutation of 0 .. %zu",
+                             SF_ENGINE_FIELD_ORDER, k, (long)o[k], n - 1);
+        else e->order[k] = o[k];
     }
-    for (size_t k = 0; k < n; k++) {
-        if (o[k] < 0 || (size_t)o[k] >= n || seen[o[k]]++) {
-            free(seen);
-            free(scratch);
-            return sf_err_set(SF_ERR_FORMAT, "field %s: entry %zu (%ld) makes it no permutation of 0 .. %zu",
-                              SF_ENGINE_FIELD_ORDER, k, (long)o[k], n - 1);
-        }
-        e->order[k] = o[k];
-    }
-    double *one[] = {e->radius, e->mass, e->inv_mass, e->inv_inertia};
-    double *three[] = {e->x, e->v, e->omega};
-    for (size_t a = 0; a < sizeof one / sizeof *one; a++) sf_engine_permute(e, e->order, one[a], 1, scratch);
-    for (size_t a = 0; a < sizeof three / sizeof *three; a++) sf_engine_permute(e, e->order, three[a], 3, scratch);
+    if (!err) sf_engine_permute_particles(e, e->order, scratch);
     free(seen);
     free(scratch);
-    return SF_OK;
+    return err;
 }
 
 enum sf_err sf_engine_create(struct sf_engine **out, const struct sf_scene *scene, const struct sf_frame *frame,

@@ -383,6 +383,15 @@ void sf_engine_permute(const struct sf_engine *e, const int32_t *from, double *a
     memcpy(a, scratch, n * c * sizeof *a);
 }
 
+void sf_engine_permute_particles(struct sf_engine *e, const int32_t *from, double *scratch)
+{
+    double *one[] = {e->radius, e->mass, e->inv_mass, e->inv_inertia};
+    double *three[] = {e->x, e->v, e->omega, e->force, e->torque, e->disp, e->external_force, e->flow_cache};
+    for (size_t a = 0; a < sizeof one / sizeof *one; a++) sf_engine_permute(e, from, one[a], 1, scratch);
+    for (size_t a = 0; a < sizeof three / sizeof *three; a++) sf_engine_permute(e, from, three[a], 3, scratch);
+    sf_engine_permute(e, from, e->stress, 9, scratch);
+}
+
 /* The bits of v (10 used) spread to every third bit. */
 static uint64_t spread3(uint64_t v)
 {
@@ -450,12 +459,7 @@ enum sf_err sf_engine_sort(struct sf_engine *e)
     free(key);
     enum sf_err err = SF_OK;
     if (moved) {
-        /* every per-particle array of the engine; the pair arrays are rebuilt */
-        double *one[] = {e->radius, e->mass, e->inv_mass, e->inv_inertia};
-        double *three[] = {e->x, e->v, e->omega, e->force, e->torque, e->disp, e->external_force, e->flow_cache};
-        for (size_t a = 0; a < sizeof one / sizeof *one; a++) sf_engine_permute(e, from, one[a], 1, scratch);
-        for (size_t a = 0; a < sizeof three / sizeof *three; a++) sf_engine_permute(e, from, three[a], 3, scratch);
-        sf_engine_permute(e, from, e->stress, 9, scratch);
+        sf_engine_permute_particles(e, from, scratch); /* the pair arrays are rebuilt */
         int32_t *o = (int32_t *)scratch;
         for (size_t k = 0; k < n; k++) o[k] = e->order[from[k]];
         memcpy(e->order, o, n * sizeof *o);

@@ -422,6 +422,9 @@ void sf_engine_invalidate_pairs(struct sf_engine *e);
 void sf_engine_scatter(const struct sf_engine *e, const double *src, double *dst, int comps);
 void sf_engine_gather(const struct sf_engine *e, const double *src, double *dst, int comps);
 void sf_engine_permute(const struct sf_engine *e, const int32_t *from, double *a, int comps, double *scratch);
+/* sf_engine_permute on every per-particle array of the engine itself (not
+ * the order, not the pair arrays, not the integrator's); scratch: 9n doubles. */
+void sf_engine_permute_particles(struct sf_engine *e, const int32_t *from, double *scratch);
 enum sf_err sf_engine_sort(struct sf_engine *e);
 
 /* The keys the engine writes into every frame (sf_engine_to_frame), in
