@@ -165,6 +165,10 @@ static void contact_offdiagonal(const struct sf_engine *e, const struct overdamp
  * to buf[c]; the implicit barrier at the end of each loop makes buf complete
  * before anyone reads it. Sums are over fixed chunks in a fixed order, so no
  * result depends on the thread count. */
+/* chunks of the unknowns (the vector operations) and of the particles (the block preconditioner) */
+static size_t n_chunks(const struct overdamped *s) { return (s->m + CHUNK - 1) / CHUNK; }
+static size_t particle_chunks(const struct sf_engine *e) { return (e->n + CHUNK - 1) / CHUNK; }
+
 static double sum_buf(const double *buf, size_t nc)
 {
     double t = 0;
@@ -174,7 +178,7 @@ static double sum_buf(const double *buf, size_t nc)
 
 static void dot_ws(const struct overdamped *s, const double *a, const double *b, double *buf)
 {
-    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    const size_t m = s->m, nc = n_chunks(s);
 #pragma omp for schedule(static)
     for (size_t c = 0; c < nc; c++) {
         size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
@@ -187,7 +191,7 @@ static void dot_ws(const struct overdamped *s, const double *a, const double *b,
 /* x += alpha p; r -= alpha q; buf: chunks of |r|^2 */
 static void update_ws(struct overdamped *s, double alpha, double *buf)
 {
-    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    const size_t m = s->m, nc = n_chunks(s);
     double *x = s->x, *r = s->r;
     const double *p = s->p, *q = s->q;
 #pragma omp for schedule(static)
@@ -206,7 +210,7 @@ static void update_ws(struct overdamped *s, double alpha, double *buf)
 /* r = b - q; buf: chunks of |r|^2 */
 static void residual_ws(struct overdamped *s, double *buf)
 {
-    const size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    const size_t m = s->m, nc = n_chunks(s);
 #pragma omp for schedule(static)
     for (size_t c = 0; c < nc; c++) {
         size_t lo = c * CHUNK, hi = lo + CHUNK < m ? lo + CHUNK : m;
@@ -235,8 +239,6 @@ static void direction_ws(struct overdamped *s, double beta)
 }
 
 /* The same, each in its own parallel region (one chunk: serial), summed */
-static size_t n_chunks(const struct overdamped *s) { return (s->m + CHUNK - 1) / CHUNK; }
-
 static int chunk_team(const struct overdamped *s) { return n_chunks(s) > 1 && omp_get_max_threads() > 1; }
 
 static double dot(struct overdamped *s, const double *a, const double *b)
@@ -1090,7 +1092,7 @@ static void block_precondition_ws(const struct sf_engine *e, struct overdamped *
 {
     const int w = s->w;
     const size_t n = e->n, n3 = 3 * n;
-    const size_t nc = (n + CHUNK - 1) / CHUNK;
+    const size_t nc = particle_chunks(e);
     const double *r = s->r;
     double *z = s->z;
 #pragma omp for schedule(static)
@@ -1129,10 +1131,10 @@ static double precondition_ws(const struct sf_engine *e, struct overdamped *s, d
     if (s->ic_ok) {
         ic_apply_ws(e, s);
         dot_ws(s, s->r, s->z, buf);
-        return sum_buf(buf, (s->m + CHUNK - 1) / CHUNK);
+        return sum_buf(buf, n_chunks(s));
     }
     block_precondition_ws(e, s, buf);
-    return sum_buf(buf, (e->n + CHUNK - 1) / CHUNK);
+    return sum_buf(buf, particle_chunks(e));
 }
 
 /* z = M^-1 r; returns r . z */
@@ -1140,25 +1142,25 @@ static double precondition(const struct sf_engine *e, struct overdamped *s)
 {
     if (s->ic_ok) return ic_apply(e, s);
     SF_OMP_REGION(e->n > CHUNK && omp_get_max_threads() > 1, block_precondition_ws(e, s, s->partial));
-    return sum_buf(s->partial, (e->n + CHUNK - 1) / CHUNK);
+    return sum_buf(s->partial, particle_chunks(e));
 }
 
-/* Preconditioned CG on the assembled matrix from s->x, to |r| <= goal:
- * the iterations of the loop in solve(), in one parallel region for all of
- * them instead of five per iteration (each a fork and a join, with passive
- * waiting a futex sleep and wake-up). Every thread runs the loop; the vector
- * operations are worksharing loops, and every thread sums the same chunk
- * sums in the same order, so all agree on alpha, beta and when to stop.
- * The chunk sums alternate between two buffers: a buffer is written again
- * only after the barrier of the reduction between, which each thread
- * reaches after it has read it. The operations and their order are those
- * of the loop in solve(), so the result is bitwise the same. */
-/* the loop of cg_assembled, run by every thread of the team (or by the one
- * thread without a region); the master's count and residual into *it_out, *res_out */
+/* Preconditioned CG on the assembled matrix from s->x, to |r| <= goal: the
+ * iterations of the loop in solve(), run by every thread of one team for all
+ * of them (cg_assembled) instead of five regions per iteration (each a fork
+ * and a join, with passive waiting a futex sleep and wake-up), or by the one
+ * thread without a region. The vector operations are worksharing loops, and
+ * every thread sums the same chunk sums in the same order, so all agree on
+ * alpha, beta and when to stop. The chunk sums alternate between two
+ * buffers: a buffer is written again only after the barrier of the
+ * reduction between, which each thread reaches after it has read it. The
+ * operations and their order are those of the loop in solve(), so the
+ * result is bitwise the same. The master's count and residual into *it_out,
+ * *res_out. */
 static void cg_assembled_ws(const struct sf_engine *e, struct overdamped *s, double goal, long *it_out,
                             double *res_out)
 {
-    const size_t nc = (s->m + CHUNK - 1) / CHUNK;
+    const size_t nc = n_chunks(s);
     double *const bufs[2] = {s->partial, s->partial + (nc ? nc : 1)};
     int k = 0;
     long it = 0;
@@ -1535,7 +1537,7 @@ static enum sf_err overdamped_init(struct sf_engine *e, const struct sf_scene_co
     const size_t n = e->n;
     s->w = e->rotation ? 6 : 3;
     s->m = (size_t)(e->rotation ? 6 : 3) * n;
-    size_t m = s->m, nc = (m + CHUNK - 1) / CHUNK;
+    size_t m = s->m, nc = n_chunks(s);
     int bad = 0;
     double **vecs[] = {&s->x, &s->r, &s->z, &s->p, &s->q, &s->b, &s->uinf, &s->inv_diag,
                        &s->xa, &s->ya, &s->cur, &s->prev, &s->ustar};
