@@ -26,9 +26,7 @@ echo "seed $seed, $n_kills kills, a frame every ${SF_KILL_EVERY:-30} steps, sf-r
 t="timeout -s KILL 10"
 every=${SF_KILL_EVERY:-30}
 . "$SF_TOP/tests/lib/kill-setup.sh"
-t0=$(date +%s%N)
-sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o timing.h5
-span=${SF_KILL_SPAN:-$(( ($(date +%s%N) - t0) / 1000000 ))}
+span=${SF_KILL_SPAN:-$(run_ms h5)}
 kills=0 finished=0 read=0 empty=0 torn=0 resumed=0 hangs=0 bad=0 also_hangs=0 also_bad=0
 note() { # what happened to kill k
     echo "kill $k (after $ms ms): $1"
@@ -38,13 +36,8 @@ echo "kills spread over $span ms"
 k=0
 while [ $k -lt "$n_kills" ]; do
     k=$((k + 1))
-    rm -f run.h5 run.h5.part
-    sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o run.h5 &
-    pid=$!
     ms=$(awk -v s="$seed" -v k="$k" -v span="$span" 'BEGIN { srand(s + k); x = rand(); print int(x * span) }')
-    sleep "$(awk -v ms="$ms" 'BEGIN { printf "%.3f", ms / 1000 }')"
-    kill -9 $pid 2>/dev/null || true
-    wait $pid 2>/dev/null || true
+    kill_run h5 $ms
     kills=$((kills + 1))
     [ $((kills % 50)) -ne 0 ] || echo "... $kills kills: $hangs hangs, $bad unreadable or different so far"
     out=run.h5.part

@@ -18,19 +18,12 @@ every=30
 kills=0 resumed=0 torn=0 k=0
 for ext in sf h5; do
     # how long a run takes, to spread the kills over it
-    t0=$(date +%s%N)
-    sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o timing.$ext
-    span=$(( ($(date +%s%N) - t0) / 1000000 ))
+    span=$(run_ms $ext)
     got=0 tries=0
     while [ $got -lt 3 ] && [ $tries -lt 12 ]; do
         tries=$((tries + 1)) k=$((k + 1))
-        rm -f run.$ext run.$ext.part
-        sf-run -q -j 1 -n $steps -e $every --checkpoint 0 s.scene -i init.sf -o run.$ext &
-        pid=$!
         ms=$(awk -v s="$seed" -v k="$k" -v span="$span" 'BEGIN { srand(s + k); for (i = 0; i < k; i++) x = rand(); print int((0.1 + 0.8 * x) * span) }')
-        sleep "$(awk -v ms="$ms" 'BEGIN { printf "%.3f", ms / 1000 }')"
-        kill -9 $pid 2>/dev/null || true
-        wait $pid 2>/dev/null || true
+        kill_run $ext $ms
         kills=$((kills + 1))
         out=run.$ext.part
         [ -f run.$ext ] && out=run.$ext
